@@ -1,0 +1,5 @@
+import sys
+
+from cablefx.cli import main
+
+sys.exit(main())
