@@ -81,7 +81,9 @@ class GripperSpec:
         """Inertia of the box (3, 3), kg·m², about its COM."""
         a, b, c = (2 * s for s in self.size)
         m = self.mass
-        return np.diag([m * (b * b + c * c) / 12, m * (a * a + c * c) / 12, m * (a * a + b * b) / 12])
+        return np.diag(
+            [m * (b * b + c * c) / 12, m * (a * a + c * c) / 12, m * (a * a + b * b) / 12]
+        )
 
 
 @dataclass(frozen=True)
@@ -98,7 +100,9 @@ class RobotSpec:
     velocity_limit: np.ndarray = field(default_factory=lambda: VELOCITY_LIMIT.copy())
     gripper: GripperSpec = field(default_factory=GripperSpec)
     # Rotor inertia seen at each joint (kg·m²): harmonic-drive motors reflect a few hundredths.
-    armature: np.ndarray = field(default_factory=lambda: np.array([0.1, 0.1, 0.1, 0.02, 0.02, 0.02]))
+    armature: np.ndarray = field(
+        default_factory=lambda: np.array([0.1, 0.1, 0.1, 0.02, 0.02, 0.02])
+    )
     joint_damping: np.ndarray = field(default_factory=lambda: np.full(6, 0.5))  # N·m·s/rad
 
 

@@ -50,15 +50,15 @@ def flange_to_clamp(robot: RobotSpec = UR5E) -> np.ndarray:
     return t
 
 
-def clamp_pose(q: np.ndarray, robot: RobotSpec = UR5E, base: np.ndarray | None = None) -> np.ndarray:
+def clamp_pose(
+    q: np.ndarray, robot: RobotSpec = UR5E, base: np.ndarray | None = None
+) -> np.ndarray:
     """World pose (4, 4) of the gripper's cable clamp for joint angles ``q`` (rad)."""
     t = fk_frames(q, robot)[6] @ flange_to_clamp(robot)
     return t if base is None else base @ t
 
 
-def jacobian(
-    q: np.ndarray, point: np.ndarray | None = None, robot: RobotSpec = UR5E
-) -> np.ndarray:
+def jacobian(q: np.ndarray, point: np.ndarray | None = None, robot: RobotSpec = UR5E) -> np.ndarray:
     """Geometric Jacobian (6, 6) in the base frame: rows [v (m/s); omega (rad/s)].
 
     ``point`` (3,) is the base-frame point whose linear velocity the top rows give; the clamp

@@ -1,0 +1,231 @@
+"""Simulation, trajectory and fixture settings, and the named presets."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+from cablefx.config.cable import CableSpec
+from cablefx.config.errors import ConfigError
+
+INTEGRATORS = ("implicitfast", "implicit", "Euler")
+SOLVERS = ("Newton", "CG", "PGS")
+CHAOTIC_SYSTEMS = ("lorenz", "chen", "logistic")
+
+
+def _finite(name: str, *values: float) -> None:
+    for v in values:
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+            raise ConfigError(f"{name} must be a finite number, got {v!r}")
+
+
+def _from_dict(cls: type, d: dict[str, Any]) -> Any:
+    known = {f.name for f in fields(cls)}
+    unknown = set(d) - known
+    if unknown:
+        raise ConfigError(
+            f"unknown {cls.__name__} fields {sorted(unknown)}; valid: {sorted(known)}"
+        )
+    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Physics settings.
+
+    Parameters
+    ----------
+    timestep : float
+        Physics step, s (1 kHz or faster: at most 0.001).
+    record_hz : float
+        Recording rate, Hz; must divide the physics rate.
+    n_subchains : int
+        The cable is split into this many kinematic sub-chains joined by weld constraints;
+        short chains keep the mass-matrix factorisation cheap (see docs/cable_model.md).
+    cable_armature : float
+        Rotor-like inertia added to every cable joint, kg·m²: it bounds the highest, physically
+        irrelevant, zig-zag mode so that 1 kHz is stable.
+    settle_time : float
+        Time the scene settles at the first waypoint before recording starts, s.
+    """
+
+    timestep: float = 0.001
+    record_hz: float = 20.0
+    n_subchains: int = 5
+    integrator: str = "implicitfast"
+    solver: str = "Newton"
+    solver_iterations: int = 20
+    cable_armature: float = 1e-5
+    settle_time: float = 1.0
+    max_qacc: float = 1e6
+
+    def __post_init__(self) -> None:
+        _finite("timestep", self.timestep)
+        if not 0 < self.timestep <= 0.001:
+            raise ConfigError(
+                f"timestep must be in (0, 0.001] s (1 kHz or faster), got {self.timestep}"
+            )
+        _finite("record_hz", self.record_hz)
+        ratio = 1.0 / (self.timestep * self.record_hz) if self.record_hz > 0 else -1
+        if self.record_hz <= 0 or abs(ratio - round(ratio)) > 1e-6:
+            raise ConfigError(
+                f"record_hz must be > 0 and divide the physics rate {1 / self.timestep:g} Hz, "
+                f"got {self.record_hz}"
+            )
+        if not isinstance(self.n_subchains, int) or self.n_subchains < 1:
+            raise ConfigError(f"n_subchains must be an integer >= 1, got {self.n_subchains!r}")
+        if self.integrator not in INTEGRATORS:
+            raise ConfigError(f"unknown integrator {self.integrator!r}; valid: {list(INTEGRATORS)}")
+        if self.solver not in SOLVERS:
+            raise ConfigError(f"unknown solver {self.solver!r}; valid: {list(SOLVERS)}")
+        _finite("cable_armature", self.cable_armature)
+        _finite("settle_time", self.settle_time)
+        if self.cable_armature < 0 or self.settle_time < 0:
+            raise ConfigError("cable_armature and settle_time must be >= 0")
+
+    @property
+    def steps_per_record(self) -> int:
+        """Physics steps between two recorded frames."""
+        return round(1.0 / (self.timestep * self.record_hz))
+
+
+@dataclass(frozen=True)
+class TrajectoryConfig:
+    """Chaotic gripper trajectories inside a workspace box (robot base frame, m).
+
+    Parameters
+    ----------
+    system : str
+        Chaotic system that generates the waypoints: 'lorenz', 'chen' or 'logistic'.
+    center, half_size : tuple of 3 floats
+        Workspace box for the clamp origin, m.
+    tilt : float
+        Maximum tilt of the tool axis away from straight down, rad.
+    speed_range : (float, float)
+        Mean Cartesian clamp speed, m/s; each episode draws one (log-uniform).
+    waypoint_spacing : float
+        Mean distance between chaotic waypoints, m.
+    max_joint_velocity : float
+        rad/s, trajectories are slowed down to respect it.
+    max_joint_acceleration : float
+        rad/s².
+    """
+
+    system: str = "lorenz"
+    center: tuple[float, float, float] = (0.45, 0.0, 0.55)
+    half_size: tuple[float, float, float] = (0.15, 0.25, 0.15)
+    tilt: float = 0.35
+    speed_range: tuple[float, float] = (0.1, 1.0)
+    waypoint_spacing: float = 0.12
+    max_joint_velocity: float = 2.5
+    max_joint_acceleration: float = 8.0
+
+    def __post_init__(self) -> None:
+        if self.system not in CHAOTIC_SYSTEMS:
+            raise ConfigError(
+                f"unknown chaotic system {self.system!r}; valid: {list(CHAOTIC_SYSTEMS)}"
+            )
+        if len(self.center) != 3 or len(self.half_size) != 3:
+            raise ConfigError("center and half_size must have 3 values (m)")
+        _finite("center", *self.center)
+        _finite("half_size", *self.half_size)
+        if min(self.half_size) < 0:
+            raise ConfigError(f"half_size must be >= 0, got {self.half_size}")
+        lo, hi = self.speed_range
+        _finite("speed_range", lo, hi)
+        if not 0 < lo <= hi:
+            raise ConfigError(
+                f"speed_range must satisfy 0 < low <= high (m/s), got {self.speed_range}"
+            )
+        for name in ("tilt", "waypoint_spacing", "max_joint_velocity", "max_joint_acceleration"):
+            _finite(name, getattr(self, name))
+        if (
+            self.waypoint_spacing <= 0
+            or self.max_joint_velocity <= 0
+            or self.max_joint_acceleration <= 0
+        ):
+            raise ConfigError("waypoint_spacing and joint limits must be > 0")
+
+
+@dataclass(frozen=True)
+class FixtureConfig:
+    """The ground fixture holding the far end (the paper's positioning robot).
+
+    The fixture's clamp +x axis points straight up (the cable leaves it upwards); its position is
+    drawn uniformly in ``center ± half_size`` and its yaw in ``±yaw_range`` rad per episode.
+    """
+
+    center: tuple[float, float, float] = (0.45, 0.0, 0.05)
+    half_size: tuple[float, float, float] = (0.12, 0.15, 0.0)
+    yaw_range: float = math.pi
+
+    def __post_init__(self) -> None:
+        if len(self.center) != 3 or len(self.half_size) != 3:
+            raise ConfigError("fixture center and half_size must have 3 values (m)")
+        _finite("fixture center", *self.center)
+        _finite("fixture half_size", *self.half_size)
+        _finite("yaw_range", self.yaw_range)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Everything that determines a generated data set (with the package version)."""
+
+    cable: CableSpec = field(default_factory=CableSpec)
+    sim: SimSettings = field(default_factory=SimSettings)
+    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
+    fixture: FixtureConfig = field(default_factory=FixtureConfig)
+    n_episodes: int = 40
+    episode_duration: float = 25.0
+    seed: int = 0
+    preset: str = "custom"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.n_episodes, int) or self.n_episodes < 1:
+            raise ConfigError(f"n_episodes must be an integer >= 1, got {self.n_episodes!r}")
+        _finite("episode_duration", self.episode_duration)
+        if self.episode_duration <= 0:
+            raise ConfigError(f"episode_duration must be > 0 s, got {self.episode_duration}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
+
+    @property
+    def frames_per_episode(self) -> int:
+        """Recorded frames per episode."""
+        return int(round(self.episode_duration * self.sim.record_hz))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> SimConfig:
+        """Inverse of :meth:`to_dict`."""
+        d = dict(d)
+        parts = {
+            "cable": CableSpec.from_dict(d.pop("cable", {})),
+            "sim": _from_dict(SimSettings, d.pop("sim", {})),
+            "trajectory": _from_dict(TrajectoryConfig, d.pop("trajectory", {})),
+            "fixture": _from_dict(FixtureConfig, d.pop("fixture", {})),
+        }
+        return _from_dict(cls, {**d, **parts})
+
+    def replace(self, **changes: Any) -> SimConfig:
+        """A copy with some top-level fields changed (validated again)."""
+        return SimConfig(**{**{f.name: getattr(self, f.name) for f in fields(self)}, **changes})
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    # 40 x 25 s at 20 Hz = 20,000 samples: the small built-in default.
+    "quick": {"n_episodes": 40, "episode_duration": 25.0},
+    # ~1.2 M samples as in the paper: 2,400 x 25 s at 20 Hz.
+    "paper": {"n_episodes": 2400, "episode_duration": 25.0},
+}
+
+
+def get_preset(name: str) -> SimConfig:
+    """The named preset's configuration; unknown names list the valid ones."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown preset {name!r}; valid: {sorted(PRESETS)}")
+    return SimConfig(preset=name, **PRESETS[name])
