@@ -1,6 +1,7 @@
 """The ``cablefx`` command. Each sub-command lives in its own module, imported only when used.
 
-A sub-command module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``.
+A sub-command module defines ``HELP`` (one line), ``add_arguments(parser)`` and
+``run(args) -> int``.
 """
 
 from __future__ import annotations

@@ -76,7 +76,8 @@ class EpisodeResult:
             a = self.arrays[name]
             if a.shape != (t, *frame_shape(name, n_nodes)):
                 raise ValueError(
-                    f"feature {name!r} has shape {a.shape}, expected {(t, *frame_shape(name, n_nodes))}"
+                    f"feature {name!r} has shape {a.shape}, "
+                    f"expected {(t, *frame_shape(name, n_nodes))}"
                 )
             if not np.all(np.isfinite(a)):
                 raise ValueError(f"feature {name!r} holds non-finite values")
