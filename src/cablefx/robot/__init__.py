@@ -1,5 +1,34 @@
-"""Plain-NumPy rigid-body model of the arm: kinematics (and dynamics) from ``config.robot``."""
+"""Plain-NumPy rigid-body model of the arm: kinematics and dynamics from ``config.robot``."""
 
+from .dynamics import (
+    DynamicsTerms,
+    clamp_jacobian,
+    coriolis_torque,
+    dynamics_terms,
+    forward_dynamics,
+    gravity_torque,
+    inverse_dynamics,
+    jacobian_transpose_wrench,
+    kinetic_energy,
+    mass_matrix,
+    potential_energy,
+)
 from .kinematics import clamp_pose, fk_frames, ik_position, jacobian
 
-__all__ = ["clamp_pose", "fk_frames", "ik_position", "jacobian"]
+__all__ = [
+    "DynamicsTerms",
+    "clamp_jacobian",
+    "clamp_pose",
+    "coriolis_torque",
+    "dynamics_terms",
+    "fk_frames",
+    "forward_dynamics",
+    "gravity_torque",
+    "ik_position",
+    "inverse_dynamics",
+    "jacobian",
+    "jacobian_transpose_wrench",
+    "kinetic_energy",
+    "mass_matrix",
+    "potential_energy",
+]
