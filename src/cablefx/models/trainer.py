@@ -1,0 +1,288 @@
+"""The one trainer every network shares: Adam, mini-batches, early stopping, best-of-N.
+
+Runs on the CPU by default and on CUDA when asked or present (``device="auto"``). Launched
+under ``torchrun`` (``WORLD_SIZE > 1``) it wraps the network in DistributedDataParallel and
+shards each epoch with a DistributedSampler; callers do not change. Every rank then holds
+the whole (in-memory) data set, computes the full validation loss itself, and so takes the
+same early-stopping decisions as the others.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from torch import nn
+from tqdm.auto import tqdm
+
+from cablefx.config.errors import ConfigError
+
+EVAL_CHUNK = 8192
+
+
+@dataclass
+class TrainConfig:
+    """Optimisation settings.
+
+    Parameters
+    ----------
+    max_epochs : int
+        Upper bound on epochs per run.
+    batch_size : int
+        Samples per mini-batch (per process under DDP).
+    lr, weight_decay : float
+        Adam's learning rate and L2 weight decay.
+    patience : int
+        Epochs without a validation improvement of more than ``min_delta`` before a run
+        stops; the best epoch's weights are kept.
+    min_delta : float
+        Smallest validation-loss decrease that counts as an improvement.
+    n_runs : int
+        Independent restarts (seeds ``seed``, ``seed + 1``, ...); the run with the lowest
+        validation loss wins (the paper trains 5 and keeps the best).
+    seed : int
+        Base seed of initialisation and shuffling; on the CPU a seed fixes the result.
+    k : float
+        Weight of the cosine term of the loss.
+    device : str
+        ``"auto"`` (CUDA if available, else CPU), ``"cpu"``, ``"cuda"``, ``"cuda:1"``, ...
+    progress : bool
+        Show a tqdm bar per run with the train and validation losses.
+    """
+
+    max_epochs: int = 200
+    batch_size: int = 256
+    lr: float = 1e-3
+    weight_decay: float = 0.0
+    patience: int = 20
+    min_delta: float = 0.0
+    n_runs: int = 1
+    seed: int = 0
+    k: float = 1.0
+    device: str = "auto"
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("max_epochs", "batch_size", "patience", "n_runs"):
+            v = getattr(self, name)
+            if not isinstance(v, int | np.integer) or v < 1:
+                raise ConfigError(f"{name} must be a positive int, got {v!r}")
+        for name in ("lr", "weight_decay", "min_delta", "k"):
+            v = getattr(self, name)
+            if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+                raise ConfigError(f"{name} must be a finite number >= 0, got {v!r}")
+        if self.lr <= 0:
+            raise ConfigError(f"lr must be > 0, got {self.lr}")
+
+
+@dataclass
+class TrainResult:
+    """What ``train`` returns: the winning network (eval mode) and every run's record."""
+
+    net: nn.Module
+    best_run: int
+    best_val_loss: float
+    history: dict[str, list[float]]
+    runs: list[dict] = field(default_factory=list)
+
+
+def wrench_loss(
+    pred: torch.Tensor, target: torch.Tensor, k: float, weight: torch.Tensor | None = None
+) -> torch.Tensor:
+    """Eq. 3 on scaled wrenches [F, a·T]: MSE + k·(1 − cos), averaged over samples.
+
+    Parameters
+    ----------
+    pred, target : Tensor, shape (N, 6)
+        Scaled wrenches (torques already multiplied by a), N.
+    k : float
+        Cosine weight.
+    weight : Tensor, shape (N,), optional
+        Per-sample weights; the mean becomes a weighted mean.
+
+    Returns
+    -------
+    Tensor, scalar
+    """
+    per_sample = ((pred - target) ** 2).mean(dim=1)
+    if k:
+        per_sample = per_sample + k * (1.0 - nn.functional.cosine_similarity(pred, target, dim=1))
+    if weight is None:
+        return per_sample.mean()
+    return (per_sample * weight).sum() / weight.sum()
+
+
+def resolve_device(device: str) -> torch.device:
+    """``"auto"`` → the local CUDA device when there is one (per rank under DDP), else CPU."""
+    if device == "auto":
+        if torch.cuda.is_available():
+            return torch.device("cuda", int(os.environ.get("LOCAL_RANK", 0)))
+        return torch.device("cpu")
+    try:
+        dev = torch.device(device)
+    except (RuntimeError, TypeError) as exc:
+        raise ConfigError(f"device {device!r} is not a torch device: {exc}") from exc
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        raise ConfigError(f"device {device!r} asked for but CUDA is not available")
+    return dev
+
+
+def _distributed(device: torch.device) -> tuple[int, int]:
+    """(world size, rank), initialising the process group when torchrun asked for one."""
+    world = int(os.environ.get("WORLD_SIZE", 1))
+    if world <= 1:
+        return 1, 0
+    import torch.distributed as dist
+
+    if not dist.is_initialized():
+        dist.init_process_group(backend="nccl" if device.type == "cuda" else "gloo")
+    return dist.get_world_size(), dist.get_rank()
+
+
+@torch.no_grad()
+def evaluate_loss(net: nn.Module, X: torch.Tensor, y: torch.Tensor, k: float) -> float:
+    """Mean loss of ``net`` in eval mode over (X, y), in chunks."""
+    was_training = net.training
+    net.eval()
+    total = 0.0
+    for i in range(0, X.shape[0], EVAL_CHUNK):
+        xb, yb = X[i : i + EVAL_CHUNK], y[i : i + EVAL_CHUNK]
+        total += float(wrench_loss(net(xb), yb, k)) * xb.shape[0]
+    net.train(was_training)
+    return total / X.shape[0]
+
+
+def train(
+    build: Callable[[], nn.Module],
+    X: np.ndarray,
+    y: np.ndarray,
+    X_val: np.ndarray,
+    y_val: np.ndarray,
+    cfg: TrainConfig,
+    sample_weight: np.ndarray | None = None,
+) -> TrainResult:
+    """Train ``cfg.n_runs`` freshly built networks and keep the best validation checkpoint.
+
+    Parameters
+    ----------
+    build : callable
+        Returns a new network (raw X → scaled wrench); called once per run after seeding.
+    X, X_val : ndarray, shape (N, ...), (M, ...)
+        Features as the network takes them.
+    y, y_val : ndarray, shape (N, 6), (M, 6)
+        Scaled targets [F, a·T], N.
+    cfg : TrainConfig
+    sample_weight : ndarray, shape (N,), optional
+
+    Returns
+    -------
+    TrainResult
+        ``net`` is the winning network on ``cfg.device`` in eval mode; ``history`` its
+        per-epoch ``train_loss`` (running mean over the epoch's batches, train mode) and
+        ``val_loss`` (eval mode); ``runs`` one summary per run.
+    """
+    device = resolve_device(cfg.device)
+    world, rank = _distributed(device)
+
+    def to_t(a: np.ndarray | None) -> torch.Tensor | None:
+        return None if a is None else torch.as_tensor(a, dtype=torch.float32, device=device)
+
+    Xt, yt, wt = to_t(X), to_t(y), to_t(sample_weight)
+    Xv, yv = to_t(X_val), to_t(y_val)
+    n = Xt.shape[0]
+
+    best: tuple[float, int, dict | None, dict] = (math.inf, -1, None, {})
+    runs: list[dict] = []
+    for run in range(cfg.n_runs):
+        seed = cfg.seed + run
+        torch.manual_seed(seed)
+        net = build().to(device)
+        model: nn.Module = net
+        sampler = None
+        if world > 1:
+            from torch.nn.parallel import DistributedDataParallel
+            from torch.utils.data.distributed import DistributedSampler
+
+            if device.type == "cuda":
+                net = nn.SyncBatchNorm.convert_sync_batchnorm(net)
+            model = DistributedDataParallel(
+                net, device_ids=[device.index] if device.type == "cuda" else None
+            )
+            sampler = DistributedSampler(range(n), shuffle=True, seed=seed, drop_last=False)
+        opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+        gen = torch.Generator().manual_seed(seed)
+        hist: dict[str, list[float]] = {"train_loss": [], "val_loss": []}
+        run_best, run_best_epoch, run_state, stale = math.inf, -1, None, 0
+        bar = tqdm(
+            range(cfg.max_epochs),
+            desc=f"{type(net).__name__} run {run + 1}/{cfg.n_runs}",
+            disable=not cfg.progress or rank != 0,
+            leave=False,
+        )
+        for epoch in bar:
+            model.train()
+            if sampler is not None:
+                sampler.set_epoch(epoch)
+                order = torch.as_tensor(list(sampler), device=device)
+            else:
+                order = torch.randperm(n, generator=gen).to(device)
+            total, count = 0.0, 0
+            for i in range(0, order.numel(), cfg.batch_size):
+                idx = order[i : i + cfg.batch_size]
+                if idx.numel() < 2:
+                    continue  # batch norm cannot train on a single sample
+                opt.zero_grad(set_to_none=True)
+                loss = wrench_loss(model(Xt[idx]), yt[idx], cfg.k, None if wt is None else wt[idx])
+                loss.backward()
+                opt.step()
+                total += float(loss.detach()) * idx.numel()
+                count += idx.numel()
+            train_loss = _mean_across_ranks(total, count, world, device)
+            val_loss = evaluate_loss(net, Xv, yv, cfg.k)
+            hist["train_loss"].append(train_loss)
+            hist["val_loss"].append(val_loss)
+            bar.set_postfix(train=f"{train_loss:.4g}", val=f"{val_loss:.4g}")
+            if not (math.isfinite(train_loss) and math.isfinite(val_loss)):
+                break  # diverged: keep what was best before
+            if val_loss < run_best - cfg.min_delta:
+                run_best, run_best_epoch, stale = val_loss, epoch, 0
+                run_state = copy.deepcopy(net.state_dict())
+            else:
+                stale += 1
+                if stale >= cfg.patience:
+                    break
+        bar.close()
+        runs.append(
+            {
+                "run": run,
+                "seed": seed,
+                "best_epoch": run_best_epoch,
+                "best_val_loss": run_best,
+                "epochs": len(hist["val_loss"]),
+                "history": hist,
+            }
+        )
+        if run_state is not None and run_best < best[0]:
+            best = (run_best, run, run_state, hist)
+    if best[2] is None:
+        raise ConfigError("training diverged in every run (non-finite loss); lower lr")
+    # A fresh build sheds the DDP / SyncBatchNorm wrapping: the result is a plain module.
+    net = build().to(device)
+    net.load_state_dict(best[2])
+    net.eval()
+    return TrainResult(net=net, best_run=best[1], best_val_loss=best[0], history=best[3], runs=runs)
+
+
+def _mean_across_ranks(total: float, count: int, world: int, device: torch.device) -> float:
+    if world > 1:
+        import torch.distributed as dist
+
+        t = torch.tensor([total, float(count)], dtype=torch.float64, device=device)
+        dist.all_reduce(t)
+        total, count = float(t[0]), int(t[1])
+    return total / max(count, 1)
