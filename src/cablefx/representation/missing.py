@@ -286,7 +286,7 @@ class MissingPointFiller:
         positions, velocities : ndarray, shape (m, 3)
             Filled positions (m) and velocities (m/s).
         """
-        p = as_points("positions", positions, min_points=self.m)
+        p = as_points("positions", positions)
         if p.shape != (self.m, 3):
             raise DataError(f"frame must be shaped ({self.m}, 3), got {p.shape}")
         t = self._count * self.dt if t is None else float(t)
