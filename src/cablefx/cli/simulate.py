@@ -1,0 +1,131 @@
+"""``cablefx simulate``: generate a data set of simulated episodes.
+
+Numbers are parsed here rather than by argparse so that every bad argument gets the dispatcher's
+one-line error instead of argparse's usage block.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from typing import Any
+
+from cablefx.config.errors import ConfigError
+
+HELP = "Simulate the UR5e handling the cable and write a data set (resumable)."
+
+# Wall seconds per simulated second per core, used for the up-front cost estimate: the issue's
+# target of 8x real time for the full scene. The run's summary prints the measured value.
+ASSUMED_SECONDS_PER_SIM_SECOND = 1.0 / 8.0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the options of ``cablefx simulate``."""
+    parser.add_argument(
+        "--preset", default="quick", metavar="NAME", help="quick (default) or paper"
+    )
+    parser.add_argument("--out", metavar="DIR", help="data set directory (created; resumed)")
+    parser.add_argument("--episodes", metavar="N", help="number of episodes (preset's default)")
+    parser.add_argument("--duration", metavar="S", help="seconds recorded per episode")
+    parser.add_argument("--workers", metavar="W", help="parallel processes (default: all cores)")
+    parser.add_argument("--seed", metavar="S", help="base seed; episode i depends on (seed, i)")
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="local",
+        default=None,
+        metavar="ADDRESS",
+        help="run on Ray: no ADDRESS starts a local instance; 'auto' or HOST:PORT joins a cluster",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _int(name: str, text: str | None, minimum: int) -> int | None:
+    if text is None:
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        raise ConfigError(f"{name} must be an integer, got {text!r}") from None
+    if value < minimum:
+        raise ConfigError(f"{name} must be >= {minimum}, got {value}")
+    return value
+
+
+def _float(name: str, text: str | None) -> float | None:
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"{name} must be a number, got {text!r}") from None
+    if not value > 0 or value == float("inf"):
+        raise ConfigError(f"{name} must be a positive finite number of seconds, got {text}")
+    return value
+
+
+def build_config(args: argparse.Namespace) -> Any:
+    """The SimConfig that ``args`` ask for (preset plus overrides); ConfigError if invalid."""
+    from cablefx.sim.config import get_preset
+
+    config = get_preset(args.preset)
+    changes: dict[str, Any] = {}
+    episodes = _int("--episodes", args.episodes, 1)
+    duration = _float("--duration", args.duration)
+    seed = _int("--seed", args.seed, 0)
+    if episodes is not None:
+        changes["n_episodes"] = episodes
+    if duration is not None:
+        changes["episode_duration"] = duration
+    if seed is not None:
+        changes["seed"] = seed
+    return config.replace(**changes) if changes else config
+
+
+def estimate_cost(config: Any, workers: int) -> str:
+    """One line: the estimated wall time of generating ``config`` on ``workers`` cores."""
+    sim_s = config.n_episodes * (config.episode_duration + config.sim.settle_time)
+    core_s = sim_s * ASSUMED_SECONDS_PER_SIM_SECOND
+    wall = core_s / max(workers, 1)
+    return (
+        f"estimated cost: {config.n_episodes} episodes x ({config.episode_duration:g} s + "
+        f"{config.sim.settle_time:g} s settling) x {ASSUMED_SECONDS_PER_SIM_SECOND:g} s per "
+        f"simulated s per core / {workers} workers = {_duration(wall)} wall "
+        f"({core_s / 3600:.2f} core-hours, {config.n_episodes * config.frames_per_episode} samples)"
+    )
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``cablefx simulate``; returns the exit code (1 when no episode could be finished)."""
+    if not args.out:
+        raise ConfigError("--out DIR is required (the data set directory)")
+    config = build_config(args)
+    workers = _int("--workers", args.workers, 1)
+    if args.ray is not None and not args.ray.strip():
+        raise ConfigError("--ray ADDRESS must not be empty (omit it to start a local instance)")
+
+    from cablefx.data import generate as gen  # the module: tests replace gen.generate
+
+    shown_workers = workers or (None if args.ray else os.cpu_count() or 1)
+    if shown_workers is not None:
+        print(estimate_cost(config, shown_workers), flush=True)
+    else:
+        print(estimate_cost(config, 1).replace("/ 1 workers", "/ (Ray cluster CPUs)"), flush=True)
+    summary = gen.generate(
+        config,
+        args.out,
+        workers=workers,
+        ray_address=args.ray,
+        progress=not args.no_progress,
+    )
+    if args.no_progress:
+        print(summary.text(), flush=True)
+    return 0 if summary.n_finished > 0 else 1

@@ -1,0 +1,394 @@
+"""The on-disk layout of a cablefx data set: paths, ``meta/info.json``, Parquet episodes.
+
+A data set is a directory::
+
+    meta/info.json         what the set is: schema version, fps, features, full SimConfig, versions
+    meta/episodes.jsonl    one JSON line per finished episode
+    meta/discarded.jsonl   one JSON line per episode discarded as unstable
+    meta/stats.json        per-feature mean/std/min/max over the finished episodes
+    data/episode_000000.parquet   one row per recorded frame
+
+Everything here is plain JSON and Parquet; nothing read from a data set is ever executed.
+See ``docs/data_format.md`` for the full description.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+import os
+import re
+import tempfile
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cablefx.config.errors import DataError
+from cablefx.sim.schema import FEATURES, frame_shape
+
+FORMAT_NAME = "cablefx-dataset"
+SCHEMA_VERSION = 1
+
+INFO_PATH = "meta/info.json"
+EPISODES_PATH = "meta/episodes.jsonl"
+DISCARDED_PATH = "meta/discarded.jsonl"
+STATS_PATH = "meta/stats.json"
+DATA_DIR = "data"
+EPISODE_FILE_RE = re.compile(r"^data/episode_(\d{6,})\.parquet$")
+TMP_SUFFIX = ".cablefx-tmp"
+
+# Fixed writer settings: together with the absence of timestamps in Parquet metadata they make
+# the same arrays give the same bytes (one row group per episode; byte-stream-split encoding
+# roughly halves the size of float64 simulation data under zstd).
+PARQUET_OPTIONS: dict[str, Any] = {
+    "compression": "zstd",
+    "compression_level": 3,
+    "use_dictionary": False,
+    "use_byte_stream_split": True,
+    "write_statistics": True,
+    "version": "2.6",
+    "data_page_version": "1.0",
+}
+
+
+def episode_file(index: int) -> str:
+    """Path of episode ``index``'s Parquet file, relative to the data set root."""
+    return f"{DATA_DIR}/episode_{index:06d}.parquet"
+
+
+def feature_specs(n_nodes: int) -> dict[str, dict[str, Any]]:
+    """The ``features`` block of ``info.json`` for a cable with ``n_nodes`` nodes.
+
+    Returns
+    -------
+    dict
+        name -> {"dtype", "shape" (per frame, list of int), "unit", "description"}.
+    """
+    return {
+        name: {
+            "dtype": "float64",
+            "shape": list(frame_shape(name, n_nodes)),
+            "unit": unit,
+            "description": desc,
+        }
+        for name, (_, unit, desc) in FEATURES.items()
+    }
+
+
+def library_versions() -> dict[str, str | None]:
+    """Versions of the libraries that shape the data (None where not importable)."""
+    import importlib.metadata as md
+
+    out: dict[str, str | None] = {}
+    for dist in ("mujoco", "numpy", "pyarrow"):
+        try:
+            out[dist] = md.version(dist)
+        except md.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+def build_info(config: Any) -> dict[str, Any]:
+    """The content of ``meta/info.json`` for a data set generated from ``config`` (SimConfig)."""
+    from cablefx import __version__
+
+    return {
+        "format": FORMAT_NAME,
+        "schema_version": SCHEMA_VERSION,
+        "fps": config.sim.record_hz,
+        "n_nodes": config.cable.n_nodes,
+        "seed": config.seed,
+        "n_episodes_requested": config.n_episodes,
+        "frames_per_episode": config.frames_per_episode,
+        "data_path": "data/episode_{index:06d}.parquet",
+        "features": feature_specs(config.cable.n_nodes),
+        "config": config.to_dict(),
+        "cablefx_version": __version__,
+        "libraries": library_versions(),
+    }
+
+
+# Keys of info.json that may legitimately change between a run and its resumption.
+INFO_VOLATILE_KEYS = ("libraries", "total_episodes", "total_frames", "total_discarded")
+
+
+def validate_info(info: Any, where: str = INFO_PATH) -> None:
+    """Raise DataError unless ``info`` is a ``meta/info.json`` this version can read."""
+    if not isinstance(info, dict) or info.get("format") != FORMAT_NAME:
+        raise DataError(f"{where} is not a cablefx data set description (format != {FORMAT_NAME})")
+    version = info.get("schema_version")
+    if version != SCHEMA_VERSION:
+        raise DataError(
+            f"{where} has schema_version {version!r}; this cablefx reads {SCHEMA_VERSION}"
+        )
+    n_nodes = info.get("n_nodes")
+    if not isinstance(n_nodes, int) or n_nodes < 2:
+        raise DataError(f"{where}: n_nodes must be an integer >= 2, got {n_nodes!r}")
+    feats = info.get("features")
+    if not isinstance(feats, dict):
+        raise DataError(f"{where}: 'features' is missing or not an object")
+    if set(feats) != set(FEATURES):
+        missing, extra = sorted(set(FEATURES) - set(feats)), sorted(set(feats) - set(FEATURES))
+        raise DataError(
+            f"{where}: feature set differs from the schema (missing {missing}, extra {extra})"
+        )
+    for name, spec in feats.items():
+        want = list(frame_shape(name, n_nodes))
+        if not isinstance(spec, dict) or spec.get("shape") != want:
+            got = spec.get("shape") if isinstance(spec, dict) else spec
+            raise DataError(f"{where}: feature {name!r} has shape {got!r}, expected {want}")
+        if spec.get("dtype") != "float64":
+            raise DataError(f"{where}: feature {name!r} has dtype {spec.get('dtype')!r}")
+    fps = info.get("fps")
+    if not isinstance(fps, (int, float)) or not math.isfinite(fps) or fps <= 0:
+        raise DataError(f"{where}: fps must be a positive number, got {fps!r}")
+    if not isinstance(info.get("config"), dict):
+        raise DataError(f"{where}: 'config' is missing or not an object")
+
+
+def to_jsonable(obj: Any) -> Any:
+    """``obj`` with NumPy scalars/arrays and tuples turned into plain JSON types."""
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None  # strict JSON has no NaN/inf
+    if obj is None or isinstance(obj, (str, int, float, bool)):
+        return obj
+    return str(obj)
+
+
+def dumps(obj: Any, indent: int | None = None) -> str:
+    """Deterministic strict JSON (sorted keys, no NaN)."""
+    return json.dumps(to_jsonable(obj), sort_keys=True, indent=indent, allow_nan=False)
+
+
+def read_json(path: Path, what: str) -> Any:
+    """Parse a JSON file, turning every failure into a DataError naming ``what``."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError as exc:
+        raise DataError(f"{what} not found: {path}") from exc
+    except OSError as exc:
+        raise DataError(f"cannot read {what} {path}: {exc.strerror or exc}") from exc
+    try:
+        return json.loads(text)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise DataError(f"{what} {path} is not valid JSON: {exc}") from exc
+
+
+def read_jsonl(path: Path, what: str) -> tuple[list[dict[str, Any]], bool]:
+    """Read a JSON-lines file written by :func:`append_line`.
+
+    Returns
+    -------
+    records : list of dict
+    torn_tail : bool
+        True when the last line was cut off (a writer killed mid-append); it is dropped. A bad
+        line anywhere else is a DataError.
+    """
+    if not path.exists():
+        return [], False
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise DataError(f"cannot read {what} {path}: {exc.strerror or exc}") from exc
+    lines = raw.split(b"\n")
+    # A file ending in "\n" splits into a final empty chunk; anything else there is a torn line.
+    tail = lines.pop()
+    records, torn = [], bool(tail.strip())
+    for no, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise DataError(f"{what} {path} line {no} is not valid JSON: {exc}") from exc
+        if not isinstance(rec, dict):
+            raise DataError(f"{what} {path} line {no} is not a JSON object")
+        records.append(rec)
+    return records, torn
+
+
+def _fsync_dir(directory: Path) -> None:
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return  # not supported on this platform (Windows): the file itself is synced
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that readers see either the old file or the whole new one."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=TMP_SUFFIX)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    _fsync_dir(path.parent)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """UTF-8 text version of :func:`atomic_write_bytes`."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def append_line(path: Path, record: dict[str, Any]) -> None:
+    """Append one JSON line and fsync it; a crash mid-write leaves at most a torn last line."""
+    line = (dumps(record) + "\n").encode("utf-8")
+    with open(path, "ab") as fh:
+        fh.write(line)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def remove_stale_temporaries(root: Path) -> int:
+    """Delete temporary files left by writers that were killed; returns how many."""
+    n = 0
+    for sub in ("meta", DATA_DIR):
+        d = root / sub
+        if d.is_dir():
+            for p in d.glob(f".*{TMP_SUFFIX}"):
+                try:
+                    p.unlink()
+                    n += 1
+                except OSError:
+                    pass
+    return n
+
+
+def sha256_file(path: Path) -> str:
+    """Hex SHA-256 of a file, read in chunks."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def encode_episode(arrays: dict[str, np.ndarray], n_nodes: int, index: int) -> bytes:
+    """Serialise one episode to Parquet bytes, deterministically.
+
+    Parameters
+    ----------
+    arrays : dict of str to ndarray
+        Every feature of the schema, shaped (T, *frame_shape).
+    n_nodes : int
+        Cable node count N.
+    index : int
+        Episode index, stored in the file's key-value metadata.
+
+    Returns
+    -------
+    bytes
+        A Parquet file: one row per frame; ``time`` a float64 column, every other feature a
+        ``fixed_size_list<float64>[prod(shape)]`` column holding the frame flattened row-major.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    n_frames = len(arrays["time"])
+    fields, columns = [], []
+    for name in FEATURES:
+        shape = frame_shape(name, n_nodes)
+        a = np.ascontiguousarray(arrays[name], dtype=np.float64)
+        meta = {b"shape": json.dumps(list(shape)).encode(), b"unit": FEATURES[name][1].encode()}
+        if shape == ():
+            col = pa.array(a.reshape(n_frames), type=pa.float64())
+            typ = pa.float64()
+        else:
+            size = int(np.prod(shape))
+            typ = pa.list_(pa.float64(), size)
+            col = pa.FixedSizeListArray.from_arrays(pa.array(a.reshape(-1)), size)
+        fields.append(pa.field(name, typ, nullable=False, metadata=meta))
+        columns.append(col)
+    schema = pa.schema(
+        fields,
+        metadata={
+            b"cablefx.format": FORMAT_NAME.encode(),
+            b"cablefx.schema_version": str(SCHEMA_VERSION).encode(),
+            b"cablefx.episode_index": str(index).encode(),
+            b"cablefx.n_nodes": str(n_nodes).encode(),
+        },
+    )
+    table = pa.Table.from_arrays(columns, schema=schema)
+    sink = io.BytesIO()
+    pq.write_table(table, sink, row_group_size=max(n_frames, 1), **PARQUET_OPTIONS)
+    return sink.getvalue()
+
+
+def decode_episode(
+    path: Path, n_nodes: int, n_frames: int | None = None, features: Iterable[str] | None = None
+) -> dict[str, np.ndarray]:
+    """Read one episode written by :func:`encode_episode`, checking its schema.
+
+    Parameters
+    ----------
+    path : Path
+        The Parquet file.
+    n_nodes : int
+        Cable node count N from ``info.json``.
+    n_frames : int, optional
+        Expected row count (from ``episodes.jsonl``).
+    features : iterable of str, optional
+        Subset of features to read (default all).
+
+    Returns
+    -------
+    dict of str to ndarray
+        name -> float64 array (T, *frame_shape).
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    names = list(FEATURES) if features is None else list(features)
+    try:
+        table = pq.read_table(path, columns=names, use_threads=False)
+    except FileNotFoundError as exc:
+        raise DataError(f"episode file missing: {path}") from exc
+    except (pa.ArrowException, OSError, KeyError, ValueError) as exc:
+        raise DataError(f"cannot read episode file {path}: {exc}") from exc
+    if n_frames is not None and table.num_rows != n_frames:
+        raise DataError(f"{path} has {table.num_rows} frames, episodes.jsonl says {n_frames}")
+    out: dict[str, np.ndarray] = {}
+    for name in names:
+        shape = frame_shape(name, n_nodes)
+        col = table.column(name).combine_chunks()
+        if shape == ():
+            ok = pa.types.is_float64(col.type)
+        else:
+            ok = (
+                pa.types.is_fixed_size_list(col.type)
+                and col.type.list_size == int(np.prod(shape))
+                and pa.types.is_float64(col.type.value_type)
+            )
+        if not ok or col.null_count:
+            raise DataError(f"{path}: column {name!r} has type {col.type}, expected shape {shape}")
+        flat = col if shape == () else col.flatten()
+        # Copy out of Arrow's read-only buffers: callers (noise at load time) write in place.
+        arr = np.array(flat.to_numpy(zero_copy_only=False), dtype=np.float64, copy=True)
+        out[name] = arr.reshape((table.num_rows, *shape))
+    return out
