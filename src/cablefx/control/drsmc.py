@@ -1,0 +1,175 @@
+"""Disturbance rejection sliding mode control with cable-model feedforward (paper Alg. 2).
+
+Per tick (see ``docs/drsmc.md`` for the equations):
+
+1. the tracking differentiator turns the given joint target into a smooth reference
+   (q̃_d, q̃d_d, q̃dd_d);
+2. the nominal model gives M(q), h(q, qd) = C qd + g + B qd and J(q); the cable feedforward
+   is ``tau_fw = -J(q)^T ŵ`` for the most recent cable-wrench estimate ŵ (wrench ON the clamp);
+3. the ESO, fed the position and last tick's applied nominal acceleration, estimates the
+   residual lumped disturbance d̂ (what the nominal model and ŵ do not explain);
+4. sliding surface ``s = ė + λ e`` (``e = q̃_d - q``) and reaching law
+   ``ṡ = -k sat(s/φ) - η s`` give ``tau = M (q̃dd_d + λ ė + k sat(s/φ) + η s - d̂) + h + tau_fw``,
+   saturated at the torque limits.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cablefx.config.errors import ConfigError
+from cablefx.config.robot import UR5E, RobotSpec
+from cablefx.robot.dynamics import dynamics_terms
+
+from .base import Controller, as_reference, as_state
+from .observers import ExtendedStateObserver, TrackingDifferentiator
+
+FEEDFORWARD_MODES = ("model", "none", "oracle")
+
+
+class DRSMC(Controller):
+    """Disturbance rejection sliding mode controller.
+
+    Parameters
+    ----------
+    robot : RobotSpec
+        Nominal model (M, C, g, B, J).
+    dt : float
+        Control period, s.
+    lam : float
+        Sliding-surface slope λ, 1/s.
+    eta : float
+        Linear reaching gain η, 1/s.
+    k_switch : float
+        Switching gain k, rad/s².
+    phi : float
+        Boundary-layer width φ of ``s``, rad/s; inside it ``sat(s/φ) = s/φ``.
+    eso_bandwidth : float or ndarray, shape (6,)
+        ω_o, rad/s.
+    td_r : float or ndarray, shape (6,)
+        Tracking-differentiator acceleration bound, rad/s².
+    td_h0 : float, optional
+        Tracking-differentiator filter factor, s (default ``dt``).
+    use_td : bool
+        Smooth the target with the TD (paper); the reference's ``qd``/``qdd``, when given, are
+        passed to it as known derivatives.  If False they are used directly (zero if absent).
+    feedforward : {"model", "none", "oracle"}
+        "model": use the estimated cable wrench handed in; "none": ignore any wrench (ablation
+        drsmc-nomodel); "oracle": the same law, the caller hands the true wrench.
+    wrench_timeout : float, optional
+        Drop the feedforward if the newest wrench is older than this, s (default: never).
+    """
+
+    name = "drsmc"
+
+    def __init__(
+        self,
+        robot: RobotSpec = UR5E,
+        dt: float = 0.001,
+        lam: float = 40.0,
+        eta: float = 20.0,
+        k_switch: float = 1.0,
+        phi: float = 0.05,
+        eso_bandwidth: float | np.ndarray = 200.0,
+        td_r: float | np.ndarray = 30.0,
+        td_h0: float | None = None,
+        use_td: bool = True,
+        feedforward: str = "model",
+        wrench_timeout: float | None = None,
+        torque_limit: np.ndarray | None = None,
+    ) -> None:
+        super().__init__(robot, dt, torque_limit)
+        for key, val in (("lam", lam), ("eta", eta), ("k_switch", k_switch)):
+            if not (np.isfinite(val) and val >= 0):
+                raise ConfigError(f"drsmc {key} must be a finite number >= 0, got {val}")
+        if not (np.isfinite(phi) and phi > 0):
+            raise ConfigError(f"drsmc phi (boundary layer) must be > 0, got {phi}")
+        if feedforward not in FEEDFORWARD_MODES:
+            raise ConfigError(
+                f"drsmc feedforward must be one of {FEEDFORWARD_MODES}, got {feedforward!r}"
+            )
+        self.lam, self.eta, self.k_switch, self.phi = (
+            float(lam),
+            float(eta),
+            float(k_switch),
+            float(phi),
+        )
+        self.feedforward = feedforward
+        self.wants_wrench = {"model": "estimate", "oracle": "truth", "none": None}[feedforward]
+        self.name = {"model": "drsmc", "none": "drsmc-nomodel", "oracle": "drsmc-oracle"}[
+            feedforward
+        ]
+        self.wrench_timeout = wrench_timeout
+        self.use_td = use_td
+        self.td = TrackingDifferentiator(dt, td_r, td_h0)
+        self.eso = ExtendedStateObserver(dt, eso_bandwidth)
+        self.reset()
+
+    def reset(self) -> None:
+        self.td.reset()
+        self.eso.reset()
+        self.u_prev = np.zeros(6)  # nominal acceleration actually applied last tick, rad/s²
+        self.wrench: np.ndarray | None = None
+        self.wrench_time: float | None = None
+        self.tau_fw = np.zeros(6)
+        self.reference = (np.zeros(6), np.zeros(6), np.zeros(6))
+        self.surface = np.zeros(6)
+
+    def set_cable_wrench(self, wrench: np.ndarray, t: float) -> None:
+        """Hand over a new cable-wrench estimate (6,) (N, N·m; ON the clamp) measured at ``t``."""
+        if self.feedforward == "none":
+            return
+        w = np.asarray(wrench, float)
+        if w.shape != (6,) or not np.isfinite(w).all():
+            raise ConfigError(f"cable wrench must be a finite (6,) array, got {w}")
+        if self.wrench_time is None or t >= self.wrench_time:
+            self.wrench, self.wrench_time = w.copy(), float(t)
+
+    def _active_wrench(self, t: float) -> np.ndarray | None:
+        if self.wrench is None:
+            return None
+        if self.wrench_timeout is not None and t - self.wrench_time > self.wrench_timeout:
+            return None
+        return self.wrench
+
+    def update(self, t: float, state: Any, reference: Any) -> np.ndarray:
+        t = self._check_time(t)
+        st, ref = as_state(state), as_reference(reference)
+        if st.cable_wrench is not None:
+            self.set_cable_wrench(st.cable_wrench, t if st.wrench_time is None else st.wrench_time)
+
+        if self.use_td:
+            if self.td.x1 is None:
+                # Bumpless start: the smoothed reference leaves from where the arm is.
+                self.td.reset(st.q, st.qd)
+            q_r, qd_r, qdd_r = self.td.step(ref.q, ref.qd, ref.qdd)
+        else:
+            q_r = ref.q
+            qd_r = np.zeros(6) if ref.qd is None else ref.qd
+            qdd_r = np.zeros(6) if ref.qdd is None else ref.qdd
+        self.reference = (q_r, qd_r, qdd_r)
+
+        terms = dynamics_terms(st.q, st.qd, self.robot, check=False)
+        w = self._active_wrench(t)
+        # The cable's joint torque is J^T w; cancelling it takes -J^T w.
+        self.tau_fw = np.zeros(6) if w is None else -(terms.jacobian.T @ w)
+
+        z = self.eso.step(st.q, self.u_prev)
+        d_hat = z[2]
+
+        e = q_r - st.q
+        ed = qd_r - st.qd
+        s = ed + self.lam * e
+        self.surface = s
+        reach = self.k_switch * np.clip(s / self.phi, -1.0, 1.0) + self.eta * s
+        v = qdd_r + self.lam * ed + reach - d_hat
+        tau = terms.mass @ v + terms.bias + self.tau_fw
+        tau_sat = self.saturate(tau)
+        if self.saturated.any():
+            # Tell the observer what was really applied, so saturation is not mistaken for a
+            # disturbance (the ESO analogue of anti-windup).
+            v = v + np.linalg.solve(terms.mass, tau_sat - tau)
+        self.u_prev = v
+        return tau_sat
