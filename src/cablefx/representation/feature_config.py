@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 from sklearn.cross_decomposition import PLSRegression
+from threadpoolctl import threadpool_limits
 
 from cablefx.config.errors import ConfigError, DataError
 
@@ -283,7 +284,10 @@ def configure_feature_points(
     for idx in chunks:
         if idx.size < 3:
             raise DataError(f"a segment has only {idx.size} samples; PLSR needs at least 3")
-        score = node_vip(p[idx], v[idx], y[idx], n_components)
+        # NIPALS is a chain of small matrix-vector products: threaded BLAS only adds spin-waits,
+        # 0.5 s single-threaded against up to 14 s with 2 threads on a loaded 2-core machine.
+        with threadpool_limits(limits=1, user_api="blas"):
+            score = node_vip(p[idx], v[idx], y[idx], n_components)
         chosen = np.flatnonzero(score > vip_threshold)
         vips.append(score)
         selections.append(tuple(int(j) for j in chosen))

@@ -74,7 +74,11 @@ def features_to_reference(
 
 
 def wrench_from_reference(
-    wrench: np.ndarray, lam: float, force_exponent: float = 1.0, torque_exponent: float = 2.0
+    wrench: np.ndarray,
+    lam: float,
+    force_exponent: float = 1.0,
+    torque_exponent: float = 2.0,
+    lever: np.ndarray | None = None,
 ) -> np.ndarray:
     """Rescale the L0 model's wrench to the L1 = lam L0 cable.
 
@@ -87,8 +91,13 @@ def wrench_from_reference(
         Length ratio L1 / L0.
     force_exponent, torque_exponent : float
         ``F1 = lam**force_exponent F0`` (default 1: weight ~ lam) and
-        ``T1 = lam**torque_exponent T0`` (default 2: weight times a lever arm ~ lam), torques
-        about the gripper point.
+        ``T1 = lam**torque_exponent T0`` (default 2: force times a lever arm ~ lam) for torques
+        about the point where the cable is attached to the gripper.
+    lever : ndarray, shape (3,), optional
+        Vector from the torque reference point (e.g. the F/T sensor) to the cable's attachment
+        point, m, in the wrench's frame. That offset belongs to the gripper, which is not scaled,
+        so its part ``lever x F`` of the torque scales like the force; it is taken out before
+        scaling and put back after. None (default): torques are about the attachment point.
 
     Returns
     -------
@@ -97,16 +106,24 @@ def wrench_from_reference(
     """
     lam = _lam(lam)
     w = _wrench("wrench", wrench).copy()
+    r = np.zeros(3) if lever is None else np.asarray(lever, dtype=float)
+    if r.shape != (3,):
+        raise DataError(f"lever must be a vector (3,), got shape {r.shape}")
+    torque_at_cable = w[..., 3:] - np.cross(r, w[..., :3])
     w[..., :3] *= lam**force_exponent
-    w[..., 3:] *= lam**torque_exponent
+    w[..., 3:] = lam**torque_exponent * torque_at_cable + np.cross(r, w[..., :3])
     return w
 
 
 def wrench_to_reference(
-    wrench: np.ndarray, lam: float, force_exponent: float = 1.0, torque_exponent: float = 2.0
+    wrench: np.ndarray,
+    lam: float,
+    force_exponent: float = 1.0,
+    torque_exponent: float = 2.0,
+    lever: np.ndarray | None = None,
 ) -> np.ndarray:
     """Inverse of :func:`wrench_from_reference`: an L1 wrench expressed at the L0 scale."""
-    return wrench_from_reference(wrench, 1.0 / _lam(lam), force_exponent, torque_exponent)
+    return wrench_from_reference(wrench, 1.0 / _lam(lam), force_exponent, torque_exponent, lever)
 
 
 def time_scale(lam: float, velocity_exponent: float = FROUDE_VELOCITY_EXPONENT) -> float:
