@@ -29,6 +29,12 @@ from .observers import ExtendedStateObserver, TrackingDifferentiator
 FEEDFORWARD_MODES = ("model", "none", "oracle")
 
 
+def _lowpass_factor(dt: float, time_constant: float, name: str) -> float:
+    if not (np.isfinite(time_constant) and time_constant >= 0):
+        raise ConfigError(f"drsmc {name} must be a time constant >= 0 s, got {time_constant}")
+    return 1.0 if time_constant == 0 else float(1.0 - np.exp(-dt / time_constant))
+
+
 class DRSMC(Controller):
     """Disturbance rejection sliding mode controller.
 
@@ -58,6 +64,14 @@ class DRSMC(Controller):
     feedforward : {"model", "none", "oracle"}
         "model": use the estimated cable wrench handed in; "none": ignore any wrench (ablation
         drsmc-nomodel); "oracle": the same law, the caller hands the true wrench.
+    wrench_filter : float
+        Time constant (s) of a first-order low-pass the held wrench estimate passes through
+        before it is fed forward (0: use it as is).  A 10 Hz estimate otherwise reaches the
+        joints as a staircase, and each noisy step is a fresh disturbance for the ESO.
+    wrench_filter_hold : float
+        The same time constant while the smoothed reference is at rest (s).  At a hold the cable
+        is quasi-static, the ESO alone cancels a constant load exactly, and the only thing a
+        fresh estimate can add is its noise; a long average keeps that out of the joints.
     wrench_timeout : float, optional
         Drop the feedforward if the newest wrench is older than this, s (default: never).
     """
@@ -72,11 +86,13 @@ class DRSMC(Controller):
         eta: float = 20.0,
         k_switch: float = 1.0,
         phi: float = 0.05,
-        eso_bandwidth: float | np.ndarray = 200.0,
+        eso_bandwidth: float | np.ndarray = 300.0,
         td_r: float | np.ndarray = 30.0,
         td_h0: float | None = None,
         use_td: bool = True,
         feedforward: str = "model",
+        wrench_filter: float = 0.1,
+        wrench_filter_hold: float = 1.0,
         wrench_timeout: float | None = None,
         torque_limit: np.ndarray | None = None,
     ) -> None:
@@ -101,6 +117,9 @@ class DRSMC(Controller):
         self.name = {"model": "drsmc", "none": "drsmc-nomodel", "oracle": "drsmc-oracle"}[
             feedforward
         ]
+        # Discrete first-order low-pass w_f += a (w - w_f), exact for a held input.
+        self.wrench_alpha = _lowpass_factor(dt, wrench_filter, "wrench_filter")
+        self.wrench_alpha_hold = _lowpass_factor(dt, wrench_filter_hold, "wrench_filter_hold")
         self.wrench_timeout = wrench_timeout
         self.use_td = use_td
         self.td = TrackingDifferentiator(dt, td_r, td_h0)
@@ -113,6 +132,7 @@ class DRSMC(Controller):
         self.u_prev = np.zeros(6)  # nominal acceleration actually applied last tick, rad/s²
         self.wrench: np.ndarray | None = None
         self.wrench_time: float | None = None
+        self.wrench_filtered: np.ndarray | None = None
         self.tau_fw = np.zeros(6)
         self.reference = (np.zeros(6), np.zeros(6), np.zeros(6))
         self.surface = np.zeros(6)
@@ -127,12 +147,19 @@ class DRSMC(Controller):
         if self.wrench_time is None or t >= self.wrench_time:
             self.wrench, self.wrench_time = w.copy(), float(t)
 
-    def _active_wrench(self, t: float) -> np.ndarray | None:
+    def _active_wrench(self, t: float, at_rest: bool) -> np.ndarray | None:
         if self.wrench is None:
             return None
         if self.wrench_timeout is not None and t - self.wrench_time > self.wrench_timeout:
+            self.wrench_filtered = None
             return None
-        return self.wrench
+        if self.wrench_filtered is None:
+            # The first estimate is taken as is: ramping it in would be a disturbance too.
+            self.wrench_filtered = self.wrench.copy()
+        else:
+            a = self.wrench_alpha_hold if at_rest else self.wrench_alpha
+            self.wrench_filtered += a * (self.wrench - self.wrench_filtered)
+        return self.wrench_filtered
 
     def update(self, t: float, state: Any, reference: Any) -> np.ndarray:
         t = self._check_time(t)
@@ -152,7 +179,7 @@ class DRSMC(Controller):
         self.reference = (q_r, qd_r, qdd_r)
 
         terms = dynamics_terms(st.q, st.qd, self.robot, check=False)
-        w = self._active_wrench(t)
+        w = self._active_wrench(t, bool(np.abs(qd_r).max() < 1e-3))
         # The cable's joint torque is J^T w; cancelling it takes -J^T w.
         self.tau_fw = np.zeros(6) if w is None else -(terms.jacobian.T @ w)
 

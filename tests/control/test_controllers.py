@@ -1,0 +1,178 @@
+"""Controllers on the NumPy plant: accuracy, disturbance rejection, limits, refusals."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from control_cases import CABLE_WRENCH, MOVE_S, Q0, Q1, T_FINAL, quintic_reference, run
+
+from cablefx.config.errors import ConfigError
+from cablefx.control import CONTROLLERS, DRSMC, PID, NumpyPlant, make, simulate
+from cablefx.control.metrics import clamp_position_error, clamp_positions, positioning_metrics
+from cablefx.robot import dynamics_terms
+
+
+def steady_mm(res) -> float:
+    """Mean clamp distance to the target over the last 0.2 s of the hold, mm."""
+    pos = clamp_positions(res.q)
+    return positioning_metrics(res.t, pos, pos_target(), MOVE_S, T_FINAL).steady_error_mm
+
+
+def pos_target() -> np.ndarray:
+    return clamp_positions(Q1[None])[0]
+
+
+def test_registry():
+    assert set(CONTROLLERS) == {"pid", "drsmc", "drsmc-nomodel", "drsmc-oracle"}
+    assert isinstance(make("pid"), PID)
+    assert make("drsmc-nomodel").feedforward == "none"
+    assert make("drsmc-oracle").wants_wrench == "truth"
+    assert make("drsmc").name == "drsmc"
+    with pytest.raises(ConfigError, match="valid: pid, drsmc, drsmc-nomodel, drsmc-oracle"):
+        make("lqr")
+    with pytest.raises(ConfigError, match="bad parameters"):
+        make("pid", not_a_gain=1.0)
+    with pytest.raises(ConfigError, match="phi"):
+        make("drsmc", phi=0.0)
+
+
+def test_control_does_not_import_mujoco_or_torch():
+    code = "import sys, cablefx.control; print(any(m in sys.modules for m in ('mujoco','torch')))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_no_disturbance_reaches_target(runs, name):
+    assert steady_mm(runs[name, False]) < 0.01
+
+
+def test_cable_wrench_pid_degrades_drsmc_holds(runs):
+    pid_free, pid_cable = steady_mm(runs["pid", False]), steady_mm(runs["pid", True])
+    assert pid_cable > 0.1  # mm: the slow integrator has not removed the sag after 1.7 s
+    assert pid_cable > 10 * max(pid_free, 1e-3)
+    for name in ("drsmc", "drsmc-nomodel", "drsmc-oracle"):
+        assert steady_mm(runs[name, True]) < 0.01, name
+
+
+def test_feedforward_and_observer_share_the_disturbance(runs):
+    """With the true wrench fed forward the ESO sees ~nothing; without it, the ESO carries it."""
+    q = Q1
+    terms = dynamics_terms(q)
+    expected = np.linalg.solve(terms.mass, terms.jacobian.T @ CABLE_WRENCH)  # rad/s²
+    oracle = make("drsmc-oracle")
+    nomodel = make("drsmc-nomodel")
+    for ctrl in (oracle, nomodel):
+        plant = NumpyPlant(Q1, external_wrench=CABLE_WRENCH)
+        simulate(
+            plant.step,
+            ctrl,
+            lambda t: Q1,
+            0.5,
+            initial_state=plant.observe(),
+            wrench_fn=lambda t, o: o["cable_wrench"],
+            wrench_period=0.001,
+        )
+    np.testing.assert_allclose(oracle.tau_fw, -terms.jacobian.T @ CABLE_WRENCH, atol=1e-3)
+    assert np.abs(oracle.eso.disturbance).max() < 1e-3 * np.abs(expected).max()
+    np.testing.assert_allclose(nomodel.eso.disturbance, expected, rtol=1e-3, atol=1e-4)
+
+
+def test_drsmc_with_noisy_asynchronous_estimate():
+    """A 10 Hz estimate with 20 % gain error and the paper's error level still holds < 0.01 mm.
+
+    The noise (0.5 N, 0.09 N·m per sample) is the paper's mean estimation error at low speed.
+    """
+    rng = np.random.default_rng(0)
+    sigma = np.array([0.5, 0.5, 0.5, 0.09, 0.09, 0.09])
+
+    def estimate(t, obs):
+        return 0.8 * obs["cable_wrench"] + rng.normal(0.0, sigma)
+
+    res = run("drsmc", CABLE_WRENCH, wrench_fn=estimate, wrench_period=0.1)
+    assert steady_mm(res) < 0.01
+    held = res.wrench[~np.isnan(res.wrench[:, 0])]
+    assert len(np.unique(held[:, 2])) == int(T_FINAL / 0.1) + 1  # refreshed at 10 Hz only
+
+
+def test_constant_joint_disturbance_estimated():
+    tau_d = np.array([5.0, -8.0, 3.0, 1.0, -0.5, 0.2])
+    plant = NumpyPlant(Q1, joint_disturbance=tau_d)
+    ctrl = make("drsmc-nomodel")
+    res = simulate(plant.step, ctrl, lambda t: Q1, 1.0, initial_state=plant.observe())
+    expected = np.linalg.solve(dynamics_terms(plant.q).mass, tau_d)
+    np.testing.assert_allclose(ctrl.eso.disturbance, expected, rtol=0.02, atol=1e-3)
+    assert clamp_position_error(res.q[-200:], Q1).mean() * 1e3 < 0.01
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_torque_limits_respected(name):
+    """A large jump and a heavy load saturate every joint; the output never exceeds the limit."""
+    limit = np.array([40.0, 40.0, 40.0, 5.0, 5.0, 5.0])
+    ctrl = make(name, torque_limit=limit)
+    plant = NumpyPlant(Q0, external_wrench=CABLE_WRENCH)
+    target = Q0 + np.array([1.0, -0.8, 1.0, 1.2, -1.0, 1.5])
+    res = simulate(
+        plant.step,
+        ctrl,
+        lambda t: target,
+        1.5,
+        initial_state=plant.observe(),
+        wrench_fn=lambda t, o: o["cable_wrench"],
+    )
+    assert np.all(np.abs(res.tau) <= limit + 1e-12)
+    assert np.isclose(np.abs(res.tau), limit).any(axis=0).sum() >= 3  # it did saturate
+    assert np.isfinite(res.q).all()
+    if isinstance(ctrl, DRSMC):
+        # Saturation awareness: the observer's estimate stays physical (no wind-up).
+        assert np.abs(ctrl.eso.disturbance).max() < 50.0
+
+
+def test_pid_anti_windup_limits_integral():
+    ctrl = make("pid", torque_limit=np.full(6, 5.0))
+    state = {"q": Q0, "qd": np.zeros(6)}
+    for k in range(2000):
+        ctrl.update(k * 1e-3, state, Q0 + 1.0)  # unreachable: always saturated
+    assert np.all(np.abs(ctrl.ki * ctrl.integral) <= ctrl.integral_max + 1e-12)
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+@pytest.mark.parametrize(
+    ("state", "reference", "match"),
+    [
+        ({"q": [0, 0, np.nan, 0, 0, 0], "qd": np.zeros(6)}, np.zeros(6), "state.q"),
+        ({"q": np.zeros(6), "qd": [0, np.inf, 0, 0, 0, 0]}, np.zeros(6), "state.qd"),
+        ({"q": np.zeros(6), "qd": np.zeros(6)}, [0, 0, 0, np.nan, 0, 0], "reference.q"),
+        ({"q": np.zeros(5), "qd": np.zeros(6)}, np.zeros(6), r"shape \(6,\)"),
+        ({"qd": np.zeros(6)}, np.zeros(6), "'q' and 'qd'"),
+        (
+            {"q": np.zeros(6), "qd": np.zeros(6), "cable_wrench": [np.nan] * 6},
+            np.zeros(6),
+            "cable_wrench",
+        ),
+    ],
+)
+def test_non_finite_or_malformed_input_refused(name, state, reference, match):
+    with pytest.raises(ConfigError, match=match):
+        make(name).update(0.0, state, reference)
+
+
+def test_non_finite_time_refused():
+    with pytest.raises(ConfigError, match="time"):
+        make("drsmc").update(np.nan, {"q": Q0, "qd": np.zeros(6)}, Q0)
+
+
+def test_simulation_result_is_labelled(runs):
+    res = runs["drsmc", True]
+    n = int(round(T_FINAL / 1e-3)) + 1
+    assert res.t.shape == (n,)
+    for key in ("q", "qd", "tau", "reference", "error", "wrench"):
+        assert getattr(res, key).shape == (n, 6)
+        assert key in res.labels
+    assert res.labels["tau"][1] == "N·m"
+    np.testing.assert_allclose(res.error, res.reference - res.q)
+    np.testing.assert_allclose(res.reference[-1], quintic_reference(T_FINAL)["q"])
+    assert res.controller == "drsmc"
