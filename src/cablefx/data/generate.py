@@ -109,12 +109,13 @@ class GenerateSummary:
             f"samples: {self.n_frames} ({self.sim_seconds:.1f} simulated s)",
             f"mean |F| = {num(self.mean_force, '.2f')} N, "
             f"mean |T| = {num(self.mean_torque, '.3f')} N·m (wrench on the gripper clamp)",
-            f"wall time: {self.wall_seconds:.1f} s ({self.backend}, {self.workers} workers)",
+            f"wall time: {self.wall_seconds:.1f} s ({self.backend}, "
+            + (f"{self.workers} workers)" if self.workers else "cluster CPUs)"),
         ]
         if self.seconds_per_sim_second is not None:
             lines.append(
-                f"speed: {self.seconds_per_sim_second:.3f} wall s per simulated s per core "
-                f"({1 / self.seconds_per_sim_second:.1f}x real time)"
+                f"speed: {self.seconds_per_sim_second:.3f} wall s per simulated s per core, "
+                f"settling included ({1 / self.seconds_per_sim_second:.1f}x real time)"
             )
         return "\n".join(lines)
 
@@ -353,7 +354,9 @@ def generate(
 
     wall = time.perf_counter() - t0
     todo_set = set(todo)
-    sim_new = sum(r["n_frames"] for i, r in finished.items() if i in todo_set) / fps
+    new = [r for i, r in finished.items() if i in todo_set]
+    # Settling is simulated too: count it, as the CLI's up-front cost estimate does.
+    sim_new = sum(r["n_frames"] for r in new) / fps + len(new) * config.sim.settle_time
     speed = None
     if sim_new > 0:
         # Prefer the episodes' own wall times (pure physics per core); fall back to the run's

@@ -1,0 +1,144 @@
+"""``cablefx simulate``: one-line errors for bad arguments, cost estimate, a full fake run."""
+
+from __future__ import annotations
+
+import functools
+import json
+import subprocess
+import sys
+
+import pytest
+
+import cablefx.data.generate as gen
+from cablefx.cli import main
+from cablefx.data.fake import FakeEpisode
+
+
+@pytest.fixture
+def fake_physics(monkeypatch):
+    """Make the command run the fake episode function instead of MuJoCo."""
+    monkeypatch.setattr(gen, "generate", functools.partial(gen.generate, episode_fn=FakeEpisode()))
+
+
+def _one_line_error(capsys, argv, *needles):
+    rc = main(argv)
+    err = capsys.readouterr().err
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("cablefx simulate: error: ")
+    for n in needles:
+        assert n in lines[0]
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    "args, needles",
+    [
+        (["--preset", "huge"], ["unknown preset 'huge'", "quick"]),
+        (["--episodes", "-3"], ["--episodes", "-3"]),
+        (["--episodes", "0"], ["--episodes"]),
+        (["--episodes", "ten"], ["--episodes must be an integer", "'ten'"]),
+        (["--duration", "0"], ["--duration"]),
+        (["--duration", "nan"], ["--duration"]),
+        (["--workers", "0"], ["--workers"]),
+        (["--seed", "-1"], ["--seed"]),
+        (["--ray", ""], ["--ray"]),
+    ],
+)
+def test_bad_arguments_give_one_line(capsys, tmp_path, args, needles):
+    _one_line_error(capsys, ["simulate", "--out", str(tmp_path / "ds"), *args], *needles)
+    assert not (tmp_path / "ds").exists()
+
+
+def test_missing_out(capsys):
+    _one_line_error(capsys, ["simulate", "--preset", "quick"], "--out")
+
+
+def test_unwritable_directory(capsys, tmp_path, fake_physics):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    _one_line_error(
+        capsys, ["simulate", "--out", str(blocker / "ds")], "cannot write", str(blocker)
+    )
+
+
+def test_config_mismatch_on_resume(capsys, tmp_path, fake_physics):
+    out = str(tmp_path / "ds")
+    base = ["simulate", "--out", out, "--episodes", "2", "--duration", "0.5", "--no-progress"]
+    assert main([*base, "--workers", "1"]) == 0
+    capsys.readouterr()
+    _one_line_error(capsys, [*base, "--seed", "7"], "different settings", "seed")
+
+
+def test_run_with_fake_physics(capsys, tmp_path, fake_physics):
+    out = tmp_path / "ds"
+    argv = [
+        "simulate",
+        "--out",
+        str(out),
+        "--episodes",
+        "3",
+        "--duration",
+        "1",
+        "--workers",
+        "1",
+        "--seed",
+        "5",
+        "--no-progress",
+    ]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "estimated cost: 3 episodes" in text
+    assert "samples: 60" in text and "mean |F| =" in text and "mean |T| =" in text
+    info = json.loads((out / "meta/info.json").read_text())
+    assert info["seed"] == 5 and info["config"]["preset"] == "quick"
+    assert info["config"]["n_episodes"] == 3 and len(list((out / "data").iterdir())) == 3
+    assert main(argv) == 0  # resumes: nothing left to do
+    assert "0 new, 3 skipped" in capsys.readouterr().out
+
+
+def test_paper_preset_prints_its_cost_first(capsys, tmp_path, fake_physics):
+    argv = [
+        "simulate",
+        "--preset",
+        "paper",
+        "--out",
+        str(tmp_path / "ds"),
+        "--episodes",
+        "2",
+        "--duration",
+        "0.5",
+        "--workers",
+        "1",
+        "--no-progress",
+    ]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    first = out.splitlines()[0]
+    assert first.startswith("estimated cost: 2 episodes") and "wall" in first
+
+
+def test_paper_cost_estimate_numbers():
+    from cablefx.cli.simulate import ASSUMED_SECONDS_PER_SIM_SECOND, estimate_cost
+    from cablefx.sim.config import get_preset
+
+    cfg = get_preset("paper")
+    line = estimate_cost(cfg, 16)
+    core_h = cfg.n_episodes * (cfg.episode_duration + cfg.sim.settle_time)
+    core_h *= ASSUMED_SECONDS_PER_SIM_SECOND / 3600
+    assert f"{core_h:.2f} core-hours" in line and "/ 16 workers" in line
+    assert "1200000 samples" in line
+
+
+def test_subprocess_bad_argument_is_one_line(tmp_path):
+    r = subprocess.run(
+        [sys.executable, "-m", "cablefx", "simulate", "--out", str(tmp_path), "--episodes", "-5"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == [
+        "cablefx simulate: error: --episodes must be >= 1, got -5"
+    ]
