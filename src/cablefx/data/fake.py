@@ -10,11 +10,15 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cablefx.config.errors import SimulationError
 from cablefx.sim.schema import EpisodeResult
+
+if TYPE_CHECKING:
+    from cablefx.sim.config import SimConfig
 
 GRAVITY = 9.81
 
@@ -40,7 +44,7 @@ class FakeEpisode:
     nonfinite: tuple[int, ...] = ()
     call_log: str | None = None
 
-    def __call__(self, config, index: int) -> EpisodeResult:  # noqa: ANN001 - SimConfig
+    def __call__(self, config: SimConfig, index: int) -> EpisodeResult:
         """Simulate (fake) episode ``index`` of ``config``; see ``run_episode``."""
         t0 = time.perf_counter()
         if self.call_log is not None:
@@ -59,7 +63,7 @@ class FakeEpisode:
         return EpisodeResult(arrays=arrays, meta=meta)
 
 
-def _fake_arrays(config, index: int) -> tuple[dict[str, np.ndarray], dict]:  # noqa: ANN001
+def _fake_arrays(config: SimConfig, index: int) -> tuple[dict[str, np.ndarray], dict]:
     rng = np.random.default_rng([config.seed, index])
     n_t, n = config.frames_per_episode, config.cable.n_nodes
     dt = 1.0 / config.sim.record_hz

@@ -243,6 +243,27 @@ def _record(
     return rec
 
 
+def _dataset_stats(
+    out: Path, config: Any, finished: dict[int, dict[str, Any]], changed: bool
+) -> dict[str, Any]:
+    """stats.json content: reused when nothing changed, else one streaming pass over the files."""
+    path = out / STATS_PATH
+    if not changed and path.exists():
+        try:
+            old = read_json(path, "data set statistics")
+        except DataError:
+            old = None
+        if isinstance(old, dict) and old.get("n_episodes") == len(finished):
+            return old
+    n_nodes = config.cable.n_nodes
+    shapes = {name: frame_shape(name, n_nodes) for name in FEATURES}
+    files = (
+        decode_episode(out / finished[i]["file"], n_nodes, finished[i]["n_frames"])
+        for i in sorted(finished)
+    )
+    return compute_stats(files, shapes)
+
+
 def generate(
     config: Any,
     out_dir: str | os.PathLike[str],
@@ -337,14 +358,7 @@ def generate(
             bar.set_postfix_str(f"sim {sim_done:.0f}/{sim_total:.0f} s, {len(discarded)} discarded")
 
     _rewrite_jsonl(out / EPISODES_PATH, finished)
-    shapes = {name: frame_shape(name, config.cable.n_nodes) for name in FEATURES}
-    stats = compute_stats(
-        (
-            decode_episode(out / finished[i]["file"], config.cable.n_nodes, finished[i]["n_frames"])
-            for i in sorted(finished)
-        ),
-        shapes,
-    )
+    stats = _dataset_stats(out, config, finished, changed=n_new > 0)
     atomic_write_text(out / STATS_PATH, dumps(stats, indent=1) + "\n")
     info = read_json(out / INFO_PATH, "data set description")
     info.update(
