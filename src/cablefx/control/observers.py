@@ -78,6 +78,8 @@ class TrackingDifferentiator:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Advance one period toward ``v`` (n,); returns (position, velocity, acceleration).
 
+        The returned values are those at the current instant (before the advance).
+
         ``v_dot``, ``v_ddot`` (n,): optional known derivatives of ``v`` (see the class doc).
         """
         if self.x1 is None:
@@ -88,9 +90,12 @@ class TrackingDifferentiator:
             self.acc = fhan(self.x1 - v, self.x2 - v_dot, self.r, self.h0)
             if v_ddot is not None:
                 self.acc = self.acc + v_ddot
+        # Output the state at this instant with the acceleration applied over the coming
+        # period; returning the advanced state would lead the reference by one sample.
+        out = (self.x1, self.x2, self.acc)
         self.x1 = self.x1 + self.dt * self.x2
         self.x2 = self.x2 + self.dt * self.acc
-        return self.x1, self.x2, self.acc
+        return out
 
 
 def eso_gain(dt: float, bandwidth: float) -> np.ndarray:

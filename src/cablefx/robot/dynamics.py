@@ -37,7 +37,7 @@ from cablefx.config.robot import UR5E, RobotSpec
 from .kinematics import flange_to_clamp
 
 GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s², base frame
-_LOWER3 = np.tril(np.ones((6, 6)))[:, :, None]  # [link i, joint j]: joint j moves link i
+_LOWER_T = np.tril(np.ones((6, 6)))[:, None, :]  # [link i, 1, joint j]: joint j moves link i
 # _skew(a) = a @ _SKEW reshaped to (..., 3, 3): the cross-product matrix [a]x.
 _SKEW = np.zeros((3, 9))
 _SKEW[2, 1], _SKEW[1, 2], _SKEW[2, 3], _SKEW[0, 5], _SKEW[1, 6], _SKEW[0, 7] = -1, 1, 1, -1, -1, 1
@@ -58,8 +58,8 @@ class _Model:
     damping: np.ndarray  # (6,)
     tcp: np.ndarray  # (3,) clamp origin in the flange frame
     template: np.ndarray  # (6, 4, 4) constant rows of the DH transforms
-    sqrt_mass18: np.ndarray  # (18,) sqrt(mass) repeated per xyz row
     armature_diag: np.ndarray  # (6, 6)
+    weight36: np.ndarray  # (36,) per-link [-m g; 0] under the default gravity
 
 
 def _lump_gripper(robot: RobotSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -102,8 +102,8 @@ def _build(robot: RobotSpec) -> _Model:
         damping=np.asarray(robot.joint_damping, float),
         tcp=flange_to_clamp(robot)[:3, 3].copy(),
         template=template,
-        sqrt_mass18=np.repeat(np.sqrt(mass), 3),
         armature_diag=np.diag(np.asarray(robot.armature, float)),
+        weight36=np.hstack([mass[:, None] * -GRAVITY, np.zeros((6, 3))]).reshape(36),
     )
 
 
@@ -219,41 +219,59 @@ def dynamics_terms(
     z = rot[:6, :, 2]  # joint axes z_0..z_5
     o = org[:6]  # joint origins o_0..o_5
     r_link = rot[1:]  # link i+1 lives in frame i+1
-    c = org[1:] + (r_link @ m.com[:, :, None])[:, :, 0]  # (6, 3) link COMs, base frame
-    p = org[6] + rot[6] @ m.tcp
+    pts = np.empty((7, 3))  # link COMs, then the clamp origin, base frame
+    pts[:6] = org[1:] + np.einsum("iab,ib->ia", r_link, m.com)
+    pts[6] = org[6] + rot[6] @ m.tcp
+    c = pts[:6]
 
-    # Lever arms of every link COM and of the clamp about every joint origin, crossed with the
-    # joint axes in one product: rows 0..5 give the COM Jacobians, row 6 the clamp's.
-    pts = np.concatenate([c, p[None, :]])  # (7, 3)
-    lin = (_skew(z) @ (pts[:, None, :] - o)[..., None])[..., 0]  # [point, joint, xyz]
-    jv_flat = (lin[:6] * _LOWER3).transpose(0, 2, 1).reshape(18, 6)  # [link*xyz, joint]
-    jw = (z * _LOWER3).transpose(0, 2, 1)  # [link, xyz, joint]
-    jw_flat = jw.reshape(18, 6)
+    # z_j x (p_i - o_j) for every joint j and point p_i (link COMs, then the clamp) as one
+    # matrix product: [z_j]x stacked over j, times all points, minus z_j x o_j.
+    s_z = _skew(z)
+    lever = (s_z.reshape(18, 3) @ pts.T).reshape(6, 3, 7)  # [joint, xyz, point]
+    lever -= s_z @ o[:, :, None]
+    jac_links = np.empty((6, 6, 6))  # [link, (v; w), joint]
+    jac_links[:, :3] = lever[:, :, :6].transpose(2, 1, 0) * _LOWER_T
+    jac_links[:, 3:] = z.T[None, :, :] * _LOWER_T
+    j_flat = jac_links.reshape(36, 6)
     i_w = r_link @ m.inertia @ r_link.transpose(0, 2, 1)  # (6, 3, 3) about COMs, base frame
 
-    jvm = jv_flat * m.sqrt_mass18[:, None]
-    mass = jvm.T @ jvm + jw_flat.T @ (i_w @ jw).reshape(18, 6)
-    mass += m.armature_diag
+    # M = sum_i Jv_i^T m_i Jv_i + Jw_i^T I_i Jw_i, as one product with the links' momenta.
+    momenta = np.empty((6, 6, 6))
+    momenta[:, :3] = m.mass[:, None, None] * jac_links[:, :3]
+    momenta[:, 3:] = i_w @ jac_links[:, 3:]
+    mass = j_flat.T @ momenta.reshape(36, 6) + m.armature_diag
 
-    g_torque = (m.mass[:, None] * -np.asarray(gravity, float)).reshape(18) @ jv_flat
+    if gravity is GRAVITY:
+        g_torque = m.weight36 @ j_flat
+    else:
+        weight = np.zeros((6, 6))
+        weight[:, :3] = m.mass[:, None] * -np.asarray(gravity, float)
+        g_torque = weight.reshape(36) @ j_flat
 
     # Velocity-product accelerations (qdd = 0) propagated outward, then mapped back by J^T.
     zq = z * qd[:, None]
-    w = np.cumsum(zq, axis=0)  # angular velocity of links 1..6
+    w = zq.cumsum(axis=0)  # angular velocity of links 1..6
     s_w = _skew(w)
     alpha = np.zeros((6, 3))
     # Axis j is carried by link j-1, so it turns at that link's rate: d(z_j)/dt = w_{j-1} x z_j.
-    alpha[1:] = np.cumsum((s_w[:-1] @ zq[1:, :, None])[:, :, 0], axis=0)
+    alpha[1:] = (s_w[:-1] @ zq[1:, :, None])[:, :, 0].cumsum(axis=0)
     # (alpha x) + (w x)(w x): the acceleration operator of a point fixed on each link.
     acc_op = _skew(alpha) + s_w @ s_w
-    arms = np.stack([org[1:] - org[:-1], c - org[1:]])[..., None]  # (2, 6, 3, 1)
+    arms = np.empty((2, 6, 3, 1))
+    arms[0, :, :, 0] = org[1:] - org[:-1]
+    arms[1, :, :, 0] = c - org[1:]
     acc = (acc_op @ arms)[..., 0]
-    a_c = np.cumsum(acc[0], axis=0) + acc[1]
-    moment = (i_w @ alpha[:, :, None] + s_w @ (i_w @ w[:, :, None]))[:, :, 0]
-    cor = (m.mass[:, None] * a_c).reshape(18) @ jv_flat + moment.reshape(18) @ jw_flat
+    aw = np.empty((6, 3, 2))
+    aw[:, :, 0] = alpha
+    aw[:, :, 1] = w
+    i_aw = i_w @ aw
+    wrench = np.empty((6, 6))  # inertial wrench of each link: [m a_c; I alpha + w x I w]
+    wrench[:, :3] = m.mass[:, None] * (acc[0].cumsum(axis=0) + acc[1])
+    wrench[:, 3:] = i_aw[:, :, 0] + (s_w @ i_aw[:, :, 1:])[:, :, 0]
+    cor = wrench.reshape(36) @ j_flat
 
     jac = np.empty((6, 6))
-    jac[:3] = lin[6].T
+    jac[:3] = lever[:, :, 6].T
     jac[3:] = z.T
     return DynamicsTerms(mass, cor, g_torque, m.damping * qd, jac)
 

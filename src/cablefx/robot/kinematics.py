@@ -67,13 +67,16 @@ def jacobian(q: np.ndarray, point: np.ndarray | None = None, robot: RobotSpec = 
     frames = fk_frames(q, robot)
     if point is None:
         point = (frames[6] @ flange_to_clamp(robot))[:3, 3]
-    jac = np.empty((6, 6))
-    for i in range(6):
-        z = frames[i][:3, 2]
-        o = frames[i][:3, 3]
-        jac[:3, i] = np.cross(z, point - o)
-        jac[3:, i] = z
-    return jac
+    z = frames[:6, :3, 2]
+    lever = point - frames[:6, :3, 3]
+    lin = np.stack(
+        [
+            z[:, 1] * lever[:, 2] - z[:, 2] * lever[:, 1],
+            z[:, 2] * lever[:, 0] - z[:, 0] * lever[:, 2],
+            z[:, 0] * lever[:, 1] - z[:, 1] * lever[:, 0],
+        ]
+    )
+    return np.concatenate([lin, z.T])
 
 
 def _rot_error(r_cur: np.ndarray, r_des: np.ndarray) -> np.ndarray:
