@@ -346,7 +346,8 @@ def generate(
     )
     # Route warnings (discarded episodes) above the bar instead of through it.
     redirect = logging_redirect_tqdm([logger]) if progress else contextlib.nullcontext()
-    with redirect, bar:
+    # closing(): an error in the driver (disk full) must still shut the worker pool down now.
+    with redirect, bar, contextlib.closing(outcomes):
         for res in outcomes:
             rec = _record(out, res, finished, discarded)
             if res["ok"]:
