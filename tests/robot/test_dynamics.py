@@ -147,3 +147,13 @@ def test_non_finite_and_bad_shapes_refused():
         mass_matrix(np.zeros(5))
     with pytest.raises(ConfigError, match="wrench"):
         jacobian_transpose_wrench(np.zeros(6), np.full(6, np.inf))
+
+
+@pytest.mark.parametrize("gravity", [(0.0, 0.0, -9.81), (1.0, -2.0, 3.0)])
+def test_fast_gravity_matches_full_terms(gravity):
+    g = np.array(gravity)
+    for seed in range(3):
+        q = np.random.default_rng(seed).uniform(-np.pi, np.pi, 6)
+        np.testing.assert_allclose(
+            gravity_torque(q, gravity=g), dynamics_terms(q, gravity=g).gravity, atol=1e-12
+        )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -48,7 +49,9 @@ def vec6(x: Any, name: str) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     if x.shape != (6,):
         raise ConfigError(f"{name} must have shape (6,), got {x.shape}")
-    if not np.isfinite(x).all():
+    # One reduction instead of isfinite + all: a NaN or inf anywhere makes the sum non-finite
+    # (only absurd magnitudes near 1e308 could overflow it, and those are refused too).
+    if not math.isfinite(x.sum()):
         raise ConfigError(f"{name} must be finite, got {x} (NaN or inf)")
     return x
 

@@ -183,6 +183,8 @@ class DRSMC(Controller):
         # The cable's joint torque is J^T w; cancelling it takes -J^T w.
         self.tau_fw = np.zeros(6) if w is None else -(terms.jacobian.T @ w)
 
+        if self.eso.z is None:
+            self.eso.reset(st.q, st.qd)
         z = self.eso.step(st.q, self.u_prev)
         d_hat = z[2]
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from cablefx.config.errors import ConfigError
 from cablefx.config.robot import UR5E, RobotSpec
-from cablefx.robot.dynamics import dynamics_terms
+from cablefx.robot.dynamics import dynamics_terms, gravity_torque
 
 from .base import Controller, as_reference, as_state
 
@@ -106,8 +106,9 @@ class PID(Controller):
         st, ref = as_state(state), as_reference(reference)
         e = ref.q - st.q
         ed = (np.zeros(6) if ref.qd is None else ref.qd) - st.qd
-        tau_ff = dynamics_terms(st.q, None, self.robot, check=False).gravity
-        if not self.gravity_compensation:
+        if self.gravity_compensation:
+            tau_ff = gravity_torque(st.q, self.robot, check=False)
+        else:
             tau_ff = np.zeros(6)
         pd = tau_ff + self.kp * e + self.kd * ed
         # Clamping anti-windup: integrate only where the output is not saturated, or where the

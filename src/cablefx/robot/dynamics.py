@@ -60,6 +60,7 @@ class _Model:
     template: np.ndarray  # (6, 4, 4) constant rows of the DH transforms
     armature_diag: np.ndarray  # (6, 6)
     weight36: np.ndarray  # (36,) per-link [-m g; 0] under the default gravity
+    outboard_mass: np.ndarray  # (6,) mass of links j..6, kg
 
 
 def _lump_gripper(robot: RobotSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -104,6 +105,7 @@ def _build(robot: RobotSpec) -> _Model:
         template=template,
         armature_diag=np.diag(np.asarray(robot.armature, float)),
         weight36=np.hstack([mass[:, None] * -GRAVITY, np.zeros((6, 3))]).reshape(36),
+        outboard_mass=mass[::-1].cumsum()[::-1].copy(),
     )
 
 
@@ -282,10 +284,23 @@ def mass_matrix(q: np.ndarray, robot: RobotSpec = UR5E) -> np.ndarray:
 
 
 def gravity_torque(
-    q: np.ndarray, robot: RobotSpec = UR5E, gravity: np.ndarray = GRAVITY
+    q: np.ndarray, robot: RobotSpec = UR5E, gravity: np.ndarray = GRAVITY, check: bool = True
 ) -> np.ndarray:
-    """g(q) (6,), N·m: the joint torque that holds the arm still against gravity."""
-    return dynamics_terms(q, None, robot, gravity=gravity).gravity
+    """g(q) (6,), N·m: the joint torque that holds the arm still against gravity.
+
+    Cheaper than :func:`dynamics_terms` (no Jacobians): joint j carries the first moment
+    ``r_j = Σ_{i>=j} m_i (c_i - o_j)`` of the links outboard of it, so
+    ``g_j = z_j · (r_j x (-gravity))``.
+    """
+    if check:
+        q = _vec6(q, "q")
+    m = _model(robot)
+    rot, org = _frames(q, m)
+    c = org[1:] + np.einsum("iab,ib->ia", rot[1:], m.com)
+    outboard_mc = (m.mass[:, None] * c)[::-1].cumsum(axis=0)[::-1]
+    r = outboard_mc - m.outboard_mass[:, None] * org[:6]
+    # r x f = r^T [f]x as a row, with f = -gravity the holding force per unit mass.
+    return np.einsum("ia,ia->i", rot[:6, :, 2], r @ _skew(-np.asarray(gravity, float)))
 
 
 def coriolis_torque(q: np.ndarray, qd: np.ndarray, robot: RobotSpec = UR5E) -> np.ndarray:
