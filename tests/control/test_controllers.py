@@ -176,3 +176,24 @@ def test_simulation_result_is_labelled(runs):
     np.testing.assert_allclose(res.error, res.reference - res.q)
     np.testing.assert_allclose(res.reference[-1], quintic_reference(T_FINAL)["q"])
     assert res.controller == "drsmc"
+
+
+def test_drsmc_robust_to_nominal_model_mismatch():
+    """Plant 15 % heavier, 20 % more inertia, 30 % more armature, twice the damping: the ESO
+    absorbs the mismatch together with the cable load."""
+    from dataclasses import replace
+
+    from cablefx.config.robot import UR5E
+
+    true = replace(
+        UR5E,
+        mass=UR5E.mass * 1.15,
+        inertia=UR5E.inertia * 1.2,
+        armature=UR5E.armature * 1.3,
+        joint_damping=UR5E.joint_damping * 2,
+    )
+    plant = NumpyPlant(Q0, robot=true, external_wrench=CABLE_WRENCH)
+    res = simulate(
+        plant.step, make("drsmc-nomodel"), quintic_reference, T_FINAL, initial_state=plant.observe()
+    )
+    assert steady_mm(res) < 0.01
