@@ -54,8 +54,8 @@ class CableSpec:
     radius: float = 0.00754
     mass: float = 1.5
     n_segments: int = 50
-    bend_stiffness: float = 0.6
-    twist_stiffness: float = 0.4
+    bend_stiffness: float = 0.3
+    twist_stiffness: float = 0.2
     axial_stiffness: float | None = None
     damping: float = 0.02
 

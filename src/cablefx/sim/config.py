@@ -52,11 +52,11 @@ class SimSettings:
 
     timestep: float = 0.001
     record_hz: float = 20.0
-    n_subchains: int = 5
+    n_subchains: int = 10
     integrator: str = "implicitfast"
     solver: str = "Newton"
     solver_iterations: int = 20
-    cable_armature: float = 1e-5
+    cable_armature: float = 1e-4
     settle_time: float = 1.0
     max_qacc: float = 1e6
 
@@ -113,13 +113,13 @@ class TrajectoryConfig:
     """
 
     system: str = "lorenz"
-    center: tuple[float, float, float] = (0.45, 0.0, 0.55)
-    half_size: tuple[float, float, float] = (0.15, 0.25, 0.15)
+    center: tuple[float, float, float] = (0.4, 0.0, 0.35)
+    half_size: tuple[float, float, float] = (0.15, 0.25, 0.12)
     tilt: float = 0.35
     speed_range: tuple[float, float] = (0.1, 1.0)
-    waypoint_spacing: float = 0.12
+    waypoint_spacing: float = 0.25
     max_joint_velocity: float = 2.5
-    max_joint_acceleration: float = 8.0
+    max_joint_acceleration: float = 30.0
 
     def __post_init__(self) -> None:
         if self.system not in CHAOTIC_SYSTEMS:
@@ -153,19 +153,21 @@ class FixtureConfig:
     """The ground fixture holding the far end (the paper's positioning robot).
 
     The fixture's clamp +x axis points straight up (the cable leaves it upwards); its position is
-    drawn uniformly in ``center ± half_size`` and its yaw in ``±yaw_range`` rad per episode.
+    drawn uniformly in ``center ± half_size`` (robot base frame, m; the robot stands on a table,
+    the fixture is on the floor below it). Its roll about the vertical is chosen so that the
+    initial cable is untwisted, plus a random twist in ``±twist_range`` rad.
     """
 
-    center: tuple[float, float, float] = (0.45, 0.0, 0.05)
+    center: tuple[float, float, float] = (0.4, 0.0, -0.3)
     half_size: tuple[float, float, float] = (0.12, 0.15, 0.0)
-    yaw_range: float = math.pi
+    twist_range: float = 0.3
 
     def __post_init__(self) -> None:
         if len(self.center) != 3 or len(self.half_size) != 3:
             raise ConfigError("fixture center and half_size must have 3 values (m)")
         _finite("fixture center", *self.center)
         _finite("fixture half_size", *self.half_size)
-        _finite("yaw_range", self.yaw_range)
+        _finite("twist_range", self.twist_range)
 
 
 @dataclass(frozen=True)

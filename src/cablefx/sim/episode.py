@@ -1,0 +1,127 @@
+"""One data-generation episode: a chaotic trajectory, the robot's servo, recording at 20 Hz."""
+
+from __future__ import annotations
+
+import time
+from functools import lru_cache
+
+import mujoco
+import numpy as np
+
+from cablefx.config.errors import SimulationError
+from cablefx.config.robot import UR5E
+from cablefx.sim.config import SimConfig
+from cablefx.sim.initial_shape import initial_frames
+from cablefx.sim.scene import Scene
+from cablefx.sim.schema import FEATURES, EpisodeResult
+from cablefx.sim.trajectory import joint_trajectory
+
+
+@lru_cache(maxsize=2)
+def _scene(cable, settings) -> Scene:  # compiled once per process and configuration
+    return Scene(cable, settings, UR5E)
+
+
+def _fixture_pose(scene: Scene, position: np.ndarray, twist: float) -> np.ndarray:
+    """Fixture clamp pose with +x up and the roll that leaves the initial cable untwisted."""
+    pose = np.eye(4)
+    pose[:3, :3] = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+    pose[:3, 3] = position
+    grip = scene.clamp_pose()
+    _, rots, stub = initial_frames(grip, pose, scene.cable.length, scene.cable.n_segments)
+    # Residual roll about the vertical between the transported end frame and the fixture.
+    wanted = pose[:3, :3] @ np.diag([-1.0, 1.0, -1.0])
+    resid = stub.T @ wanted
+    phi = float(np.arctan2(resid[2, 1] - resid[1, 2], resid[1, 1] + resid[2, 2]))
+    c, s = np.cos(-phi + twist), np.sin(-phi + twist)
+    roll = np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+    pose[:3, :3] = pose[:3, :3] @ roll
+    return pose
+
+
+def run_episode(config: SimConfig, index: int) -> EpisodeResult:
+    """Simulate episode ``index`` of a data set; deterministic given (config.seed, index).
+
+    Raises
+    ------
+    SimulationError
+        When the physics goes unstable, or the trajectory cannot be built.
+    """
+    wall0 = time.perf_counter()
+    rng = np.random.default_rng([config.seed, index])
+    traj_cfg, fix_cfg, sim = config.trajectory, config.fixture, config.sim
+    lo, hi = traj_cfg.speed_range
+    speed = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+    total = config.episode_duration
+    traj = joint_trajectory(traj_cfg, total, speed, rng, dt=sim.timestep)
+    fixture_pos = np.asarray(fix_cfg.center) + np.asarray(fix_cfg.half_size) * rng.uniform(-1, 1, 3)
+    twist = float(rng.uniform(-fix_cfg.twist_range, fix_cfg.twist_range))
+
+    scene = _scene(config.cable, sim)
+    m, d = scene.model, scene.data
+    mujoco.mj_resetData(m, d)
+    scene.set_robot_state(traj.q[0])
+    mujoco.mj_kinematics(m, d)
+    fixture = _fixture_pose(scene, fixture_pos, twist)
+    scene.set_fixture_pose(fixture)
+    scene.shape_cable()
+    d.ctrl[:6], d.ctrl[6:] = traj.q[0], 0.0
+    n_settle = int(round(sim.settle_time / sim.timestep))
+    if n_settle:
+        scene.step(n_settle)
+    d.time = 0.0
+
+    every = sim.steps_per_record
+    n_frames = len(traj.t) // every
+    n_nodes = config.cable.n_nodes
+    out = {k: np.empty((n_frames, *_shape(k, n_nodes))) for k in FEATURES}
+    for f in range(n_frames):
+        base = f * every
+        for k in range(every):
+            d.ctrl[:6] = traj.q[base + k]
+            d.ctrl[6:] = traj.qd[base + k]
+            mujoco.mj_step(m, d)
+        scene.check_stable()
+        _record(scene, out, f, traj.q[base + every - 1])
+    if not all(np.all(np.isfinite(a)) for a in out.values()):
+        raise SimulationError("non-finite values in the recorded episode")
+    speeds = np.linalg.norm(out["clamp_twist"][:, :3], axis=1)
+    meta = {
+        "index": index,
+        "seed": config.seed,
+        "requested_speed": speed,
+        "mean_speed": float(speeds.mean()),
+        "time_scale": traj.time_scale,
+        "fixture_position": fixture_pos.tolist(),
+        "fixture_twist": twist,
+        "duration": n_frames / sim.record_hz,
+        "n_frames": n_frames,
+        "physics_steps": n_frames * every + n_settle,
+        "wall_time": time.perf_counter() - wall0,
+    }
+    return EpisodeResult(out, meta)
+
+
+def _shape(name: str, n_nodes: int) -> tuple[int, ...]:
+    shape = FEATURES[name][0]
+    return tuple(n_nodes if s == "N" else s for s in shape)
+
+
+def _record(scene: Scene, out: dict[str, np.ndarray], f: int, q_ref: np.ndarray) -> None:
+    d = scene.data
+    pose = scene.clamp_pose()
+    out["time"][f] = d.time
+    out["node_pos"][f] = scene.node_positions()
+    out["node_vel"][f] = scene.node_velocities()
+    out["wrench"][f] = scene.cable_wrench()
+    out["fixture_wrench"][f] = scene.fixture_wrench()
+    out["wrist_wrench"][f] = scene.wrist_wrench()
+    out["clamp_pos"][f] = pose[:3, 3]
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, pose[:3, :3].ravel())
+    out["clamp_quat"][f] = quat
+    out["clamp_twist"][f] = scene.clamp_twist()
+    out["q"][f] = scene.q
+    out["qd"][f] = scene.qd
+    out["tau"][f] = scene.joint_torques()
+    out["q_ref"][f] = q_ref

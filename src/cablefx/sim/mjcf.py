@@ -1,0 +1,263 @@
+"""MJCF text for the UR5e, its gripper, the segmented cable and the ground fixture.
+
+The cable is a serial chain of ``n_segments`` capsules joined by three hinges each (twist about
+the segment's x axis, bending about y and z), with stiffness ``EI/l`` and ``GJ/l``. A single
+50-segment chain closed at both ends makes MuJoCo factorise a dense ~150x150 mass matrix every
+step, so the chain is cut into ``n_subchains`` kinematic trees: the first hangs from the gripper
+clamp, the others float (free joint) and each junction is a weld between the last link of one
+tree (a "ghost" copy of the next segment carrying half its mass) and the first segment of the
+next tree (the other half). Physics are unchanged up to the welds' tiny compliance, and the cost
+per step drops several-fold (see ``benchmarks/bench_sim.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from cablefx.config.cable import CableSpec
+from cablefx.config.robot import RobotSpec
+from cablefx.robot.kinematics import flange_to_clamp
+from cablefx.sim.config import SimSettings
+
+# Data-generation joint servo: PD on the reference, gravity compensation of robot and gripper.
+SERVO_KP = (3000.0, 3000.0, 2000.0, 500.0, 500.0, 200.0)  # N·m/rad
+# Welds that close the cable must be nearly hard: the free sub-chain roots have tiny inertia, so
+# MuJoCo's default impedance (0.9-0.95) would let the junctions kink by tens of degrees.
+WELD_SOLIMP = "0.99 0.9999 0.001"
+SERVO_KV = (120.0, 120.0, 80.0, 20.0, 20.0, 8.0)  # N·m·s/rad
+
+
+def _v(x: np.ndarray | tuple | list) -> str:
+    return " ".join(f"{float(v):.10g}" for v in np.ravel(x))
+
+
+def _quat(r: np.ndarray) -> str:
+    x, y, z, w = Rotation.from_matrix(r).as_quat()
+    return _v([w, x, y, z])
+
+
+def _rx(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def segment_bounds(n_segments: int, n_subchains: int) -> list[tuple[int, int]]:
+    """Half-open segment ranges [a, b) of each sub-chain."""
+    k = max(1, min(n_subchains, n_segments // 2))
+    edges = np.linspace(0, n_segments, k + 1).round().astype(int)
+    return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+
+def _cable_joints(tag: str, cable: CableSpec, armature: float, boundary: bool = False) -> str:
+    # A joint stands for the curvature over the segment-long stretch centred on its node; at a
+    # clamp that stretch is only half a segment (the other half is inside the clamp), so the
+    # boundary joints are twice as stiff. This makes the discretisation converge at second order.
+    scale = 2.0 if boundary else 1.0
+    kb, kt = scale * cable.joint_bend_stiffness(), scale * cable.joint_twist_stiffness()
+    db, dt = cable.damping * kb, cable.damping * kt
+    out = (
+        f'<joint name="tx{tag}" axis="1 0 0" stiffness="{kt:.8g}" damping="{dt:.8g}" '
+        f'armature="{armature:.8g}"/>'
+        f'<joint name="by{tag}" axis="0 1 0" stiffness="{kb:.8g}" damping="{db:.8g}" '
+        f'armature="{armature:.8g}"/>'
+        f'<joint name="bz{tag}" axis="0 0 1" stiffness="{kb:.8g}" damping="{db:.8g}" '
+        f'armature="{armature:.8g}"/>'
+    )
+    ka = cable.joint_axial_stiffness()
+    if ka is not None:
+        out += (
+            f'<joint name="ax{tag}" type="slide" axis="1 0 0" stiffness="{ka:.8g}" '
+            f'damping="{cable.damping * ka:.8g}" armature="{armature:.8g}"/>'
+        )
+    return out
+
+
+def _segment_geom(cable: CableSpec, mass: float) -> str:
+    length = cable.segment_length
+    return (
+        f'<geom type="capsule" fromto="0 0 0 {length:.10g} 0 0" size="{cable.radius:.8g}" '
+        f'mass="{mass:.10g}" rgba="0.15 0.15 0.15 1"/>'
+    )
+
+
+def cable_xml(
+    cable: CableSpec, settings: SimSettings, root_pos: str, root_quat: str
+) -> tuple[str, str, str]:
+    """MJCF pieces of the cable.
+
+    Returns
+    -------
+    attached : str
+        The first sub-chain, to be placed inside the gripper clamp body.
+    floating : str
+        The other sub-chains, to be placed in the worldbody.
+    equality : str
+        The junction welds and the weld of the end stub to the fixture.
+    """
+    n, length, m = cable.n_segments, cable.segment_length, cable.segment_mass
+    arm = settings.cable_armature
+    bounds = segment_bounds(n, settings.n_subchains)
+    trees, welds = [], []
+    for c, (a, b) in enumerate(bounds):
+        opening, closing = "", ""
+        for i in range(a, b):
+            if i == a and c > 0:
+                opening += (
+                    f'<body name="seg{i}" pos="{i * length:.10g} 0 0">'
+                    f'<joint name="root{i}" type="free" armature="{arm:.8g}"/>'
+                    + _segment_geom(cable, m / 2)
+                )
+            else:
+                pos = root_pos if i == 0 else f"{length:.10g} 0 0"
+                quat = f' quat="{root_quat}"' if i == 0 else ""
+                opening += (
+                    f'<body name="seg{i}" pos="{pos}"{quat}>'
+                    + _cable_joints(str(i), cable, arm, boundary=i == 0)
+                    + _segment_geom(cable, m)
+                )
+                if i == 0:
+                    opening += '<site name="cable_clamp" size="0.004"/>'
+            closing += "</body>"
+        if c < len(bounds) - 1:
+            opening += (
+                f'<body name="ghost{b}" pos="{length:.10g} 0 0">'
+                + _cable_joints(f"g{b}", cable, arm)
+                + _segment_geom(cable, m / 2)
+                + "</body>"
+            )
+            welds.append(
+                f'<weld name="junction{b}" body1="ghost{b}" body2="seg{b}" '
+                f'relpose="0 0 0 1 0 0 0" solref="0.002 1" solimp="{WELD_SOLIMP}"/>'
+            )
+        else:
+            # The stub is the cable's end inside the fixture clamp: the last joint bends against it.
+            opening += (
+                f'<body name="stub" pos="{length:.10g} 0 0">'
+                + _cable_joints("end", cable, arm, boundary=True)
+                + '<inertial pos="0 0 0" mass="1e-3" diaginertia="1e-7 1e-7 1e-7"/>'
+                + '<site name="fixture_clamp" size="0.004"/></body>'
+            )
+        trees.append(opening + closing)
+    # Stub frame = fixture clamp frame turned half a turn about its y axis (x points into the
+    # fixture), so a planar U between two equally oriented clamps is untwisted.
+    welds.append(
+        '<weld name="fixture_weld" body1="stub" body2="fixture" relpose="0 0 0 0 0 1 0" '
+        f'solref="0.002 1" solimp="{WELD_SOLIMP}"/>'
+    )
+    return trees[0], "".join(trees[1:]), "".join(welds)
+
+
+def _offset(robot: RobotSpec, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Static part Tz(d_i) Tx(a_i) Rx(alpha_i) of DH row i: (translation, rotation)."""
+    return np.array([robot.a[i], 0.0, robot.d[i]]), _rx(robot.alpha[i])
+
+
+def robot_xml(robot: RobotSpec, cable_tree: str) -> str:
+    """Nested bodies of the arm from its DH table; body ``link{i+1}`` turns with joint i+1.
+
+    The gripper (with the cable clamp and ``cable_tree`` inside it) sits on the flange. All robot
+    bodies carry gravity compensation routed through the actuators, as a UR controller does for
+    the arm and the configured tool, but not for the cable.
+    """
+    g = robot.gripper
+    clamp = flange_to_clamp(robot)
+    off, rot = _offset(robot, 5)
+    inner = (
+        f'<body name="gripper" pos="{_v(off)}" quat="{_quat(rot)}" gravcomp="1">'
+        f'<inertial pos="{_v(g.com)}" mass="{g.mass:.6g}" '
+        f'diaginertia="{_v(np.diag(g.inertia()))}"/>'
+        f'<geom type="box" pos="{_v(g.com)}" size="{_v(g.size)}" rgba="0.3 0.3 0.35 1"/>'
+        '<site name="wrist_ft" size="0.005"/>'
+        f'<body name="clamp" pos="{_v(clamp[:3, 3])}" quat="{_quat(clamp[:3, :3])}">'
+        f"{cable_tree}</body></body>"
+    )
+    for i in reversed(range(6)):
+        off, rot = _offset(robot, i)
+        com = off + rot @ robot.com[i]
+        inertia = rot @ robot.inertia[i] @ rot.T
+        full = _v(
+            [
+                inertia[0, 0],
+                inertia[1, 1],
+                inertia[2, 2],
+                inertia[0, 1],
+                inertia[0, 2],
+                inertia[1, 2],
+            ]
+        )
+        if i == 0:
+            place = ""
+        else:
+            p_off, p_rot = _offset(robot, i - 1)
+            place = f' pos="{_v(p_off)}" quat="{_quat(p_rot)}"'
+        limit = robot.torque_limit[i]
+        inner = (
+            f'<body name="link{i + 1}"{place} gravcomp="1">'
+            f'<joint name="j{i + 1}" axis="0 0 1" armature="{robot.armature[i]:.6g}" '
+            f'damping="{robot.joint_damping[i]:.6g}" actuatorfrcrange="{-limit:g} {limit:g}" '
+            'actuatorfrclimited="true" actuatorgravcomp="true"/>'
+            f'<inertial pos="{_v(com)}" mass="{robot.mass[i]:.6g}" fullinertia="{full}"/>'
+            f'<geom type="capsule" fromto="0 0 0 {_v(off)}" size="0.04" rgba="0.6 0.7 0.8 1"/>'
+            f"{inner}</body>"
+        )
+    return inner
+
+
+def _actuators(robot: RobotSpec) -> str:
+    out = []
+    for i in range(6):
+        out.append(f'<position name="pos{i + 1}" joint="j{i + 1}" kp="{SERVO_KP[i]:g}"/>')
+    for i in range(6):
+        out.append(f'<velocity name="vel{i + 1}" joint="j{i + 1}" kv="{SERVO_KV[i]:g}"/>')
+    return "".join(out)
+
+
+def _sensors() -> str:
+    return (
+        '<force name="cable_force" site="cable_clamp"/>'
+        '<torque name="cable_torque" site="cable_clamp"/>'
+        '<force name="fixture_force" site="fixture_clamp"/>'
+        '<torque name="fixture_torque" site="fixture_clamp"/>'
+    )
+
+
+def scene_xml(cable: CableSpec, settings: SimSettings, robot: RobotSpec | None = None) -> str:
+    """The whole scene as MJCF text.
+
+    With ``robot=None`` the gripper clamp is a mocap body (the static solver's cable-only scene);
+    otherwise the cable hangs from the UR5e's gripper. The fixture is always a mocap body, so an
+    episode can move it without recompiling the model.
+    """
+    attached, floating, equality = cable_xml(cable, settings, "0 0 0", "1 0 0 0")
+    if robot is None:
+        holder = f'<body name="clamp" mocap="true">{attached}</body>'
+        extra_sensors, actuators = "", ""
+    else:
+        holder = (
+            '<body name="base"><geom type="cylinder" size="0.075 0.045" pos="0 0 0.045"/>'
+            f"{robot_xml(robot, attached)}</body>"
+        )
+        extra_sensors = (
+            '<force name="wrist_force" site="wrist_ft"/>'
+            '<torque name="wrist_torque" site="wrist_ft"/>'
+        )
+        actuators = f"<actuator>{_actuators(robot)}</actuator>"
+    return f"""<mujoco model="cablefx">
+<compiler angle="radian" autolimits="true"/>
+<option timestep="{settings.timestep:.8g}" integrator="{settings.integrator}"
+        solver="{settings.solver}" iterations="{settings.solver_iterations}" gravity="0 0 -9.81"/>
+<default><geom contype="0" conaffinity="0" group="1"/><joint type="hinge"/></default>
+<worldbody>
+<light pos="0 0 3" dir="0 0 -1"/>
+<geom name="floor" type="plane" pos="0 0 -0.35" size="2 2 0.1" rgba="0.9 0.9 0.9 1"/>
+{holder}
+{floating}
+<body name="fixture" mocap="true">
+<geom type="box" size="0.03 0.03 0.03" pos="-0.03 0 0" rgba="0.2 0.6 0.3 1"/>
+<site name="fixture_frame" size="0.005"/></body>
+</worldbody>
+<equality>{equality}</equality>
+{actuators}
+<sensor>{_sensors()}{extra_sensors}</sensor>
+</mujoco>"""

@@ -1,0 +1,134 @@
+"""Static equilibrium of the cable alone, clamped at both ends (for users and for tests).
+
+Statics do not depend on inertia or damping, so the solver relaxes the cable with a heavy
+artificial armature, a 4 ms step and kinetic damping (all velocities are zeroed whenever the
+kinetic energy stops growing): the classic dynamic-relaxation method of form finding. It stops
+when the gripper wrench changes by less than ``tol`` over 20 steps and the cable is at rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import mujoco
+import numpy as np
+
+from cablefx.config.cable import CableSpec
+from cablefx.config.errors import SimulationError
+from cablefx.sim.config import SimSettings
+from cablefx.sim.scene import Scene, check_pose
+
+STATIC_DT = 0.004  # s
+STATIC_ARMATURE_PER_SEGMENT = 2e-5  # kg·m² per segment count: keeps the top mode at ~470 rad/s
+
+
+@dataclass(frozen=True)
+class StaticSolution:
+    """Result of :func:`static_wrench`; unpacks as ``(gripper_wrench, fixture_wrench, nodes)``.
+
+    Attributes
+    ----------
+    gripper_wrench : ndarray (6,)
+        Cable on the gripper clamp, [F (N); T (N·m) about the clamp origin], world frame.
+    fixture_wrench : ndarray (6,)
+        Cable on the fixture clamp, same convention.
+    nodes : ndarray (n_segments + 1, 3)
+        Node positions, m.
+    converged : bool
+    steps : int
+        Relaxation steps taken.
+    """
+
+    gripper_wrench: np.ndarray
+    fixture_wrench: np.ndarray
+    nodes: np.ndarray
+    converged: bool
+    steps: int
+
+    def __iter__(self):
+        return iter((self.gripper_wrench, self.fixture_wrench, self.nodes))
+
+
+@lru_cache(maxsize=8)
+def _static_scene(spec: CableSpec, n_subchains: int) -> Scene:
+    settings = SimSettings(
+        cable_armature=STATIC_ARMATURE_PER_SEGMENT * spec.n_segments, n_subchains=n_subchains
+    )
+    scene = Scene(spec, settings, robot=None)
+    scene.model.opt.timestep = STATIC_DT
+    scene.model.eq_solref[:, 0] = 2 * STATIC_DT
+    return scene
+
+
+def static_wrench(
+    spec: CableSpec,
+    fixture_pose: np.ndarray,
+    gripper_pose: np.ndarray,
+    tol: float = 1e-5,
+    max_steps: int = 20000,
+    strict: bool = True,
+    n_subchains: int = 5,
+) -> StaticSolution:
+    """Settle the cable between two clamps and return the clamp wrenches and its shape.
+
+    Parameters
+    ----------
+    spec : CableSpec
+    fixture_pose, gripper_pose : ndarray (4, 4)
+        World poses of the clamps; at each end the cable leaves along that clamp's +x axis.
+    tol : float
+        Convergence threshold on the change of the gripper wrench over 20 steps, N / N·m.
+    max_steps : int
+        Give up after this many 4 ms relaxation steps.
+    strict : bool
+        Raise :class:`SimulationError` when it does not converge (else return with
+        ``converged=False``).
+    n_subchains : int
+        Kinematic sub-chains of the cable model.
+
+    Returns
+    -------
+    StaticSolution
+
+    Notes
+    -----
+    Buckled configurations (a stiff cable pushed together) can have several equilibria; the one
+    returned is reached by relaxing from the smooth initial shape of
+    :func:`cablefx.sim.initial_shape.initial_frames`, deterministically.
+    """
+    fixture_pose = check_pose("fixture_pose", fixture_pose)
+    gripper_pose = check_pose("gripper_pose", gripper_pose)
+    scene = _static_scene(replace(spec), n_subchains)
+    m, d = scene.model, scene.data
+    mujoco.mj_resetData(m, d)
+    scene.set_clamp_pose(gripper_pose)
+    scene.set_fixture_pose(fixture_pose)
+    scene.shape_cable()
+    prev = scene.cable_wrench()
+    ke_prev = 0.0
+    converged = False
+    step = 0
+    for step in range(1, max_steps + 1):
+        mujoco.mj_step(m, d)
+        ke = float(d.qvel @ d.qvel)
+        if ke < ke_prev:
+            d.qvel[:] = 0.0
+            ke = 0.0
+        ke_prev = ke
+        if step % 20 == 0:
+            scene.check_stable()
+            w = scene.cable_wrench()
+            if np.max(np.abs(w - prev)) < tol and np.max(np.abs(d.qvel)) < 1e-3:
+                converged = True
+                break
+            prev = w
+    mujoco.mj_forward(m, d)
+    if not converged and strict:
+        raise SimulationError(
+            f"static solve did not converge in {max_steps} steps "
+            f"(last wrench change {np.max(np.abs(scene.cable_wrench() - prev)):.2e})"
+        )
+    return StaticSolution(
+        scene.cable_wrench(), scene.fixture_wrench(), scene.node_positions(), converged, step
+    )
