@@ -14,6 +14,13 @@ from cablefx import __version__
 
 COMMANDS: dict[str, str] = {
     "simulate": "cablefx.cli.simulate",
+    "configure": "cablefx.cli.configure",
+    "train": "cablefx.cli.train",
+    "evaluate": "cablefx.cli.evaluate",
+    "export": "cablefx.cli.export",
+    "experiment": "cablefx.cli.experiment",
+    "control": "cablefx.cli.control",
+    "reproduce": "cablefx.cli.reproduce",
 }
 
 
@@ -26,7 +33,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"cablefx {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, modname in COMMANDS.items():
-        mod = importlib.import_module(modname)
+        try:
+            mod = importlib.import_module(modname)
+        except ModuleNotFoundError as exc:
+            if exc.name != modname:
+                raise
+            continue  # a command whose module is not written yet is simply not offered
         p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
         mod.add_arguments(p)
         p.set_defaults(_module=mod)

@@ -86,7 +86,7 @@ class GripperSpec:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RobotSpec:
     """Rigid-body description of a 6-axis arm in standard DH form (UR5e by default)."""
 
