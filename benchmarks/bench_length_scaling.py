@@ -9,7 +9,8 @@ moves with the pose) is compared with what the solver gives, for four cable fami
   (``CableSpec.scaled``: mass ~ lam, same EI and GJ) -- the rule as the paper uses it;
 * ``EI,GJ~lam^3``: the same, but EI and GJ scaled by lam**3, the one family for which the
   derivation in docs/length_scaling.md makes the rule exact;
-* ``soft x0.01``: EI and GJ a hundredth of the default (gravity-dominated);
+* ``soft x0.1``, ``soft x0.01``: EI and GJ a tenth, a hundredth of the default (towards gravity
+  domination);
 * ``stiff x10``: EI and GJ ten times the default (stiffness-dominated).
 
 eF = |F1 - lam F0| / |lam F0|, eT = |T1 - lam^2 T0| / |lam^2 T0|. ``n.c.``: the static solve did
@@ -120,6 +121,7 @@ def family(stiffness_factor: float = 1.0, cube: bool = False):
 FAMILIES = {
     "default": family(),
     "EI,GJ~lam^3": family(cube=True),
+    "soft x0.1": family(0.1),
     "soft x0.01": family(0.01),
     "stiff x10": family(10.0),
 }

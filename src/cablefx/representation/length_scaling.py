@@ -138,8 +138,11 @@ def bending_number(bend_stiffness: float, mass: float, length: float, g: float =
     """Ratio of bending to gravity moments, ``EI / (w L^3)`` with ``w = mass g / length``.
 
     Two cables are similar (the scaling rule is exact for them, statically) only when this number
-    is the same; for the same cross-section it falls as ``1 / lam**3``. Below ~0.01 bending
-    barely matters and the rule holds closely whatever lam.
+    is the same; for the same cross-section it falls as ``1 / lam**3``. It is the cube of the
+    bending length over L, ``(EI / w)**(1/3) / L``, so small values are needed before bending stops
+    mattering: measured with the static solver (docs/length_scaling.md), forces follow the rule
+    within ~1 % only near B ~ 2e-4 (B ~ 0.01 still gives 16-100 %), and clamp torques, which are
+    elastic moments, do not follow ``lam**2`` at any B unless EI scales with ``lam**3``.
 
     Parameters
     ----------
