@@ -1,0 +1,381 @@
+"""The training pipeline: data set → feature points → X/y (+ noisy augmentation) → model → run dir.
+
+A run directory is written to a temporary sibling and renamed into place, so it either exists
+complete or not at all; an existing complete run is returned as is unless ``force=True``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import shutil
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cablefx import __version__
+from cablefx.config.errors import ConfigError, DataError
+from cablefx.estimator.features import RIGID, build_xy, check_nodes, representation_names
+
+logger = logging.getLogger("cablefx.estimator")
+
+RUN_FORMAT = "cablefx.run"
+RUN_FORMAT_VERSION = 1
+#: Files of a finished run directory (besides ``model/`` and the optional ``model.onnx``).
+CONFIG_FILE, FEATURES_FILE, METRICS_FILE, HISTORY_FILE = (
+    "config.json",
+    "feature_config.json",
+    "metrics.json",
+    "history.json",
+)
+#: Noise of the augmented samples when training on clean data, mm: the paper generates them "at
+#: the same noise level of measurement", which clean data do not have; 1 mm is the order of a
+#: good stereo camera's error at 1 m and of Table 2's middle rows.
+CLEAN_AUGMENT_NOISE_MM = 1.0
+#: Seed stream of the augmentation noise, apart from the loader's streams (0, 1, 2).
+_AUGMENT_STREAM = 7
+_LOAD_FEATURES = ("node_pos", "node_vel", "wrench", "clamp_pos", "clamp_quat", "clamp_twist")
+
+
+def info_hash(data_dir: str | os.PathLike[str]) -> str:
+    """SHA-256 (hex) of the data set's ``meta/info.json`` with its totals, which a resumed
+    generation rewrites, left out: it identifies the configuration the episodes came from."""
+    info = json.loads((Path(data_dir) / "meta" / "info.json").read_text())
+    for key in ("total_episodes", "total_frames", "total_discarded"):
+        info.pop(key, None)
+    return hashlib.sha256(json.dumps(info, sort_keys=True).encode()).hexdigest()
+
+
+def is_complete_run(run_dir: str | os.PathLike[str]) -> bool:
+    """True when ``run_dir`` holds a finished run (its ``config.json`` says so)."""
+    cfg = Path(run_dir) / CONFIG_FILE
+    try:
+        data = json.loads(cfg.read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and data.get("format") == RUN_FORMAT
+
+
+def _feature_config(ds: Any, m: int | str, feature_config: Any, nodes: Sequence[int] | None) -> Any:
+    from cablefx.representation import FeatureConfig, configure_feature_points
+
+    n_nodes, length = ds.config.cable.n_nodes, float(ds.config.cable.length)
+    if feature_config is not None:
+        fc = (
+            feature_config
+            if isinstance(feature_config, FeatureConfig)
+            else FeatureConfig.load(feature_config)
+        )
+        if fc.n_nodes != n_nodes:
+            raise ConfigError(f"feature config is for {fc.n_nodes} nodes, the data have {n_nodes}")
+        return fc
+    if nodes is None and m != "all":
+        if isinstance(m, bool) or not isinstance(m, (int, np.integer)):
+            raise ConfigError(f"m must be an integer or 'all', got {m!r}")
+        frames = ds.frames("train", ["node_pos", "node_vel", "wrench"])
+        if not all(np.all(np.isfinite(frames[k])) for k in ("node_pos", "node_vel")):
+            # Algorithm 1 needs every node; with missing points it runs on the clean data.
+            from cablefx.data.load import load_dataset
+
+            clean = load_dataset(ds.root, seed=ds.seed, features=["node_pos", "node_vel", "wrench"])
+            frames = clean.frames("train", ["node_pos", "node_vel", "wrench"])
+        return configure_feature_points(
+            frames["node_pos"], frames["node_vel"], frames["wrench"], int(m), length=length
+        )
+    chosen = check_nodes(range(n_nodes) if nodes is None else nodes, n_nodes)
+    half0 = np.asarray(chosen) / (n_nodes - 1) < 0.5
+    return FeatureConfig(
+        node_indices=chosen,
+        n_nodes=n_nodes,
+        length=length,
+        m0=float(half0.mean()),
+        m1=float(1 - half0.mean()),
+        n_per_half=(int(half0.sum()), int((~half0).sum())),
+        segment_selections=(),
+        node_vip=(),
+        settings={"source": "all nodes" if nodes is None else "given node list"},
+    )
+
+
+def _augment(
+    ds: Any,
+    clean_eps: list[dict[str, np.ndarray]],
+    train_index: Sequence[int],
+    noise_mm: float,
+    fraction: float,
+    seed: int,
+    build: Any,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """``fraction`` × N extra samples re-encoded from positions with fresh measurement noise."""
+    from cablefx.data.load import apply_measurement
+
+    noisy = []
+    for idx, ep in zip(train_index, clean_eps, strict=True):
+        e = {k: v.copy() for k, v in ep.items()}
+        # Noise from a stream the loader never uses, so it is independent of the training noise.
+        apply_measurement(e, idx, noise_mm, 0.0, seed * 1000 + _AUGMENT_STREAM, None)
+        noisy.append(e)
+    X, y, _ = build(noisy)
+    n = int(round(fraction * len(y)))
+    pick = np.sort(np.random.default_rng([seed, _AUGMENT_STREAM]).choice(len(y), n, replace=False))
+    return X[pick], y[pick], n
+
+
+def _model_params(model: str, params: dict[str, Any], fixed: dict[str, Any]) -> dict[str, Any]:
+    from cablefx.models.registry import param_names
+
+    accepted = param_names(model)
+    out = dict(params)
+    for key, value in fixed.items():
+        if key in accepted and value is not None:
+            out.setdefault(key, value)
+    return out
+
+
+def train(
+    data_dir: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    model: str = "rcen",
+    representation: str = "efm",
+    m: int | str = 10,
+    feature_config: Any = None,
+    noise_mm: float = 0.0,
+    missing: float = 0.0,
+    augment: float = 0.1,
+    n_runs: int = 1,
+    seed: int = 0,
+    max_epochs: int | None = None,
+    threads: int | None = None,
+    progress: bool = True,
+    force: bool = False,
+    nodes: Sequence[int] | None = None,
+    history: int = 1,
+    val_fraction: float = 0.2,
+    **model_params: Any,
+) -> Path:
+    """Train a cable effect model on a data set and write a run directory.
+
+    Parameters
+    ----------
+    data_dir : path
+        Data set written by ``cablefx simulate``.
+    out_dir : path
+        Run directory to create (atomically). A complete run there is returned untouched unless
+        ``force``; any other existing path is refused.
+    model : str
+        Registered model name (``rigid``, ``plsr``, ``mlp``, ``cnn``, ``bilstm``, ``rcen``).
+    representation : str
+        ``of``, ``rf``, ``rf_seq``, ``fm``, ``efm``, ``efm_seq``; ``model="rigid"`` always uses
+        the clamp rotation (``"rigid"``), whatever is given.
+    m : int or "all"
+        Feature points to configure with Algorithm 1 on the training episodes; ``"all"`` uses
+        every node. Ignored when ``feature_config`` or ``nodes`` is given.
+    feature_config : FeatureConfig or path, optional
+        A configuration to use as is.
+    noise_mm : float
+        Measurement noise σ applied at load time to the training and validation data, mm.
+    missing : float
+        Probability of a missing point per frame; missing points are filled by Eq. 4.
+    augment : float
+        Extra training samples, as a fraction of the training set (paper: 0.1), re-encoded from
+        the clean positions with fresh noise of σ = ``noise_mm`` (``CLEAN_AUGMENT_NOISE_MM`` =
+        1 mm when ``noise_mm`` is 0). 0 disables it.
+    n_runs : int
+        Restarts of a network; the lowest validation loss wins (paper: 5).
+    seed : int
+        Seeds the split, the noise, the augmentation and the network.
+    max_epochs : int, optional
+        Epoch bound of a network (model default 200); early stopping usually ends sooner.
+    threads : int, optional
+        Torch intra-op threads while training; default ``os.cpu_count()``.
+    progress : bool
+        Progress bar with the losses.
+    force : bool
+        Retrain and replace a complete run at ``out_dir``.
+    nodes : sequence of int, optional
+        Explicit feature nodes.
+    history : int
+        Frames per ``efm_seq`` sample.
+    val_fraction : float
+        Share of episodes held out for validation / early stopping.
+    **model_params
+        Hyperparameters of the model (``channels=32``, ``patience=10``, ...).
+
+    Returns
+    -------
+    Path
+        The run directory.
+    """
+    import cablefx.models as models
+    from cablefx.data.load import load_dataset
+    from cablefx.models.metrics import summary
+
+    out = Path(out_dir)
+    if out.exists() and not force:
+        if is_complete_run(out):
+            logger.info("%s is a finished run; not retrained (force=True to redo it)", out)
+            return out
+        raise ConfigError(f"{out} exists and is not a finished cablefx run; choose another --out")
+    models.model_class(model)  # an unknown name fails before any loading
+    if model == RIGID:
+        representation = RIGID
+    if representation not in representation_names():
+        raise ConfigError(
+            f"unknown representation {representation!r}; valid: {', '.join(representation_names())}"
+        )
+    if not 0 <= augment <= 1:
+        raise ConfigError(f"augment must be a fraction in [0, 1], got {augment!r}")
+
+    t_wall, t_cpu = time.perf_counter(), time.process_time()
+    import torch
+
+    n_threads = int(threads or os.cpu_count() or 1)
+    if n_threads < 1:
+        raise ConfigError(f"threads must be >= 1, got {threads!r}")
+    prev_threads = torch.get_num_threads()
+    torch.set_num_threads(n_threads)
+    try:
+        ds = load_dataset(
+            data_dir,
+            noise_mm=noise_mm,
+            missing=missing,
+            seed=seed,
+            val_fraction=val_fraction,
+            features=_LOAD_FEATURES,
+        )
+        if not ds.val_index:
+            raise DataError(f"{data_dir} has too few episodes for a validation split")
+        dt = 1.0 / ds.fps
+        fc = _feature_config(ds, m, feature_config, nodes)
+        meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
+        t_features = time.perf_counter() - t_wall
+
+        def build(eps: list[dict[str, np.ndarray]], idx: Sequence[int] | None = None) -> Any:
+            meta = None if idx is None else [meta_of[i] for i in idx]
+            return build_xy(eps, fc.node_indices, representation, history, dt, meta)
+
+        X, y, _ = build(ds.train, ds.train_index)
+        X_val, y_val, _ = build(ds.val, ds.val_index)
+        n_train = len(y)
+        aug_noise = float(noise_mm) if noise_mm > 0 else CLEAN_AUGMENT_NOISE_MM
+        n_aug = 0
+        if augment > 0 and representation != RIGID:
+            clean = (
+                ds.train
+                if noise_mm == 0 and missing == 0
+                else load_dataset(
+                    data_dir, seed=seed, val_fraction=val_fraction, features=_LOAD_FEATURES
+                ).train
+            )
+            Xa, ya, n_aug = _augment(ds, clean, ds.train_index, aug_noise, augment, seed, build)
+            X, y = np.concatenate([X, Xa]), np.concatenate([y, ya])
+
+        params = _model_params(
+            model,
+            model_params,
+            {"n_runs": n_runs, "seed": seed, "max_epochs": max_epochs, "progress": progress},
+        )
+        est = models.make(model, **params)
+        t_fit = time.perf_counter()
+        est.fit(X, y, X_val, y_val)
+        fit_s = time.perf_counter() - t_fit
+        a = getattr(est, "a_", None)
+        metrics = {
+            "train": summary(y[:n_train], est.predict(X[:n_train]), a=a),
+            "val": summary(y_val, est.predict(X_val), a=a),
+        }
+        timing = {
+            "wall_s": time.perf_counter() - t_wall,
+            "cpu_s": time.process_time() - t_cpu,
+            "fit_wall_s": fit_s,
+            "feature_config_wall_s": t_features,
+            "threads": n_threads,
+        }
+        config = {
+            "format": RUN_FORMAT,
+            "format_version": RUN_FORMAT_VERSION,
+            "cablefx_version": __version__,
+            "created_unix": time.time(),
+            "data": {
+                "path": str(Path(data_dir).resolve()),
+                "info_hash": info_hash(data_dir),
+                "n_episodes": len(ds.episodes),
+                "train_index": list(ds.train_index),
+                "val_index": list(ds.val_index),
+                "val_fraction": val_fraction,
+                "fps": ds.fps,
+            },
+            "model": model,
+            "model_params": params,
+            "representation": representation,
+            "history": int(history),
+            "dt": dt,
+            "cable_length": float(ds.config.cable.length),
+            "n_nodes": int(ds.config.cable.n_nodes),
+            "node_indices": list(fc.node_indices),
+            "m": len(fc.node_indices),
+            "input_shape": list(est.input_shape_),
+            "noise_mm": float(noise_mm),
+            "missing": float(missing),
+            "augment": float(augment),
+            "augment_noise_mm": aug_noise if n_aug else 0.0,
+            "seed": int(seed),
+            "n_train_samples": n_train,
+            "n_augmented_samples": n_aug,
+            "n_val_samples": len(y_val),
+            "velocities": "simulator"
+            if noise_mm == 0
+            else "backward difference of noisy positions",
+            "fill_tau_s": 0.05,
+            "timing": timing,
+        }
+        history_data = getattr(est, "history_", {"train_loss": [], "val_loss": []})
+        _write_run(out, est, fc, config, metrics, history_data, force)
+    finally:
+        torch.set_num_threads(prev_threads)
+    return out
+
+
+def _write_run(
+    out: Path, est: Any, fc: Any, config: dict, metrics: dict, history: dict, force: bool
+) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".cablefx-tmp", dir=out.parent))
+    try:
+        est.save(tmp / "model")
+        fc.save(tmp / FEATURES_FILE)
+        for name, data in ((METRICS_FILE, metrics), (HISTORY_FILE, history)):
+            (tmp / name).write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+        # config.json last: its presence marks the run complete.
+        (tmp / CONFIG_FILE).write_text(json.dumps(_jsonable(config), indent=2) + "\n")
+        os.chmod(tmp, 0o755)
+        if out.exists() and force:
+            trash = out.with_name(f".{out.name}.old-{os.getpid()}")
+            os.replace(out, trash)
+            os.replace(tmp, out)
+            shutil.rmtree(trash, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, float) and not np.isfinite(v):
+        return None
+    return v
