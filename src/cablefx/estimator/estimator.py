@@ -290,7 +290,7 @@ class CableEffectEstimator:
 
     # Core ------------------------------------------------------------------------------------
     def _windows(self, p: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(B, m, 3) sequence → (B, T, m, 3) histories, the first frame repeated before the start."""
+        """(B, m, 3) sequence → (B, T, m, 3) histories, padded with the first frame."""
         t = self.history
         idx = np.clip(np.arange(len(p))[:, None] - (t - 1) + np.arange(t), 0, None)
         return p[idx], v[idx]

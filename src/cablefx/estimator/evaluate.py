@@ -270,7 +270,8 @@ def markdown(result: dict[str, Any]) -> str:
     """The evaluation as a Markdown report."""
     head = (
         "| subset | samples | mean ‖F err‖ N | max ‖F err‖ N | mean ‖T err‖ N·m | max ‖T err‖ N·m "
-        "| F error ratio | T error ratio | accuracy F / T |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "| F error ratio | T error ratio | accuracy F / T |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|"
     )
     lines = [
         f"# Evaluation of {result['model']} ({result['representation']}, m = {result['m']})",
