@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from cablefx.config.cable import CableSpec
+from cablefx.config.errors import ConfigError
 from cablefx.config.robot import RobotSpec
 from cablefx.robot.kinematics import flange_to_clamp
 from cablefx.sim.config import SimSettings
@@ -153,18 +154,21 @@ def _offset(robot: RobotSpec, i: int) -> tuple[np.ndarray, np.ndarray]:
     return np.array([robot.a[i], 0.0, robot.d[i]]), _rx(robot.alpha[i])
 
 
-def robot_xml(robot: RobotSpec, cable_tree: str) -> str:
+def robot_xml(robot: RobotSpec, cable_tree: str, gravcomp: bool = True) -> str:
     """Nested bodies of the arm from its DH table; body ``link{i+1}`` turns with joint i+1.
 
-    The gripper (with the cable clamp and ``cable_tree`` inside it) sits on the flange. All robot
-    bodies carry gravity compensation routed through the actuators, as a UR controller does for
-    the arm and the configured tool, but not for the cable.
+    The gripper (with the cable clamp and ``cable_tree`` inside it) sits on the flange. With
+    ``gravcomp`` all robot bodies carry gravity compensation routed through the actuators, as a
+    UR controller does for the arm and the configured tool, but not for the cable; without it
+    (torque actuation) the controller under test has to compensate gravity itself.
     """
     g = robot.gripper
+    gc = ' gravcomp="1"' if gravcomp else ""
+    agc = ' actuatorgravcomp="true"' if gravcomp else ""
     clamp = flange_to_clamp(robot)
     off, rot = _offset(robot, 5)
     inner = (
-        f'<body name="gripper" pos="{_v(off)}" quat="{_quat(rot)}" gravcomp="1">'
+        f'<body name="gripper" pos="{_v(off)}" quat="{_quat(rot)}"{gc}>'
         f'<inertial pos="{_v(g.com)}" mass="{g.mass:.6g}" '
         f'diaginertia="{_v(np.diag(g.inertia()))}"/>'
         f'<geom type="box" pos="{_v(g.com)}" size="{_v(g.size)}" rgba="0.3 0.3 0.35 1"/>'
@@ -193,10 +197,10 @@ def robot_xml(robot: RobotSpec, cable_tree: str) -> str:
             place = f' pos="{_v(p_off)}" quat="{_quat(p_rot)}"'
         limit = robot.torque_limit[i]
         inner = (
-            f'<body name="link{i + 1}"{place} gravcomp="1">'
+            f'<body name="link{i + 1}"{place}{gc}>'
             f'<joint name="j{i + 1}" axis="0 0 1" armature="{robot.armature[i]:.6g}" '
             f'damping="{robot.joint_damping[i]:.6g}" actuatorfrcrange="{-limit:g} {limit:g}" '
-            'actuatorfrclimited="true" actuatorgravcomp="true"/>'
+            f'actuatorfrclimited="true"{agc}/>'
             f'<inertial pos="{_v(com)}" mass="{robot.mass[i]:.6g}" fullinertia="{full}"/>'
             f'<geom type="capsule" fromto="0 0 0 {_v(off)}" size="0.04" rgba="0.6 0.7 0.8 1"/>'
             f"{inner}</body>"
@@ -204,7 +208,18 @@ def robot_xml(robot: RobotSpec, cable_tree: str) -> str:
     return inner
 
 
-def _actuators(robot: RobotSpec) -> str:
+ACTUATIONS = ("servo", "torque")
+
+
+def _actuators(robot: RobotSpec, actuation: str = "servo") -> str:
+    if actuation == "torque":
+        # Joint-torque motors for the controller benchmark: ctrl = tau (N·m), clipped at the
+        # UR5e torque limits like the real drives.
+        return "".join(
+            f'<motor name="tau{i + 1}" joint="j{i + 1}" ctrllimited="true" '
+            f'ctrlrange="{-lim:g} {lim:g}"/>'
+            for i, lim in enumerate(robot.torque_limit)
+        )
     out = []
     for i in range(6):
         out.append(f'<position name="pos{i + 1}" joint="j{i + 1}" kp="{SERVO_KP[i]:g}"/>')
@@ -213,36 +228,56 @@ def _actuators(robot: RobotSpec) -> str:
     return "".join(out)
 
 
-def _sensors() -> str:
-    return (
+def _sensors(with_cable: bool = True) -> str:
+    out = (
         '<force name="cable_force" site="cable_clamp"/>'
         '<torque name="cable_torque" site="cable_clamp"/>'
-        '<force name="fixture_force" site="fixture_clamp"/>'
-        '<torque name="fixture_torque" site="fixture_clamp"/>'
     )
+    if with_cable:
+        out += (
+            '<force name="fixture_force" site="fixture_clamp"/>'
+            '<torque name="fixture_torque" site="fixture_clamp"/>'
+        )
+    return out
 
 
-def scene_xml(cable: CableSpec, settings: SimSettings, robot: RobotSpec | None = None) -> str:
+def scene_xml(
+    cable: CableSpec,
+    settings: SimSettings,
+    robot: RobotSpec | None = None,
+    actuation: str = "servo",
+    with_cable: bool = True,
+) -> str:
     """The whole scene as MJCF text.
 
     With ``robot=None`` the gripper clamp is a mocap body (the static solver's cable-only scene);
     otherwise the cable hangs from the UR5e's gripper. The fixture is always a mocap body, so an
-    episode can move it without recompiling the model.
+    episode can move it without recompiling the model. ``actuation`` is "servo" (position and
+    velocity servos with MuJoCo gravity compensation: data generation) or "torque" (joint-torque
+    motors, no gravity compensation: controller tests). ``with_cable=False`` leaves only the
+    robot and gripper (the clamp keeps its site, so the cable sensors read zero).
     """
-    attached, floating, equality = cable_xml(cable, settings, "0 0 0", "1 0 0 0")
+    if actuation not in ACTUATIONS:
+        raise ConfigError(f"unknown actuation {actuation!r}; valid: {list(ACTUATIONS)}")
+    if with_cable:
+        attached, floating, equality = cable_xml(cable, settings, "0 0 0", "1 0 0 0")
+    else:
+        if robot is None:
+            raise ConfigError("a scene without cable needs a robot")
+        attached, floating, equality = '<site name="cable_clamp" size="0.004"/>', "", ""
     if robot is None:
         holder = f'<body name="clamp" mocap="true">{attached}</body>'
         extra_sensors, actuators = "", ""
     else:
         holder = (
             '<body name="base"><geom type="cylinder" size="0.075 0.045" pos="0 0 0.045"/>'
-            f"{robot_xml(robot, attached)}</body>"
+            f"{robot_xml(robot, attached, gravcomp=actuation == 'servo')}</body>"
         )
         extra_sensors = (
             '<force name="wrist_force" site="wrist_ft"/>'
             '<torque name="wrist_torque" site="wrist_ft"/>'
         )
-        actuators = f"<actuator>{_actuators(robot)}</actuator>"
+        actuators = f"<actuator>{_actuators(robot, actuation)}</actuator>"
     return f"""<mujoco model="cablefx">
 <compiler angle="radian" autolimits="true"/>
 <option timestep="{settings.timestep:.8g}" integrator="{settings.integrator}"
@@ -259,5 +294,5 @@ def scene_xml(cable: CableSpec, settings: SimSettings, robot: RobotSpec | None =
 </worldbody>
 <equality>{equality}</equality>
 {actuators}
-<sensor>{_sensors()}{extra_sensors}</sensor>
+<sensor>{_sensors(with_cable)}{extra_sensors}</sensor>
 </mujoco>"""

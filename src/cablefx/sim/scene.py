@@ -52,11 +52,26 @@ class Scene:
     settings : SimSettings
     robot : RobotSpec or None
         ``None`` builds the cable-only scene of the static solver.
+    actuation : {"servo", "torque"}
+        "servo": position/velocity servos with gravity compensation (``ctrl[:6]`` = q_ref,
+        ``ctrl[6:]`` = qd_ref; data generation). "torque": joint-torque motors without gravity
+        compensation (``ctrl`` = tau, N·m, limited to the torque limits; see :meth:`apply_torque`).
+    with_cable : bool
+        False: robot and gripper only (cable accessors then raise, ``cable_wrench`` is zero).
     """
 
-    def __init__(self, cable: CableSpec, settings: SimSettings, robot: RobotSpec | None = None):
+    def __init__(
+        self,
+        cable: CableSpec,
+        settings: SimSettings,
+        robot: RobotSpec | None = None,
+        *,
+        actuation: str = "servo",
+        with_cable: bool = True,
+    ):
         self.cable, self.settings, self.robot = cable, settings, robot
-        self.xml = scene_xml(cable, settings, robot)
+        self.actuation, self.with_cable = actuation, with_cable
+        self.xml = scene_xml(cable, settings, robot, actuation, with_cable)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -77,7 +92,8 @@ class Scene:
             return m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, name)]
 
         self._s_cf, self._s_ct = sadr("cable_force"), sadr("cable_torque")
-        self._s_ff, self._s_ft = sadr("fixture_force"), sadr("fixture_torque")
+        if with_cable:
+            self._s_ff, self._s_ft = sadr("fixture_force"), sadr("fixture_torque")
         if robot is not None:
             self._s_wf, self._s_wt = sadr("wrist_force"), sadr("wrist_torque")
             self._robot_qadr = np.array(
@@ -96,12 +112,18 @@ class Scene:
         self._bounds = segment_bounds(n, settings.n_subchains)
 
     # ------------------------------------------------------------------ accessors
+    def _need_cable(self) -> None:
+        if not self.with_cable:
+            raise ConfigError("this scene was built without the cable")
+
     def node_positions(self) -> np.ndarray:
         """Cable node positions (n_segments + 1, 3), world frame, m."""
+        self._need_cable()
         return self.data.xpos[self._node_bodies].copy()
 
     def node_velocities(self) -> np.ndarray:
         """Cable node velocities (n_segments + 1, 3), world frame, m/s."""
+        self._need_cable()
         d = self.data
         cvel = d.cvel[self._node_bodies]  # [omega, v] at the tree's subtree centre of mass
         lever = d.xpos[self._node_bodies] - d.subtree_com[self._rootid]
@@ -121,6 +143,7 @@ class Scene:
 
     def fixture_wrench(self) -> np.ndarray:
         """Wrench (6,) the cable exerts on the fixture clamp, [F; T about its origin], world."""
+        self._need_cable()
         return self._site_wrench(self._fixture_site, self._s_ff, self._s_ft)
 
     def wrist_wrench(self) -> np.ndarray:
@@ -180,6 +203,15 @@ class Scene:
         self.data.mocap_pos[self._clamp_mocap] = pose[:3, 3]
         self.data.mocap_quat[self._clamp_mocap] = _quat_wxyz(pose[:3, :3])
 
+    def apply_torque(self, tau: np.ndarray) -> None:
+        """Command joint torques (6,), N·m, for the next steps (torque actuation only).
+
+        MuJoCo clips them to the motors' ctrlrange (the UR5e torque limits).
+        """
+        if self.actuation != "torque":
+            raise ConfigError("apply_torque needs a scene built with actuation='torque'")
+        self.data.ctrl[:6] = tau
+
     def set_robot_state(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         """Set the robot's joint positions (rad) and velocities (rad/s)."""
         self.data.qpos[self._robot_qadr] = q
@@ -200,6 +232,7 @@ class Scene:
 
         Call after placing the robot (or clamp) and the fixture; then let the physics settle.
         """
+        self._need_cable()
         m, d = self.model, self.data
         mujoco.mj_kinematics(m, d)
         grip = self.clamp_pose()
