@@ -1,0 +1,63 @@
+"""``cablefx control``: one-line errors, and a short end-to-end run writing table and plots."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import cablefx.experiments.control_report as report
+from cablefx.cli import main
+from cablefx.experiments.positioning import PositioningTask
+
+
+def _one_line_error(capsys, argv, *needles):
+    rc = main(argv)
+    err = capsys.readouterr().err
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("cablefx control: error: ")
+    for n in needles:
+        assert n in lines[0]
+
+
+def test_drsmc_without_run_is_a_one_line_error(capsys):
+    _one_line_error(capsys, ["control", "--controller", "drsmc"], "--run RUN")
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["--controller", "lqr"], "unknown controller"),
+        (["--seed", "x"], "--seed"),
+        (["--run", "/nonexistent/run"], "no such run directory"),
+        (["--estimator", "magic"], "--estimator"),
+    ],
+)
+def test_bad_arguments(capsys, argv, needle):
+    _one_line_error(capsys, ["control", *argv], needle)
+
+
+def test_short_run_without_cable_writes_table_and_figures(tmp_path, monkeypatch, capsys):
+    short = PositioningTask(targets=((0.45, -0.15, 0.35),), hold=0.5, initial_hold=0.1)
+    monkeypatch.setattr(report, "PositioningTask", lambda: short)
+    out = tmp_path / "ctl"
+    assert main(["control", "--no-cable", "--controller", "all", "--out", str(out)]) == 0
+    for name in (
+        "positioning.md",
+        "positioning.csv",
+        "positioning.json",
+        "positioning_error.png",
+        "positioning_plug.png",
+    ):
+        assert (out / name).stat().st_size > 0
+    data = json.loads((out / "positioning.json").read_text())
+    assert {r["controller"] for r in data["rows"]} == {
+        "pid",
+        "drsmc",
+        "drsmc-nomodel",
+        "drsmc-oracle",
+    }
+    assert all(r["cable"] is False for r in data["rows"])
+    assert "steady_error_mm" in capsys.readouterr().out
