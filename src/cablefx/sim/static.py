@@ -1,7 +1,7 @@
 """Static equilibrium of the cable alone, clamped at both ends (for users and for tests).
 
 Statics do not depend on inertia or damping, so the solver relaxes the cable with a heavy
-artificial armature, a 4 ms step and kinetic damping (all velocities are zeroed whenever the
+artificial armature, an 8 ms step and kinetic damping (all velocities are zeroed whenever the
 kinetic energy stops growing): the classic dynamic-relaxation method of form finding. It stops
 when the gripper wrench changes by less than ``tol`` over 20 steps and the cable is at rest.
 """
@@ -19,8 +19,8 @@ from cablefx.config.errors import SimulationError
 from cablefx.sim.config import SimSettings
 from cablefx.sim.scene import Scene, check_pose
 
-STATIC_DT = 0.004  # s
-STATIC_ARMATURE_PER_SEGMENT = 2e-5  # kg·m² per segment count: keeps the top mode at ~470 rad/s
+STATIC_DT = 0.008  # s
+STATIC_ARMATURE_PER_SEGMENT = 8e-5  # kg·m² per segment count: top mode ~ 230 rad/s, w·dt < 2
 
 
 @dataclass(frozen=True)
@@ -80,7 +80,7 @@ def static_wrench(
     tol : float
         Convergence threshold on the change of the gripper wrench over 20 steps, N / N·m.
     max_steps : int
-        Give up after this many 4 ms relaxation steps.
+        Give up after this many 8 ms relaxation steps.
     strict : bool
         Raise :class:`SimulationError` when it does not converge (else return with
         ``converged=False``).
