@@ -1,0 +1,187 @@
+"""CableEffectEstimator: shapes, missing points, error paths, streaming, decoupling, scaling."""
+
+from __future__ import annotations
+
+import json
+import pickle
+
+import numpy as np
+import pytest
+
+from cablefx import CableEffectEstimator
+from cablefx.config.errors import ConfigError, DataError
+from cablefx.data.load import load_dataset
+from cablefx.estimator import EstimatorInputError
+from cablefx.representation import wrench_from_reference
+
+
+@pytest.fixture(scope="module")
+def episode(data_dir):
+    return load_dataset(data_dir).episodes[1]
+
+
+@pytest.fixture(scope="module")
+def est(plsr_run):
+    return CableEffectEstimator.load(plsr_run)
+
+
+def _pv(est, ep):
+    nodes = list(est.node_indices)
+    return ep["node_pos"][:, nodes], ep["node_vel"][:, nodes]
+
+
+def test_attributes(est, plsr_run):
+    cfg = json.loads((plsr_run / "config.json").read_text())
+    assert est.node_indices == tuple(cfg["node_indices"]) and est.n_points == 6
+    assert est.representation == "rf" and est.history == 1
+    assert est.dt == pytest.approx(0.05) and est.cable_length == pytest.approx(1.1)
+
+
+def test_single_and_batch_shapes(est, episode):
+    p, v = _pv(est, episode)
+    batch = est.predict(p, v)
+    assert batch.shape == (len(p), 6) and np.all(np.isfinite(batch))
+    single = est.predict(p[7], v[7])
+    assert single.shape == (6,)
+    np.testing.assert_allclose(single, batch[7], rtol=1e-12, atol=1e-12)
+    # A lone frame without velocities is taken at rest.
+    np.testing.assert_allclose(est.predict(p[7]), est.predict(p[7], np.zeros_like(p[7])))
+
+
+def test_missing_point_is_filled(est, episode):
+    p, v = _pv(est, episode)
+    holed = p.copy()
+    holed[:, 2] = np.nan
+    w_full, w_holed = est.predict(p, v), est.predict(holed, v)
+    assert np.all(np.isfinite(w_holed)) and est.last_valid
+    assert np.abs(w_holed - w_full).max() < 0.05 * np.abs(w_full).max()
+
+
+def test_too_many_missing(plsr_run, episode):
+    est = CableEffectEstimator.load(plsr_run)
+    p, _ = _pv(est, episode)
+    few = p[0].copy()
+    few[1:4] = np.nan  # 3 of 6 left: still usable
+    assert np.all(np.isfinite(est.predict(few)))
+    few[4] = np.nan  # 2 left
+    with pytest.raises(EstimatorInputError, match="fewer than 3"):
+        est.predict(few)
+    ends = p[0].copy()
+    ends[[0, -1]] = np.nan
+    with pytest.raises(EstimatorInputError):
+        est.predict(ends)
+    with pytest.raises(EstimatorInputError):
+        est.step(0.0, few)
+    lenient = CableEffectEstimator.load(plsr_run, on_insufficient="nan")
+    batch = np.stack([p[0], few, p[2]])
+    w = lenient.predict(batch, np.zeros_like(batch))
+    assert np.isnan(w[1]).all() and np.isfinite(w[[0, 2]]).all() and not lenient.last_valid
+    assert lenient.last_valid_mask.tolist() == [True, False, True]
+    assert np.isnan(lenient.step(0.0, few)).all() and not lenient.last_valid
+    assert np.isfinite(lenient.step(0.05, p[1])).all() and lenient.last_valid
+
+
+def test_bad_input(est, episode):
+    p, _ = _pv(est, episode)
+    bad = p[0].copy()
+    bad[3, 1] = np.inf
+    with pytest.raises(DataError, match="infinite"):
+        est.predict(bad)
+    with pytest.raises(DataError, match=r"m = 6, got shape \(5, 3\)"):
+        est.predict(p[0, :5])
+    with pytest.raises(DataError, match=r"\(2, 3, 6, 3\)"):
+        est.predict(np.zeros((2, 3, 6, 3)))
+    with pytest.raises(DataError, match="numeric"):
+        est.predict([["a", "b", "c"]] * 6)
+    with pytest.raises(DataError):
+        est.step(0.0, p[:2])
+    with pytest.raises(ConfigError):
+        CableEffectEstimator.load(est.run_dir, on_insufficient="guess")
+
+
+@pytest.mark.parametrize("run", ["plsr_run", "seq_run"])
+def test_step_equals_batch_on_a_clean_sequence(run, request, episode):
+    est = CableEffectEstimator.load(request.getfixturevalue(run))
+    p, _ = _pv(est, episode)
+    batch = est.predict(p)  # a batch without velocities is a time series at dt
+    est.reset()
+    streamed = np.array([est.step(k * est.dt, frame) for k, frame in enumerate(p)])
+    np.testing.assert_allclose(streamed, batch, rtol=1e-9, atol=1e-9)
+
+
+def test_step_with_missing_points_equals_batch(plsr_run, episode):
+    est = CableEffectEstimator.load(plsr_run)
+    p, _ = _pv(est, episode)
+    holed = p.copy()
+    holed[5:9, 3] = np.nan
+    batch = est.predict(holed)
+    est.reset()
+    streamed = np.array([est.step(k * est.dt, frame) for k, frame in enumerate(holed)])
+    np.testing.assert_allclose(streamed, batch, rtol=1e-9, atol=1e-9)
+
+
+def test_history_model_uses_previous_frames(seq_run, episode):
+    est = CableEffectEstimator.load(seq_run)
+    assert est.history == 3 and est.representation == "efm_seq"
+    p, _ = _pv(est, episode)
+    assert est.predict(p[:3])[-1] != pytest.approx(est.predict(p[2]))
+
+
+def test_decouple(est, episode):
+    p, v = _pv(est, episode)
+    measured = episode["wrench"] + np.array([1.0, -2.0, 3.0, 0.1, 0.2, -0.3])
+    np.testing.assert_allclose(est.decouple(measured, p, v), measured - est.predict(p, v))
+    np.testing.assert_allclose(
+        est.decouple(measured[0], p[0], v[0]), measured[0] - est.predict(p[0], v[0])
+    )
+    with pytest.raises(DataError, match="match"):
+        est.decouple(measured[:3], p, v)
+
+
+def test_length_scaling(plsr_run, episode):
+    base = CableEffectEstimator.load(plsr_run)
+    p, v = _pv(base, episode)
+    same = CableEffectEstimator.load(plsr_run, length=base.cable_length)
+    np.testing.assert_array_equal(same.predict(p, v), base.predict(p, v))
+    lam = 1.3
+    longer = base.with_length(lam * base.cable_length)
+    assert longer.length == pytest.approx(1.43) and base.length == pytest.approx(1.1)
+    c = p[:, -1:, :]
+    p1, v1 = c + lam * (p - c), v * lam**0.5  # the L0 pose scaled about the fixed clamp
+    np.testing.assert_allclose(
+        longer.predict(p1, v1), wrench_from_reference(base.predict(p, v), lam), atol=1e-9
+    )
+    with pytest.raises(ConfigError):
+        base.with_length(-1.0)
+
+
+def test_crafted_run_directory_cannot_execute_code(plsr_run, tmp_path):
+    import shutil
+
+    marker = tmp_path / "pwned"
+
+    class Boom:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    run = tmp_path / "run"
+    shutil.copytree(plsr_run, run)
+    (run / "model.pkl").write_bytes(pickle.dumps(Boom()))
+    (run / "model" / "model.pkl").write_bytes(pickle.dumps(Boom()))
+    CableEffectEstimator.load(run)  # the pickles are never opened
+    assert not marker.exists()
+    (run / "model" / "weights.safetensors").write_bytes(pickle.dumps(Boom()))
+    with pytest.raises(ConfigError):
+        CableEffectEstimator.load(run)
+    assert not marker.exists()
+    cfg = json.loads((plsr_run / "config.json").read_text())
+    (run / "config.json").write_text(json.dumps(cfg).replace('"dt": 0.05', '"dt": NaN'))
+    with pytest.raises(ConfigError, match="NaN"):
+        CableEffectEstimator.load(run)
+    (run / "config.json").write_text(json.dumps({**cfg, "node_indices": [3, 1]}))
+    with pytest.raises(ConfigError, match="node_indices"):
+        CableEffectEstimator.load(run)
+    (run / "config.json").write_bytes(pickle.dumps(Boom()))
+    with pytest.raises(ConfigError):
+        CableEffectEstimator.load(run)
+    assert not marker.exists()
