@@ -1,0 +1,43 @@
+"""``cablefx export --onnx`` on a tiny run: the file, its check, the estimator's ONNX path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cablefx import CableEffectEstimator
+from cablefx.cli import main
+from cablefx.config.cable import CableSpec
+from cablefx.data.fake import FakeEpisode
+from cablefx.data.generate import generate
+from cablefx.estimator.training import train
+from cablefx.sim.config import SimConfig
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    base = tmp_path_factory.mktemp("export")
+    config = SimConfig(cable=CableSpec(n_segments=10), n_episodes=5, episode_duration=2.0, seed=1)
+    generate(config, base / "ds", workers=1, progress=False, episode_fn=FakeEpisode())
+    return train(base / "ds", base / "run", model="mlp", representation="rf", m=5,
+                 max_epochs=2, threads=1, progress=False, hidden=(8, 8, 8, 8, 8))  # fmt: skip
+
+
+def test_export_onnx(run, capsys):
+    assert main(["export", "--run", str(run), "--onnx"]) == 0
+    assert "written:" in capsys.readouterr().out and (run / "model.onnx").is_file()
+    a = CableEffectEstimator.load(run)
+    b = CableEffectEstimator.load(run, onnx=True)
+    p = np.random.default_rng(0).normal(size=(4, 5, 3))
+    np.testing.assert_allclose(b.predict(p), a.predict(p), atol=1e-5)
+
+
+def test_one_line_errors(run, tmp_path, capsys):
+    for argv, needle in (
+        (["--run", str(run)], "--onnx"),
+        (["--onnx"], "--run"),
+        (["--run", str(tmp_path), "--onnx"], "not a cablefx run"),
+    ):
+        assert main(["export", *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("cablefx export: error: ") and needle in err[0]

@@ -1,0 +1,65 @@
+"""``cablefx train`` end to end on a tiny fake data set, resume, --force, one-line errors."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from cablefx.cli import main
+from cablefx.config.cable import CableSpec
+from cablefx.data.fake import FakeEpisode
+from cablefx.data.generate import generate
+from cablefx.sim.config import SimConfig
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    out = tmp_path_factory.mktemp("train") / "ds"
+    config = SimConfig(cable=CableSpec(n_segments=10), n_episodes=5, episode_duration=2.0, seed=1)
+    generate(config, out, workers=1, progress=False, episode_fn=FakeEpisode())
+    return out
+
+
+def test_train_rcen_then_kept_then_forced(data, tmp_path, capsys):
+    run = tmp_path / "run"
+    argv = ["train", "--data", str(data), "--model", "rcen", "--repr", "efm", "--out", str(run),
+            "--m", "6", "--epochs", "2", "--threads", "1", "--seed", "4", "--no-progress",
+            "--param", "channels=4", "--param", "fc=8"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "val mean |F err|" in out
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["model_params"]["channels"] == 4 and cfg["seed"] == 4 and cfg["m"] == 6
+    assert main(argv) == 0
+    assert "finished run kept" in capsys.readouterr().out
+    assert main([*argv, "--force"]) == 0
+    assert json.loads((run / "config.json").read_text())["created_unix"] > cfg["created_unix"]
+
+
+def test_train_plsr_with_nodes_and_noise(data, tmp_path, capsys):
+    run = tmp_path / "plsr"
+    argv = ["train", "--data", str(data), "--model", "plsr", "--repr", "rf", "--out", str(run),
+            "--nodes", "0,3,6,10", "--noise-mm", "1", "--param", "n_components=3"]  # fmt: skip
+    assert main(argv) == 0
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["node_indices"] == [0, 3, 6, 10] and cfg["noise_mm"] == 1.0
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        (["--model", "nope"], "unknown"),
+        (["--repr", "nope"], "representation"),
+        (["--nodes", "0,a"], "--nodes"),
+        (["--noise-mm", "-1"], "--noise-mm"),
+        (["--epochs", "0"], "--epochs"),
+        (["--model", "plsr", "--param", "bogus=1"], "bogus"),
+    ],
+)
+def test_one_line_errors(data, tmp_path, capsys, extra, needle):
+    argv = ["train", "--data", str(data), "--out", str(tmp_path / "r"), *extra]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("cablefx train: error: ") and needle in err[0]
+    assert not (tmp_path / "r").exists()
