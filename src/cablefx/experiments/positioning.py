@@ -45,7 +45,7 @@ class PositioningTask:
     """Geometry and timing of the task (robot base frame, m, s).
 
     The targets lie inside the data workspace (centre (0.4, 0, 0.35), half size
-    (0.15, 0.25, 0.12)); moves are 0.27, 0.32 and 0.22 m long. The fixture sits on the floor
+    (0.15, 0.25, 0.12)); the clamp paths are 0.264, 0.328 and 0.219 m long. The fixture sits on the floor
     below the workspace centre, as in the data sets.
     """
 
