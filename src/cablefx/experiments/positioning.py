@@ -45,8 +45,8 @@ class PositioningTask:
     """Geometry and timing of the task (robot base frame, m, s).
 
     The targets lie inside the data workspace (centre (0.4, 0, 0.35), half size
-    (0.15, 0.25, 0.12)); the clamp paths are 0.264, 0.328 and 0.219 m long. The fixture sits on the floor
-    below the workspace centre, as in the data sets.
+    (0.15, 0.25, 0.12)); the clamp paths are 0.264, 0.328 and 0.219 m long. The fixture sits
+    on the floor below the workspace centre, as in the data sets.
     """
 
     start: tuple[float, float, float] = (0.40, 0.10, 0.30)
