@@ -252,6 +252,8 @@ def train(
         if not ds.val_index:
             raise DataError(f"{data_dir} has too few episodes for a validation split")
         dt = 1.0 / ds.fps
+        if representation == RIGID and feature_config is None and nodes is None:
+            m = "all"  # the rigid baseline reads no feature points: skip Algorithm 1
         fc = _feature_config(ds, m, feature_config, nodes)
         meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
         t_features = time.perf_counter() - t_wall
