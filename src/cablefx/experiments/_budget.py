@@ -1,0 +1,253 @@
+"""Per-preset budgets of ``cablefx reproduce``: data size, training budgets, sweep sizes, estimates.
+
+One frozen dataclass holds every number that decides how much work a reproduce run does, so that
+the report can state each budget and ``results/budget.json`` records exactly what ran.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from cablefx.config.errors import ConfigError
+
+#: Stage names in execution order (the report is always last).
+STAGE_ORDER: tuple[str, ...] = (
+    "simulate",
+    "configure",
+    "train",
+    "table1",
+    "table2",
+    "table3",
+    "fig8",
+    "fig9",
+    "timing",
+    "control",
+    "report",
+)
+
+#: The models of Table 3 / Fig. 6 trained by the ``train`` stage: run name -> (model, repr, m).
+#: Representations follow the paper: RF for MLP and bi-LSTM, EFM for CNN and RCEN; PLSR0 is the
+#: preliminary study's 32-point model, PLSR1 the same with the 10 configured points.
+DEFAULT_RUNS: dict[str, tuple[str, str, int]] = {
+    "rigid": ("rigid", "rf", 10),
+    "plsr0": ("plsr", "rf", 32),
+    "plsr1": ("plsr", "rf", 10),
+    "mlp": ("mlp", "rf", 10),
+    "cnn": ("cnn", "efm", 10),
+    "bilstm": ("bilstm", "rf_seq", 10),
+    "rcen": ("rcen", "efm", 10),
+}
+
+TABLE2_NOISE_MM: tuple[float, ...] = (0.0, 0.1, 0.2, 0.333, 0.5, 1.0, 2.0, 5.0, 10.0)
+
+
+def _pos_int(name: str, value: Any, minimum: int = 1) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(f"budget {name} must be an integer >= {minimum}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class ReproduceBudget:
+    """Everything a ``cablefx reproduce`` preset decides.
+
+    Parameters
+    ----------
+    preset : str
+        'quick' or 'paper' (or a custom name).
+    seed : int
+        Base seed of every stage (data, splits, noise, initialisation).
+    n_episodes, episode_duration : int, float
+        Simulated data: episodes × seconds (20 Hz recording).
+    m : int
+        Configured feature points (the paper: 10).
+    configure_max_samples : int
+        Frames given to Algorithm 1 (evenly subsampled), to bound its memory at paper scale.
+    headline_max_epochs, headline_runs : int
+        The headline RCEN: epoch cap (early stopping decides) and best-of-N runs.
+    model_max_epochs, model_runs : int
+        The other Table 3 models in the ``train`` stage.
+    sweep_max_epochs, sweep_runs : int
+        Every training inside the Table 1 and Table 2 sweeps and the noisy half of Table 3.
+    noisy_mm : float
+        σ of the "noisy measurement" training of Table 3 / Fig. 6, mm.
+    table2_noise_mm : tuple of float
+        The noise levels of Table 2, mm.
+    runs : dict
+        Run name -> (model, representation, m) trained by the ``train`` stage.
+    estimates : dict
+        Stage -> expected wall seconds on 2 cores, for the time-left display before a stage has
+        been measured once.
+    """
+
+    preset: str
+    seed: int = 0
+    n_episodes: int = 40
+    episode_duration: float = 25.0
+    m: int = 10
+    configure_max_samples: int = 50_000
+    headline_max_epochs: int = 200
+    headline_runs: int = 1
+    model_max_epochs: int = 30
+    model_runs: int = 1
+    sweep_max_epochs: int = 5
+    sweep_runs: int = 1
+    noisy_mm: float = 2.0
+    table2_noise_mm: tuple[float, ...] = TABLE2_NOISE_MM
+    runs: dict[str, tuple[str, str, int]] = field(default_factory=lambda: dict(DEFAULT_RUNS))
+    estimates: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.preset, str) or not self.preset:
+            raise ConfigError(f"budget preset must be a non-empty string, got {self.preset!r}")
+        _pos_int("seed", self.seed, 0)
+        for name in (
+            "n_episodes",
+            "configure_max_samples",
+            "headline_max_epochs",
+            "headline_runs",
+            "model_max_epochs",
+            "model_runs",
+            "sweep_max_epochs",
+            "sweep_runs",
+        ):
+            _pos_int(name, getattr(self, name))
+        _pos_int("m", self.m, 2)
+        for name in ("episode_duration", "noisy_mm"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise ConfigError(f"budget {name} must be a positive finite number, got {v!r}")
+        noise = tuple(self.table2_noise_mm)
+        if not noise or any(not math.isfinite(s) or s < 0 for s in noise):
+            raise ConfigError(f"table2_noise_mm must be non-empty and >= 0, got {noise}")
+        object.__setattr__(self, "table2_noise_mm", tuple(float(s) for s in noise))
+        if "rcen" not in self.runs:
+            raise ConfigError("budget runs must include the headline 'rcen'")
+        for name, spec in self.runs.items():
+            if len(spec) != 3:
+                raise ConfigError(f"run {name!r} must be (model, representation, m), got {spec}")
+            _pos_int(f"runs[{name!r}].m", spec[2], 2)
+        object.__setattr__(self, "runs", {k: tuple(v) for k, v in self.runs.items()})
+        unknown = set(self.estimates) - set(STAGE_ORDER)
+        if unknown:
+            raise ConfigError(f"estimates for unknown stages {sorted(unknown)}")
+        if any(not math.isfinite(v) or v < 0 for v in self.estimates.values()):
+            raise ConfigError("stage estimates must be finite seconds >= 0")
+
+    @property
+    def n_samples(self) -> int:
+        """Recorded frames of the simulated data set (20 Hz)."""
+        return int(round(self.n_episodes * self.episode_duration * 20.0))
+
+    def estimate(self, stage: str) -> float:
+        """Expected wall seconds of ``stage`` (60 s when the preset gives none)."""
+        return float(self.estimates.get(stage, 60.0))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary (tuples become lists)."""
+        return json.loads(json.dumps(asdict(self)))
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> ReproduceBudget:
+        """Inverse of :meth:`to_dict`; unknown keys are a ConfigError."""
+        known = {f.name for f in fields(cls)}
+        if set(d) - known:
+            raise ConfigError(f"unknown budget fields {sorted(set(d) - known)}")
+        return cls(**d)
+
+    def replace(self, **changes: Any) -> ReproduceBudget:
+        """A validated copy with some fields changed."""
+        return ReproduceBudget(
+            **{**{f.name: getattr(self, f.name) for f in fields(self)}, **changes}
+        )
+
+    def save(self, path: str | Path) -> Path:
+        """Write as JSON (``results/budget.json``)."""
+        path = Path(path)
+        path.write_text(json.dumps(self.to_dict(), indent=2, sort_keys=True) + "\n")
+        return path
+
+    def rows(self) -> list[tuple[str, str]]:
+        """(budget, value) rows for the report, every field that decides the amount of work."""
+        out = [
+            (
+                "simulated data",
+                f"{self.n_episodes} episodes × {self.episode_duration:g} s "
+                f"= {self.n_samples:,} samples at 20 Hz",
+            ),
+            ("feature points m", str(self.m)),
+            ("Algorithm 1 samples (max)", f"{self.configure_max_samples:,}"),
+            (
+                "headline RCEN",
+                f"early stopping, ≤ {self.headline_max_epochs} epochs, "
+                f"best of {self.headline_runs} run(s)",
+            ),
+            (
+                "other Table 3 models",
+                f"≤ {self.model_max_epochs} epochs, best of {self.model_runs} run(s)",
+            ),
+            (
+                "Table 1 / Table 2 / noisy Table 3 sweeps",
+                f"≤ {self.sweep_max_epochs} epochs, best of {self.sweep_runs} run(s)",
+            ),
+            ("noisy training σ (Table 3)", f"{self.noisy_mm:g} mm"),
+            ("Table 2 σ levels", ", ".join(f"{s:g}" for s in self.table2_noise_mm) + " mm"),
+            ("seed", str(self.seed)),
+        ]
+        return out
+
+
+_QUICK_ESTIMATES = {
+    # Wall seconds on 2 cores. simulate is measured (~3.5 min); the others are budgets that the
+    # stage owners target (issue 4: headline RCEN < 10 min; issue 5: benchmark < 5 min), shrunk
+    # by the quick budgets above. The display replaces them by measured times after one run.
+    "simulate": 210.0,
+    "configure": 15.0,
+    "train": 420.0,
+    "table1": 150.0,
+    "table2": 180.0,
+    "table3": 120.0,
+    "fig8": 15.0,
+    "fig9": 20.0,
+    "timing": 30.0,
+    "control": 180.0,
+    "report": 5.0,
+}
+
+PRESETS: dict[str, ReproduceBudget] = {
+    "quick": ReproduceBudget(
+        preset="quick",
+        n_episodes=40,
+        episode_duration=25.0,
+        headline_max_epochs=200,
+        headline_runs=1,
+        model_max_epochs=30,
+        model_runs=1,
+        sweep_max_epochs=5,
+        sweep_runs=1,
+        estimates=_QUICK_ESTIMATES,
+    ),
+    "paper": ReproduceBudget(
+        preset="paper",
+        n_episodes=2400,
+        episode_duration=25.0,
+        configure_max_samples=200_000,
+        headline_max_epochs=500,
+        headline_runs=5,
+        model_max_epochs=500,
+        model_runs=5,
+        sweep_max_epochs=500,
+        sweep_runs=5,
+        estimates={k: v * 60.0 for k, v in _QUICK_ESTIMATES.items()},
+    ),
+}
+
+
+def get_budget(preset: str) -> ReproduceBudget:
+    """The budget of a named preset; unknown names list the valid ones."""
+    if preset not in PRESETS:
+        raise ConfigError(f"unknown preset {preset!r}; valid: {sorted(PRESETS)}")
+    return PRESETS[preset]

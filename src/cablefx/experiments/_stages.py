@@ -1,0 +1,312 @@
+"""The real stages of ``cablefx reproduce`` and the small API through which they call the parts.
+
+Each function takes a :class:`~cablefx.experiments.pipeline.StageContext` and writes into
+``ctx.out_dir``. The parts are reached only through these calls (see docs/design.md):
+
+- ``cablefx.data.generate.generate(config, out_dir, workers, ray_address, progress)``
+- ``cablefx.representation.configure_feature_points(positions, velocities, wrench, m, ...)``
+- ``cablefx.estimator.training.train(data_dir, out_dir, model=, representation=, m=, ...)``
+- ``cablefx.estimator.evaluate.evaluate(run_dir, data_dir, noise_mm=0, missing=0) -> dict``
+- ``cablefx.experiments.<name>.run(ctx) -> dict`` for table1 table2 table3 fig8 fig9 timing,
+  and ``cablefx.experiments.positioning.run(ctx) -> dict`` for the control benchmark (Fig. 11).
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cablefx.experiments._budget import ReproduceBudget
+from cablefx.experiments.pipeline import RESULT_FILE, Stage, StageContext, StageUnavailable
+
+EXPERIMENTS = ("table1", "table2", "table3", "fig8", "fig9", "timing")
+TRAINING = "cablefx.estimator.training"
+
+
+def _supported_kwargs(fn: Any, **kwargs: Any) -> dict[str, Any]:
+    """The keyword arguments that ``fn`` names explicitly (its ``**params`` are model
+    hyperparameters, so an unknown pipeline option must never fall into them)."""
+    params = inspect.signature(fn).parameters
+    return {k: v for k, v in kwargs.items() if k in params and v is not None}
+
+
+def _get(modname: str, attr: str) -> Any:
+    mod = importlib.import_module(modname)
+    if not hasattr(mod, attr):
+        raise StageUnavailable(f"{modname} exists but has no {attr}() yet")
+    return getattr(mod, attr)
+
+
+def _write_result(ctx: StageContext, result: dict[str, Any]) -> dict[str, Any]:
+    (ctx.out_dir / RESULT_FILE).write_text(json.dumps(result, indent=2, default=str) + "\n")
+    return result
+
+
+# -- simulate ---------------------------------------------------------------------------------
+def sim_config(budget: ReproduceBudget) -> Any:
+    """The SimConfig of a budget: the simulator's preset with the budget's size and seed."""
+    from cablefx.sim.config import PRESETS, get_preset
+
+    base = get_preset(budget.preset if budget.preset in PRESETS else "quick")
+    return base.replace(
+        n_episodes=budget.n_episodes, episode_duration=budget.episode_duration, seed=budget.seed
+    )
+
+
+def run_simulate(ctx: StageContext) -> dict[str, Any]:
+    """Generate the data set into the stage folder (resumable: see ``Stage.resumable``)."""
+    from cablefx.data import generate as gen
+
+    summary = gen.generate(
+        sim_config(ctx.budget),
+        ctx.out_dir,
+        workers=ctx.workers,
+        ray_address=ctx.ray_address,
+        progress=False,
+    )
+    if summary.n_finished == 0:
+        raise RuntimeError("no episode could be simulated")
+    fields = (
+        "n_requested",
+        "n_finished",
+        "n_discarded",
+        "n_frames",
+        "sim_seconds",
+        "mean_force",
+        "mean_torque",
+        "seconds_per_sim_second",
+        "backend",
+        "workers",
+    )
+    metrics = {k: getattr(summary, k) for k in fields}
+    return _write_result(
+        ctx,
+        {
+            "experiment": "simulate",
+            "title": "Simulated data set",
+            "metrics": metrics,
+            "columns": ["quantity", "value"],
+            "rows": [[k, v] for k, v in metrics.items()],
+        },
+    )
+
+
+# -- configure (Algorithm 1) ------------------------------------------------------------------
+def run_configure(ctx: StageContext) -> dict[str, Any]:
+    """Algorithm 1 on the training split: ``feature_config.json`` (and one per other m)."""
+    from cablefx.data import load_dataset
+    from cablefx.representation import configure_feature_points
+
+    ds = load_dataset(ctx.data_dir, seed=ctx.seed, features=["node_pos", "node_vel", "wrench"])
+    fr = ds.frames("train", ["node_pos", "node_vel", "wrench"])
+    n = len(fr["wrench"])
+    step = max(1, -(-n // ctx.budget.configure_max_samples))  # even subsampling, ceil
+    sl = slice(None, None, step)
+    ms = sorted({ctx.budget.m, *(spec[2] for spec in ctx.budget.runs.values())})
+    rows = []
+    for k, m in enumerate(ms):
+        ctx.progress(k / len(ms), f"m={m}")
+        fc = configure_feature_points(
+            fr["node_pos"][sl],
+            fr["node_vel"][sl],
+            fr["wrench"][sl],
+            m=m,
+            length=ds.config.cable.length,
+            segments=np.asarray(fr["episode_index"][sl]),
+        )
+        name = "feature_config.json" if m == ctx.budget.m else f"feature_config_m{m}.json"
+        fc.save(ctx.out_dir / name)
+        rows.append([m, name, " ".join(map(str, fc.node_indices)), round(fc.m0, 3)])
+    return _write_result(
+        ctx,
+        {
+            "experiment": "configure",
+            "title": "Algorithm 1: configured feature points",
+            "metrics": {"samples": len(fr["wrench"][sl]), "m": ctx.budget.m},
+            "columns": ["m", "file", "node indices (0 = gripper)", "m0"],
+            "rows": rows,
+        },
+    )
+
+
+# -- train ------------------------------------------------------------------------------------
+def run_train(ctx: StageContext) -> dict[str, Any]:
+    """Train every model of Table 3 into ``train/<run>/``; the headline RCEN to early stopping."""
+    train = _get(TRAINING, "train")
+    try:
+        evaluate = _get("cablefx.estimator.evaluate", "evaluate")
+    except (ModuleNotFoundError, StageUnavailable):
+        evaluate = None
+    b = ctx.budget
+    rows, metrics = [], {}
+    for k, (name, (model, rep, m)) in enumerate(b.runs.items()):
+        ctx.progress(k / len(b.runs), name)
+        headline = name == "rcen"
+        fc = ctx.inputs["configure"] / (
+            "feature_config.json" if m == b.m else f"feature_config_m{m}.json"
+        )
+        kwargs = _supported_kwargs(
+            train,
+            model=model,
+            representation=rep,
+            m=m,
+            noise_mm=0.0,
+            n_runs=b.headline_runs if headline else b.model_runs,
+            seed=ctx.seed,
+            max_epochs=b.headline_max_epochs if headline else b.model_max_epochs,
+            feature_config=fc if fc.exists() else None,
+            workers=ctx.workers,
+        )
+        run_path = Path(train(ctx.data_dir, ctx.out_dir / name, **kwargs))
+        row = {
+            "run": name,
+            "model": model,
+            "representation": rep,
+            "m": m,
+            "max_epochs": kwargs.get("max_epochs"),
+            "n_runs": kwargs.get("n_runs"),
+        }
+        if evaluate is not None:
+            ev = evaluate(run_path, ctx.data_dir)
+            for key in ("loss", "mean_force_error", "mean_torque_error"):
+                if isinstance(ev.get(key), (int, float)):
+                    row[key] = ev[key]
+            metrics[name] = {k: v for k, v in ev.items() if isinstance(v, (int, float))}
+        rows.append(row)
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    return _write_result(
+        ctx,
+        {
+            "experiment": "train",
+            "title": "Trained models (held-out episodes)",
+            "metrics": metrics,
+            "columns": columns,
+            "rows": [[r.get(c) for c in columns] for r in rows],
+        },
+    )
+
+
+# -- experiments and the control benchmark ----------------------------------------------------
+def experiment_runner(modname: str) -> Any:
+    """A stage function that calls ``<modname>.run(ctx)``."""
+
+    def run(ctx: StageContext) -> dict[str, Any] | None:
+        return _get(modname, "run")(ctx)
+
+    run.__name__ = f"run_{modname.rsplit('.', 1)[-1]}"
+    return run
+
+
+def run_report(ctx: StageContext) -> dict[str, Any]:
+    """Build report.md and report.html (also copied to the results root by the pipeline)."""
+    from cablefx.report import build_report
+
+    paths = build_report(ctx.results_dir, ctx.out_dir, records=ctx.records, budget=ctx.budget)
+    for p in paths:  # the root copies are what users open; written atomically
+        tmp = ctx.results_dir / f".{p.name}.tmp"
+        tmp.write_bytes(p.read_bytes())
+        tmp.replace(ctx.results_dir / p.name)
+    return {"experiment": "report", "files": [p.name for p in paths]}
+
+
+def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
+    """The config dict each experiment gets as ``ctx.config`` (part of its input hash)."""
+    sweep = {"max_epochs": b.sweep_max_epochs, "n_runs": b.sweep_runs, "m": b.m}
+    return {
+        # (representation, points): "all" = every node, "configured" = Algorithm 1's m points.
+        "table1": {
+            **sweep,
+            "model": "cnn",
+            "rows": [
+                ["of", "all"],
+                ["rf", "all"],
+                ["rf", "configured"],
+                ["fm", "configured"],
+                ["efm", "configured"],
+            ],
+        },
+        "table2": {
+            **sweep,
+            "model": "rcen",
+            "representation": "efm",
+            "noise_mm": list(b.table2_noise_mm),
+        },
+        "table3": {**sweep, "runs": sorted(b.runs), "noisy_mm": b.noisy_mm},
+        "fig8": {"run": "rcen", "speed_threshold": 0.25},
+        "fig9": {"run": "rcen"},
+        "timing": {"runs": sorted(b.runs), "repeats": 200},
+    }[name]
+
+
+def default_stages(b: ReproduceBudget) -> list[Stage]:
+    """The reproduce graph: simulate → configure → train → experiments → control → report."""
+    data = {"sim": sim_config_dict(b)}
+    stages = [
+        Stage("simulate", (), data, run_simulate, ("cablefx.data.generate",), resumable=True),
+        Stage(
+            "configure",
+            ("simulate",),
+            {
+                "m": b.m,
+                "extra_m": sorted({s[2] for s in b.runs.values()}),
+                "max_samples": b.configure_max_samples,
+            },
+            run_configure,
+            ("cablefx.representation.feature_config",),
+        ),
+        Stage(
+            "train",
+            ("simulate", "configure"),
+            {
+                "runs": {k: list(v) for k, v in b.runs.items()},
+                "headline": [b.headline_max_epochs, b.headline_runs],
+                "others": [b.model_max_epochs, b.model_runs],
+            },
+            run_train,
+            (TRAINING,),
+        ),
+    ]
+    deps = {
+        "table1": ("simulate", "configure"),
+        "table2": ("simulate", "configure"),
+    }
+    for name in EXPERIMENTS:
+        mod = f"cablefx.experiments.{name}"
+        stages.append(
+            Stage(
+                name,
+                deps.get(name, ("simulate", "configure", "train")),
+                experiment_config(name, b),
+                experiment_runner(mod),
+                (mod,),
+            )
+        )
+    stages.append(
+        Stage(
+            "control",
+            ("simulate", "configure", "train"),
+            {"controllers": "all", "run": "rcen", "noise_mm": 5.0, "rate_hz": 10.0},
+            experiment_runner("cablefx.experiments.positioning"),
+            ("cablefx.experiments.positioning",),
+        )
+    )
+    stages.append(
+        Stage(
+            "report",
+            tuple(s.name for s in stages),
+            {"budget": b.to_dict()},
+            run_report,
+            ("cablefx.report",),
+        )
+    )
+    return stages
+
+
+def sim_config_dict(b: ReproduceBudget) -> dict[str, Any]:
+    """The simulation config as JSON (without importing MuJoCo)."""
+    return sim_config(b).to_dict()

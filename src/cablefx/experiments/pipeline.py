@@ -1,0 +1,553 @@
+"""The ``cablefx reproduce`` stage graph: cached, atomic, interruptible stages.
+
+A :class:`Stage` declares its upstream stages and its own config dict and writes into
+``results/<stage>/``. Its *input hash* is the SHA-256 of its name, config, the package version and
+the *output hashes* of its upstream stages, so a change anywhere upstream reaches every dependent
+while an unchanged stage whose outputs are all on disk is reused. Each stage runs in a temporary
+folder that is renamed into place only when it finished: an exception or Ctrl-C leaves the
+finished stages and no partial folder (a *resumable* stage, the simulation, keeps its temporary
+folder so that the next run resumes it). Everything a stage needs arrives in a
+:class:`StageContext`; see docs/design.md for the results-folder contract.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import sys
+import time
+import traceback
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from cablefx import __version__
+from cablefx.config.errors import ConfigError
+from cablefx.experiments._budget import STAGE_ORDER, ReproduceBudget, get_budget
+from cablefx.experiments._progress import StatusLine
+
+STAGE_FILE = "stage.json"
+RESULT_FILE = "result.json"
+PIPELINE_FILE = "pipeline.json"
+BUDGET_FILE = "budget.json"
+
+#: Stage statuses. ``done`` / ``reused``: outputs valid. ``unavailable``: the code it calls is not
+#: delivered yet. ``blocked``: an upstream stage is not done. ``failed``: it raised.
+STATUSES = ("done", "reused", "unavailable", "blocked", "failed", "interrupted")
+
+PACKAGES = (
+    "cablefx",
+    "numpy",
+    "scipy",
+    "scikit-learn",
+    "torch",
+    "mujoco",
+    "pyarrow",
+    "onnxruntime",
+    "matplotlib",
+    "ray",
+)
+
+
+class StageUnavailable(Exception):
+    """Raised by a stage whose implementation (another part of cablefx) does not exist yet."""
+
+
+@dataclass
+class StageContext:
+    """What a running stage gets.
+
+    Attributes
+    ----------
+    name : str
+        The stage's name.
+    out_dir : Path
+        Where to write (a temporary folder, renamed to ``results_dir / name`` on success).
+    inputs : dict of str to Path
+        Upstream stage -> its finished folder.
+    config : dict
+        The stage's own configuration (part of its input hash).
+    budget : ReproduceBudget
+    results_dir : Path
+    seed : int
+    workers : int or None
+        Parallel processes (None: all cores).
+    ray_address : str or None
+        Ray cluster for the simulation (``'local'`` starts one).
+    records : dict of str to dict
+        Upstream stage -> its ``stage.json`` record (status, wall time, ...).
+    progress : callable
+        ``progress(fraction, note)`` refines the time-left display; optional to call.
+    """
+
+    name: str
+    out_dir: Path
+    inputs: dict[str, Path]
+    config: dict[str, Any]
+    budget: ReproduceBudget
+    results_dir: Path
+    seed: int = 0
+    workers: int | None = None
+    ray_address: str | None = None
+    records: dict[str, dict[str, Any]] = field(default_factory=dict)
+    progress: Callable[[float, str], None] = lambda fraction, note="": None
+
+    @property
+    def data_dir(self) -> Path:
+        """The simulated data set (the ``simulate`` stage's folder)."""
+        return self.inputs["simulate"]
+
+    @property
+    def feature_config(self) -> Path:
+        """Algorithm 1's ``feature_config.json`` (m = budget.m) from the ``configure`` stage."""
+        return self.inputs["configure"] / "feature_config.json"
+
+    def run_dir(self, name: str) -> Path:
+        """A trained run of the ``train`` stage, e.g. ``run_dir('rcen')``."""
+        return self.inputs["train"] / name
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One node of the graph.
+
+    Parameters
+    ----------
+    name : str
+        Also the folder name under ``results/``.
+    deps : tuple of str
+        Upstream stages whose outputs this one reads.
+    config : dict
+        JSON-serialisable settings; part of the input hash.
+    run : callable
+        ``run(ctx) -> dict or None``; a returned dict is written as ``result.json`` unless the
+        stage wrote one itself. May raise :class:`StageUnavailable`.
+    requires : tuple of str
+        Modules the stage calls; one that does not exist marks the stage ``unavailable``.
+    resumable : bool
+        Keep the temporary folder after an interruption and resume into it next time.
+    """
+
+    name: str
+    deps: tuple[str, ...]
+    config: dict[str, Any]
+    run: Callable[[StageContext], dict[str, Any] | None]
+    requires: tuple[str, ...] = ()
+    resumable: bool = False
+
+
+def package_versions() -> dict[str, str]:
+    """Installed versions of the packages that decide the numbers (without importing them)."""
+    from importlib import metadata
+
+    out = {"python": sys.version.split()[0]}
+    for name in PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def _canonical(obj: Any) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
+
+
+def _outputs(folder: Path) -> dict[str, int]:
+    """Relative path -> size of every file of a stage folder except its stage.json."""
+    files = {}
+    for p in sorted(folder.rglob("*")):
+        if p.is_file() and not (p.parent == folder and p.name == STAGE_FILE):
+            files[p.relative_to(folder).as_posix()] = p.stat().st_size
+    return files
+
+
+def outputs_hash(folder: Path) -> str:
+    """SHA-256 over the relative paths and contents of a stage's files (stage.json excluded)."""
+    h = hashlib.sha256()
+    for rel in _outputs(folder):
+        h.update(rel.encode() + b"\0")
+        with open(folder / rel, "rb") as fh:
+            for chunk in iter(lambda: fh.read(1 << 20), b""):
+                h.update(chunk)
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+def _read_json(path: Path) -> dict[str, Any] | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _write_json_atomic(path: Path, obj: Any) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n")
+    os.replace(tmp, path)
+
+
+def _module_missing(modname: str) -> str | None:
+    """Why ``modname`` cannot be used (it or a parent is missing), or None when it imports."""
+    import importlib
+
+    try:
+        importlib.import_module(modname)
+    except ModuleNotFoundError as exc:
+        if exc.name and (modname == exc.name or modname.startswith(exc.name + ".")):
+            return f"module {modname} does not exist yet"
+        raise
+    return None
+
+
+class Pipeline:
+    """Runs a list of stages into a results folder.
+
+    Parameters
+    ----------
+    stages : iterable of Stage
+        In a valid execution order (every dependency before its dependents).
+    results_dir : path
+    budget : ReproduceBudget
+    workers, ray_address
+        Passed to the stages through the context.
+    stream : file, optional
+        Where the status line goes (default stderr); None silences it.
+    """
+
+    def __init__(
+        self,
+        stages: Iterable[Stage],
+        results_dir: str | os.PathLike[str],
+        budget: ReproduceBudget,
+        workers: int | None = None,
+        ray_address: str | None = None,
+        stream: Any = sys.stderr,
+    ) -> None:
+        self.stages = {s.name: s for s in stages}
+        seen: set[str] = set()
+        for s in self.stages.values():
+            missing = [d for d in s.deps if d not in seen]
+            if missing:
+                raise ConfigError(f"stage {s.name!r} depends on {missing}, not defined before it")
+            seen.add(s.name)
+        self.results_dir = Path(results_dir)
+        self.budget = budget
+        self.workers = workers
+        self.ray_address = ray_address
+        self.stream = stream
+        self.records: dict[str, dict[str, Any]] = {}
+
+    # -- graph ------------------------------------------------------------------------------
+    def descendants(self, names: Iterable[str]) -> set[str]:
+        """``names`` and every stage downstream of them."""
+        out = set(names)
+        for s in self.stages.values():  # declaration order is topological
+            if any(d in out for d in s.deps):
+                out.add(s.name)
+        return out
+
+    def ancestors(self, names: Iterable[str]) -> set[str]:
+        """``names`` and every stage upstream of them."""
+        out, todo = set(), list(names)
+        while todo:
+            n = todo.pop()
+            if n not in out:
+                out.add(n)
+                todo.extend(self.stages[n].deps)
+        return out
+
+    def _check_names(self, names: Iterable[str], what: str) -> None:
+        bad = [n for n in names if n not in self.stages]
+        if bad:
+            raise ConfigError(f"{what}: unknown stage(s) {bad}; valid: {list(self.stages)}")
+
+    # -- hashing and reuse -----------------------------------------------------------------
+    def input_hash(self, stage: Stage) -> str:
+        """SHA-256 of the stage's name, config, cablefx version and upstream output hashes."""
+        ups = {}
+        for d in stage.deps:
+            rec = self.records.get(d) or self._stored(d) or {}
+            # An upstream that is not done contributes its status and reason, so that a
+            # dependent (the report) is redone once it becomes available.
+            ups[d] = rec.get("outputs_hash") or [rec.get("status"), rec.get("reason")]
+        payload = {"stage": stage.name, "config": stage.config, "cablefx": __version__, "in": ups}
+        return hashlib.sha256(_canonical(payload).encode()).hexdigest()
+
+    def _stored(self, name: str) -> dict[str, Any] | None:
+        return _read_json(self.results_dir / name / STAGE_FILE)
+
+    def reusable(self, stage: Stage) -> bool:
+        """True when ``results/<stage>`` is done with the same input hash and all its outputs."""
+        rec = self._stored(stage.name)
+        if not rec or rec.get("status") != "done" or rec.get("hash") != self.input_hash(stage):
+            return False
+        folder = self.results_dir / stage.name
+        for rel, size in (rec.get("outputs") or {}).items():
+            p = folder / rel
+            if not p.is_file() or p.stat().st_size != size:
+                return False
+        return True
+
+    # -- running ----------------------------------------------------------------------------
+    def plan(
+        self, force: Iterable[str] = (), only: Iterable[str] = (), targets: Iterable[str] = ()
+    ):
+        """Stages to consider, in order, and the set that must be redone regardless of cache."""
+        force, only, targets = list(force), list(only), list(targets)
+        self._check_names(force, "--force")
+        self._check_names(only, "--only")
+        self._check_names(targets, "target")
+        if only:
+            selected = set(only)
+            forced = set(force) & selected
+        else:
+            selected = self.ancestors(targets) if targets else set(self.stages)
+            forced = self.descendants(force) & selected
+        return [n for n in self.stages if n in selected], forced
+
+    def run(
+        self,
+        force: Iterable[str] = (),
+        only: Iterable[str] = (),
+        targets: Iterable[str] = (),
+    ) -> dict[str, dict[str, Any]]:
+        """Run (or reuse) the selected stages.
+
+        Parameters
+        ----------
+        force : iterable of str
+            Redo these stages and everything downstream of them.
+        only : iterable of str
+            Run just these stages; their upstream stages must already be done.
+        targets : iterable of str
+            Run these stages and what they need (default: every stage).
+
+        Returns
+        -------
+        dict
+            Stage -> record of this run (``status``, ``wall_seconds``, ``reason``...).
+
+        Raises
+        ------
+        KeyboardInterrupt
+            After removing the running stage's temporary folder; finished stages are kept.
+        """
+        order, forced = self.plan(force, only, targets)
+        self.results_dir.mkdir(parents=True, exist_ok=True)
+        self._clean_temporaries()
+        self.budget.save(self.results_dir / BUDGET_FILE)
+        for n in self.stages:  # records of stages outside the selection come from disk
+            if n not in order:
+                rec = self._stored(n)
+                if rec:
+                    self.records[n] = rec
+        if only:
+            not_done = [
+                d
+                for n in order
+                for d in self.stages[n].deps
+                if d not in order and (self.records.get(d) or {}).get("status") != "done"
+            ]
+            if not_done:
+                raise ConfigError(
+                    f"--only {order}: upstream stage(s) {sorted(set(not_done))} are not done; "
+                    "run them first (drop --only)"
+                )
+        status = StatusLine(self.stream, [(n, self._estimate(n)) for n in order])
+        started = time.time()
+        try:
+            for i, name in enumerate(order):
+                stage = self.stages[name]
+                status.begin(i, name)
+                rec = self._run_one(stage, name in forced, status)
+                self.records[name] = rec
+                status.end(i, rec["status"], rec.get("wall_seconds", 0.0))
+        except KeyboardInterrupt:
+            self._write_log(order, started, interrupted=True)
+            status.close()
+            raise
+        self._write_log(order, started)
+        status.close()
+        return {n: self.records[n] for n in order}
+
+    def _estimate(self, name: str) -> float:
+        rec = self._stored(name)
+        if rec and rec.get("status") == "done" and self.reusable(self.stages[name]):
+            return 0.0
+        if rec and isinstance(rec.get("wall_seconds"), (int, float)):
+            return float(rec["wall_seconds"])  # measured last time: better than the preset's
+        return self.budget.estimate(name)
+
+    def _context(self, stage: Stage, out_dir: Path, status: StatusLine) -> StageContext:
+        return StageContext(
+            name=stage.name,
+            out_dir=out_dir,
+            inputs={d: self.results_dir / d for d in stage.deps},
+            config=stage.config,
+            budget=self.budget,
+            results_dir=self.results_dir,
+            seed=self.budget.seed,
+            workers=self.workers,
+            ray_address=self.ray_address,
+            records={
+                d: self.records.get(d, {}) for d in self.ancestors([stage.name]) - {stage.name}
+            },
+            progress=status.fraction,
+        )
+
+    def _base_record(self, stage: Stage, hash_: str) -> dict[str, Any]:
+        return {
+            "stage": stage.name,
+            "deps": list(stage.deps),
+            "config": stage.config,
+            "hash": hash_,
+            "seed": self.budget.seed,
+            "preset": self.budget.preset,
+            "versions": package_versions(),
+        }
+
+    def _run_one(self, stage: Stage, forced: bool, status: StatusLine) -> dict[str, Any]:
+        blocked = [
+            d
+            for d in stage.deps
+            if (self.records.get(d) or {}).get("status") not in ("done", "reused")
+        ]
+        # The report reads whatever exists, so it never waits on a missing stage.
+        if blocked and stage.name != "report":
+            why = ", ".join(
+                f"{d} {(self.records.get(d) or {}).get('status', 'missing')}" for d in blocked
+            )
+            return {"stage": stage.name, "status": "blocked", "reason": f"upstream: {why}"}
+        hash_ = self.input_hash(stage)
+        if not forced and self.reusable(stage):
+            rec = dict(self._stored(stage.name) or {})
+            rec["status"] = "reused"  # on disk it stays "done"
+            return rec
+        for mod in stage.requires:
+            reason = _module_missing(mod)
+            if reason:
+                return self._unavailable(stage, hash_, reason)
+        final = self.results_dir / stage.name
+        tmp = self.results_dir / (
+            f".partial-{stage.name}" if stage.resumable else f".tmp-{stage.name}-{os.getpid()}"
+        )
+        if stage.resumable:
+            marker = _read_json(tmp / ".stage-hash.json") or {}
+            if tmp.exists() and (forced or marker.get("hash") != hash_):
+                shutil.rmtree(tmp)
+        tmp.mkdir(parents=True, exist_ok=True)
+        if stage.resumable:
+            _write_json_atomic(tmp / ".stage-hash.json", {"hash": hash_})
+        t0 = time.perf_counter()
+        try:
+            result = stage.run(self._context(stage, tmp, status))
+        except StageUnavailable as exc:
+            shutil.rmtree(tmp, ignore_errors=True)
+            return self._unavailable(stage, hash_, str(exc))
+        except KeyboardInterrupt:
+            if not stage.resumable:
+                shutil.rmtree(tmp, ignore_errors=True)
+            self.records[stage.name] = {"stage": stage.name, "status": "interrupted"}
+            raise
+        except Exception as exc:
+            if not stage.resumable:
+                shutil.rmtree(tmp, ignore_errors=True)
+            tb = traceback.format_exc()
+            print(f"\nstage {stage.name} failed:\n{tb}", file=sys.stderr)
+            return {
+                "stage": stage.name,
+                "status": "failed",
+                "reason": f"{type(exc).__name__}: {exc}",
+                "traceback": tb,
+            }
+        wall = time.perf_counter() - t0
+        (tmp / ".stage-hash.json").unlink(missing_ok=True)
+        if result is not None and not (tmp / RESULT_FILE).exists():
+            _write_json_atomic(tmp / RESULT_FILE, result)
+        rec = self._base_record(stage, hash_)
+        rec.update(
+            status="done",
+            wall_seconds=round(wall, 3),
+            finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            outputs=_outputs(tmp),
+            outputs_hash=outputs_hash(tmp),
+        )
+        _write_json_atomic(tmp / STAGE_FILE, rec)
+        self._swap_in(tmp, final)
+        return rec
+
+    def _unavailable(self, stage: Stage, hash_: str, reason: str) -> dict[str, Any]:
+        rec = self._base_record(stage, hash_)
+        rec.update(status="unavailable", reason=reason, outputs={}, outputs_hash=None)
+        tmp = self.results_dir / f".tmp-{stage.name}-{os.getpid()}"
+        tmp.mkdir(parents=True, exist_ok=True)
+        _write_json_atomic(tmp / STAGE_FILE, rec)
+        self._swap_in(tmp, self.results_dir / stage.name)
+        return rec
+
+    def _swap_in(self, tmp: Path, final: Path) -> None:
+        # Two renames: the old folder is complete until the instant the new one replaces it.
+        old = final.with_name(f".old-{final.name}-{os.getpid()}")
+        if final.exists():
+            os.replace(final, old)
+        os.replace(tmp, final)
+        shutil.rmtree(old, ignore_errors=True)
+
+    def _clean_temporaries(self) -> None:
+        for p in self.results_dir.glob(".tmp-*"):
+            shutil.rmtree(p, ignore_errors=True)
+        for p in self.results_dir.glob(".old-*"):
+            shutil.rmtree(p, ignore_errors=True)
+
+    def _write_log(self, order: list[str], started: float, interrupted: bool = False) -> None:
+        log = {
+            "preset": self.budget.preset,
+            "started_at": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
+            "wall_seconds": round(time.time() - started, 3),
+            "interrupted": interrupted,
+            "stages": {
+                n: {k: self.records.get(n, {}).get(k) for k in ("status", "reason", "wall_seconds")}
+                for n in order
+            },
+        }
+        _write_json_atomic(self.results_dir / PIPELINE_FILE, log)
+
+
+def reproduce(
+    results_dir: str | os.PathLike[str],
+    preset: str = "quick",
+    force: Iterable[str] = (),
+    only: Iterable[str] = (),
+    targets: Iterable[str] = (),
+    workers: int | None = None,
+    ray_address: str | None = None,
+    budget: ReproduceBudget | None = None,
+    stream: Any = sys.stderr,
+) -> dict[str, dict[str, Any]]:
+    """Run the paper's pipeline (see :func:`cablefx.experiments._stages.default_stages`).
+
+    Returns the per-stage records of this run; the report is ``results_dir/report.html``.
+    """
+    from cablefx.experiments._stages import default_stages
+
+    budget = budget or get_budget(preset)
+    pipe = Pipeline(default_stages(budget), results_dir, budget, workers, ray_address, stream)
+    return pipe.run(force=force, only=only, targets=targets)
+
+
+__all__ = [
+    "STAGE_ORDER",
+    "Pipeline",
+    "ReproduceBudget",
+    "Stage",
+    "StageContext",
+    "StageUnavailable",
+    "get_budget",
+    "outputs_hash",
+    "package_versions",
+    "reproduce",
+]
