@@ -18,13 +18,19 @@ def tiny_png(width: int = 4, height: int = 3) -> bytes:
     raw = b"".join(b"\0" + bytes([200, 80, 40]) * width for _ in range(height))
 
     def chunk(tag: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + tag + data + struct.pack(
-            ">I", zlib.crc32(tag + data) & 0xFFFFFFFF
+        return (
+            struct.pack(">I", len(data))
+            + tag
+            + data
+            + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
         )
 
     ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
-    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw)) + (
-        chunk(b"IEND", b"")
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", ihdr)
+        + chunk(b"IDAT", zlib.compress(raw))
+        + (chunk(b"IEND", b""))
     )
 
 
@@ -79,17 +85,36 @@ def standin_stages(calls: Calls, config: dict[str, dict] | None = None) -> list[
     cfg.update(config or {})
     return [
         Stage("simulate", (), cfg["simulate"], _writer("simulate", calls, None, False)),
-        Stage("configure", ("simulate",), cfg["configure"],
-              _writer("configure", calls, {"metrics": {"m": 10}}, False)),
-        Stage("train", ("simulate", "configure"), cfg["train"],
-              _writer("train", calls, None, False)),
-        Stage("table1", ("simulate", "configure"), cfg["table1"],
-              _writer("table1", calls, TABLE1, True)),
+        Stage(
+            "configure",
+            ("simulate",),
+            cfg["configure"],
+            _writer("configure", calls, {"metrics": {"m": 10}}, False),
+        ),
+        Stage(
+            "train", ("simulate", "configure"), cfg["train"], _writer("train", calls, None, False)
+        ),
+        Stage(
+            "table1",
+            ("simulate", "configure"),
+            cfg["table1"],
+            _writer("table1", calls, TABLE1, True),
+        ),
         Stage("table3", ("train",), cfg["table3"], _writer("table3", calls, TABLE3, False)),
-        Stage("control", ("train",), {}, _writer("control", calls, None, False),
-              requires=("cablefx.experiments.not_delivered_yet",)),
-        Stage("report", ("simulate", "configure", "train", "table1", "table3", "control"),
-              {}, run_report, ("cablefx.report",)),
+        Stage(
+            "control",
+            ("train",),
+            {},
+            _writer("control", calls, None, False),
+            requires=("cablefx.experiments.not_delivered_yet",),
+        ),
+        Stage(
+            "report",
+            ("simulate", "configure", "train", "table1", "table3", "control"),
+            {},
+            run_report,
+            ("cablefx.report",),
+        ),
     ]
 
 

@@ -159,11 +159,12 @@ def run_train(ctx: StageContext) -> dict[str, Any]:
             n_runs=b.headline_runs if headline else b.model_runs,
             seed=ctx.seed,
             max_epochs=b.headline_max_epochs if headline else b.model_max_epochs,
-            feature_config=fc if fc.exists() else None,
-            workers=ctx.workers,
+            feature_config=fc if fc.exists() and model != "rigid" else None,
+            threads=ctx.workers,
+            progress=False,
         )
         run_path = Path(train(ctx.data_dir, ctx.out_dir / name, **kwargs))
-        row = {
+        row: dict[str, Any] = {
             "run": name,
             "model": model,
             "representation": rep,
@@ -172,11 +173,18 @@ def run_train(ctx: StageContext) -> dict[str, Any]:
             "n_runs": kwargs.get("n_runs"),
         }
         if evaluate is not None:
-            ev = evaluate(run_path, ctx.data_dir)
-            for key in ("loss", "mean_force_error", "mean_torque_error"):
-                if isinstance(ev.get(key), (int, float)):
-                    row[key] = ev[key]
-            metrics[name] = {k: v for k, v in ev.items() if isinstance(v, (int, float))}
+            ev = evaluate(run_path, ctx.data_dir, **_supported_kwargs(evaluate, latency_calls=0))
+            overall = ev.get("overall", ev)
+            for key in (
+                "loss",
+                "force_mae_N",
+                "torque_mae_Nm",
+                "force_error_ratio",
+                "torque_error_ratio",
+            ):
+                if isinstance(overall.get(key), (int, float)):
+                    row[key] = overall[key]
+                    metrics[f"{name}_{key}"] = overall[key]
         rows.append(row)
     columns = list(dict.fromkeys(k for r in rows for k in r))
     return _write_result(
@@ -200,6 +208,37 @@ def experiment_runner(modname: str) -> Any:
 
     run.__name__ = f"run_{modname.rsplit('.', 1)[-1]}"
     return run
+
+
+def run_control(ctx: StageContext) -> dict[str, Any] | None:
+    """The positioning benchmark (Fig. 11): ``positioning.run(ctx)`` when the module offers it,
+    else ``control_report.run_benchmark`` + ``write_all`` with the headline RCEN as estimator."""
+    positioning = importlib.import_module("cablefx.experiments.positioning")
+    if hasattr(positioning, "run"):
+        return positioning.run(ctx)
+    report = importlib.import_module("cablefx.experiments.control_report")
+    from cablefx.estimator import CableEffectEstimator
+
+    estimator = CableEffectEstimator.load(ctx.run_dir(ctx.config["run"]))
+    result = report.run_benchmark(
+        tuple(ctx.config["controllers"]), (False, True), estimator, ctx.seed, log=lambda s: None
+    )
+    files = report.write_all(result, ctx.out_dir)
+    steady: dict[str, list[float]] = {}
+    for r in result.rows:
+        key = f"{r['controller'].replace('-', '_')}{'' if r['cable'] else '_nocable'}_error_mm"
+        steady.setdefault(key, []).append(float(r["steady_error_mm"]))
+    metrics = {k: float(np.mean(v)) for k, v in steady.items()}
+    columns = list(report.COLUMNS)
+    return {
+        "experiment": "control",
+        "title": "Positioning benchmark: steady error per target",
+        "metrics": {**metrics, "wall_seconds": result.wall_s},
+        "columns": columns,
+        "rows": [[r.get(c) for c in columns] for r in result.rows],
+        "figures": [f.name for f in files if f.suffix == ".png"],
+        "notes": "steady error = mean distance to the target over the last 0.2 s of each hold",
+    }
 
 
 def run_report(ctx: StageContext) -> dict[str, Any]:

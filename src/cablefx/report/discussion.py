@@ -1,0 +1,182 @@
+"""The generated part of the discussion: which of the paper's orderings our numbers reproduce.
+
+Every sentence is computed from the measured tables; where a table or column is missing the
+check says "not checked" and why, instead of guessing.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from typing import Any
+
+from cablefx.report.collect import StageView, Table
+
+
+def _norm(text: Any) -> str:
+    return re.sub(r"[^a-z0-9]", "", str(text).lower())
+
+
+def _num(x: Any) -> float | None:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def _col(table: Table, *names: str) -> int | None:
+    cols = [_norm(c) for c in table.columns]
+    for name in names:
+        for i, c in enumerate(cols):
+            if c == _norm(name):
+                return i
+    for name in names:
+        for i, c in enumerate(cols):
+            if _norm(name) in c:
+                return i
+    return None
+
+
+def _value(table: Table, label: str, col: int) -> float | None:
+    """Value in ``col`` of the row whose first cell matches ``label`` (normalised prefix)."""
+    want = _norm(label)
+    for row in table.rows:
+        if row and _norm(row[0]).startswith(want):
+            return _num(row[col]) if col < len(row) else None
+    return None
+
+
+def _ordered(
+    view: StageView | None, labels: Sequence[str], col_names: Sequence[str], what: str
+) -> str:
+    """'holds' / 'does not hold' for ``labels`` being non-decreasing in the named column."""
+    if view is None or not view.ok or not view.tables:
+        return f"- {what}: not checked ({view.status if view else 'missing'})."
+    t = view.tables[0]
+    c = _col(t, *col_names)
+    if c is None:
+        return f"- {what}: not checked (no column {col_names[0]!r} in our table)."
+    vals = [_value(t, lab, c) for lab in labels]
+    if any(v is None for v in vals):
+        miss = [lab for lab, v in zip(labels, vals, strict=True) if v is None]
+        return f"- {what}: not checked (rows {miss} not found)."
+    holds = all(a <= b for a, b in zip(vals, vals[1:], strict=False))
+    shown = " ≤ ".join(f"{lab} {v:.4g}" for lab, v in zip(labels, vals, strict=True))
+    return f"- {what}: **{'holds' if holds else 'does not hold'}** (ours: {shown})."
+
+
+def _monotone(
+    view: StageView | None, x_names: Sequence[str], y_names: Sequence[str], what: str
+) -> str:
+    if view is None or not view.ok or not view.tables:
+        return f"- {what}: not checked ({view.status if view else 'missing'})."
+    t = view.tables[0]
+    cx, cy = _col(t, *x_names), _col(t, *y_names)
+    if cx is None or cy is None:
+        return f"- {what}: not checked (columns {x_names[0]!r}/{y_names[0]!r} not found)."
+    pts = sorted(
+        (x, y)
+        for x, y in ((_num(r[cx]), _num(r[cy])) for r in t.rows)
+        if x is not None and y is not None
+    )
+    if len(pts) < 2:
+        return f"- {what}: not checked (fewer than two numeric rows)."
+    rises = sum(b[1] > a[1] for a, b in zip(pts, pts[1:], strict=False))
+    holds = pts[-1][1] > pts[0][1]
+    return (
+        f"- {what}: **{'holds' if holds else 'does not hold'}** "
+        f"({pts[0][1]:.4g} at {pts[0][0]:g} → {pts[-1][1]:.4g} at {pts[-1][0]:g}; "
+        f"{rises} of {len(pts) - 1} steps rise)."
+    )
+
+
+def _best(view: StageView | None, label: str, col_names: Sequence[str], what: str) -> str:
+    if view is None or not view.ok or not view.tables:
+        return f"- {what}: not checked ({view.status if view else 'missing'})."
+    t = view.tables[0]
+    c = _col(t, *col_names)
+    if c is None:
+        return f"- {what}: not checked (no column {col_names[0]!r})."
+    vals = [(str(r[0]), _num(r[c])) for r in t.rows if r and _num(r[c]) is not None]
+    if not vals:
+        return f"- {what}: not checked (no numeric rows)."
+    name, v = min(vals, key=lambda kv: kv[1])
+    holds = _norm(name).startswith(_norm(label))
+    return f"- {what}: **{'holds' if holds else 'does not hold'}** (lowest: {name} {v:.4g})."
+
+
+def _beats(
+    view: StageView | None, worse: str, better: Sequence[str], col_names: Sequence[str], what: str
+) -> str:
+    if view is None or not view.ok or not view.tables:
+        return f"- {what}: not checked ({view.status if view else 'missing'})."
+    t = view.tables[0]
+    c = _col(t, *col_names)
+    ref = _value(t, worse, c) if c is not None else None
+    if ref is None:
+        return f"- {what}: not checked (no {worse!r} row or column {col_names[0]!r})."
+    found = [(b, _value(t, b, c)) for b in better]
+    found = [(b, v) for b, v in found if v is not None]
+    if not found:
+        return f"- {what}: not checked (no learned-model rows)."
+    ok = [b for b, v in found if v < ref]
+    return (
+        f"- {what}: **{'holds' if len(ok) == len(found) else 'does not hold'}** "
+        f"({len(ok)} of {len(found)} learned models below {worse} {ref:.4g})."
+    )
+
+
+def generated_discussion(views: list[StageView]) -> str:
+    """Markdown bullet list: the paper's claims checked against our tables."""
+    by = {v.name: v for v in views}
+    test = ("test", "test loss", "val", "validation")
+    lines = [
+        _ordered(
+            by.get("table1"),
+            ["EFM", "FM", "RF configured"],
+            test,
+            "Table 1: EFM ≤ FM ≤ RF (configured points)",
+        ),
+        _ordered(by.get("table1"), ["RF all", "OF all"], test, "Table 1: RF ≤ OF (all nodes)"),
+        _monotone(
+            by.get("table2"),
+            ["noise", "sigma", "σ"],
+            test,
+            "Table 2: the test loss grows with the measurement noise",
+        ),
+        _best(by.get("table3"), "RCEN", test, "Table 3: RCEN has the lowest test loss"),
+        _beats(
+            by.get("table3"),
+            "PLSR1",
+            ["MLP", "CNN", "bi-LSTM", "bilstm", "RCEN"],
+            test,
+            "Table 3: every learned model beats PLSR1",
+        ),
+        _monotone(
+            by.get("fig9"),
+            ["speed"],
+            ["error", "mae", "force"],
+            "Fig. 9: the error grows with manipulation speed",
+        ),
+        _ordered(
+            by.get("timing"),
+            ["PLSR", "MLP", "CNN"],
+            ["p50", "median", "time", "latency"],
+            "Timing: PLSR ≤ MLP ≤ CNN per estimate",
+        ),
+    ]
+    ctrl = by.get("control")
+    m = (ctrl.result or {}).get("metrics", {}) if ctrl and ctrl.ok else {}
+    pid, drsmc = _num(m.get("pid_error_mm")), _num(m.get("drsmc_error_mm"))
+    if pid is not None and drsmc is not None:
+        lines.append(
+            f"- Fig. 11: DRSMC with the cable model below PID: "
+            f"**{'holds' if drsmc < pid else 'does not hold'}** "
+            f"(PID {pid:.4g} mm, DRSMC {drsmc:.4g} mm; paper 0.3 mm vs < 0.01 mm)."
+        )
+    else:
+        why = ctrl.status if ctrl and not ctrl.ok else "no pid_error_mm/drsmc_error_mm metrics"
+        lines.append(f"- Fig. 11: DRSMC below PID: not checked ({why}).")
+    return "\n".join(lines)

@@ -1,0 +1,96 @@
+"""The report built from a tiny fake results tree: tables have rows, images are embedded,
+paper values are quoted as the paper's, unavailable stages are marked, discussion is computed."""
+
+from __future__ import annotations
+
+import base64
+import re
+
+import pytest
+from standins import fake_results
+
+from cablefx.report import build_report, collect
+from cablefx.report.collect import parse_md_table
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    return fake_results(tmp_path_factory.mktemp("results"))
+
+
+def test_report_files_at_results_root(results):
+    assert (results / "report.html").read_bytes() == (
+        results / "report" / "report.html"
+    ).read_bytes()
+    assert (results / "report.md").is_file()
+
+
+def test_html_is_self_contained_and_images_embedded(results):
+    html = (results / "report.html").read_text()
+    assert "http://" not in html and "https://" not in html
+    assert "<link" not in html and "<script" not in html
+    srcs = re.findall(r"<img [^>]*src='([^']+)'", html)
+    assert len(srcs) >= 2  # table1's own PNG and the generated bar chart of table3
+    for src in srcs:
+        assert src.startswith("data:image/png;base64,")
+        assert base64.b64decode(src.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_every_table_has_rows(results):
+    html = (results / "report.html").read_text()
+    tables = re.findall(r"<table.*?</table>", html, flags=re.S)
+    assert len(tables) >= 8
+    for t in tables:
+        assert "<tbody><tr>" in t, t[:200]
+    md = (results / "report.md").read_text()
+    for block in re.findall(r"(?:^\|.*\|\n)+", md, flags=re.M):
+        assert parse_md_table(block).rows
+
+
+def test_paper_values_beside_ours_and_budgets(results):
+    md = (results / "report.md").read_text()
+    t1 = md.split("## Table 1")[1].split("\n## ")[0]
+    assert (
+        "**Ours**" in t1 and "Paper, Table 1" in t1 and "16.1384" in t1 and "EFM configured" in t1
+    )
+    assert "## Budgets" in md and "epochs" in md
+    assert "0.503" in md and "34 ms" in md and "0.3 mm" in md and "72.74" in md
+
+
+def test_status_versions_seeds_and_wall_times(results):
+    md = (results / "report.md").read_text()
+    stages = md.split("## Stages")[1].split("\n## ")[0]
+    assert re.search(r"\| control \| unavailable \|", stages)
+    assert re.search(r"\| table1 \| done \| \d+\.\d \| 0 \|", stages)
+    assert "| numpy |" in md and "| python |" in md
+
+
+def test_generated_discussion_checks_orderings(results):
+    md = (results / "report.md").read_text()
+    disc = md.split("## Discussion")[1]
+    assert "EFM ≤ FM ≤ RF (configured points): **holds**" in disc
+    assert "RCEN has the lowest test loss: **holds**" in disc
+    assert "every learned model beats PLSR1: **holds**" in disc
+    assert "Table 2" in disc and "not checked" in disc  # no table2 in the fake tree
+    assert "Hand-written" not in disc  # the template's HTML comment is not copied as text
+
+
+def test_collect_reads_table_csv_and_md(tmp_path):
+    import json
+
+    for name, files in {
+        "table2": {"table.csv": "noise,test\n0,6.4\n1,10.9\n"},
+        "fig9": {"table.md": "| speed | error |\n|---|---|\n| 0.1 | 0.5 |\n| 1.0 | 1.2 |\n"},
+    }.items():
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "stage.json").write_text(json.dumps({"status": "done"}))
+        for f, text in files.items():
+            (tmp_path / name / f).write_text(text)
+    views = {v.name: v for v in collect(tmp_path)}
+    assert views["table2"].tables[0].rows == [["0", "6.4"], ["1", "10.9"]]
+    assert views["fig9"].tables[0].columns == ["speed", "error"]
+    assert views["train"].status == "missing"
+    md, _ = build_report(tmp_path, tmp_path / "report")
+    text = md.read_text()
+    assert "test loss grows with the measurement noise: **holds**" in text
+    assert "error grows with manipulation speed: **holds**" in text
