@@ -9,8 +9,8 @@ import re
 import pytest
 from standins import fake_results
 
-from cablefx.report import build_report, collect
-from cablefx.report.collect import parse_md_table
+from cablefx.report import build_report
+from cablefx.report.collect import collect, parse_md_table
 
 
 @pytest.fixture(scope="module")
