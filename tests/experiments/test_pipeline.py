@@ -32,7 +32,10 @@ def test_first_run_then_everything_reused(tmp_path):
     recs = run(tmp_path, calls)
     assert calls.names == ALL
     assert {n: r["status"] for n, r in recs.items()} == {
-        **dict.fromkeys(ALL, "done"), "control": "unavailable", "report": "done"}
+        **dict.fromkeys(ALL, "done"),
+        "control": "unavailable",
+        "report": "done",
+    }
     rec = stage_json(tmp_path, "table1")
     for key in ("config", "hash", "versions", "seed", "wall_seconds", "status", "outputs_hash"):
         assert key in rec
