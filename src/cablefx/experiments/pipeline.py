@@ -349,6 +349,7 @@ class Pipeline:
             not_done = [
                 d
                 for n in order
+                if n != "report"  # the report shows whatever exists
                 for d in self.stages[n].deps
                 if d not in order and (self.records.get(d) or {}).get("status") != "done"
             ]
