@@ -279,6 +279,8 @@ class CableEffectEstimator:
 
     def _fill_frames(self, a: np.ndarray, measured: np.ndarray) -> np.ndarray:
         """Pure Bézier fill (μ = 0) of independent frames (B, m, 3); unusable rows left as 0."""
+        if measured.all():
+            return a.copy()
         out = np.where(measured[..., None], a, 0.0)
         patterns, inverse = np.unique(measured, axis=0, return_inverse=True)
         for k, pat in enumerate(patterns):
