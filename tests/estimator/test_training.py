@@ -60,6 +60,9 @@ def test_force_and_refusals(tmp_path, data_dir):
     train(data_dir, out, model="rigid", progress=False, force=True)
     assert json.loads((out / "config.json").read_text())["created_unix"] > first
     assert json.loads((out / "config.json").read_text())["representation"] == "rigid"
+    assert evaluate(out, data_dir, latency_calls=3)["overall"]["n_samples"] > 0
+    with pytest.raises(ConfigError, match="clamp orientation"):
+        CableEffectEstimator.load(out)
     other = tmp_path / "other"
     other.mkdir()
     with pytest.raises(ConfigError, match="not a finished"):
