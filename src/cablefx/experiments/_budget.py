@@ -78,6 +78,13 @@ class ReproduceBudget:
         The noise levels of Table 2, mm.
     runs : dict
         Run name -> (model, representation, m) trained by the ``train`` stage.
+    run_params : dict
+        Run name -> model hyperparameters (``channels``, ``batch_size``, ``patience``, ...) of
+        the ``train`` stage and of the noisy half of Table 3.
+    sweep_params : dict
+        Model name -> hyperparameters of the Table 1 / Table 2 sweep trainings.
+    sweep_max_samples : int
+        Training frames per sweep training (evenly drawn at random; 0 = all).
     estimates : dict
         Stage -> expected wall seconds on 2 cores, for the time-left display before a stage has
         been measured once.
@@ -98,6 +105,9 @@ class ReproduceBudget:
     noisy_mm: float = 2.0
     table2_noise_mm: tuple[float, ...] = TABLE2_NOISE_MM
     runs: dict[str, tuple[str, str, int]] = field(default_factory=lambda: dict(DEFAULT_RUNS))
+    run_params: dict[str, dict[str, Any]] = field(default_factory=dict)
+    sweep_params: dict[str, dict[str, Any]] = field(default_factory=dict)
+    sweep_max_samples: int = 0
     estimates: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -116,6 +126,11 @@ class ReproduceBudget:
         ):
             _pos_int(name, getattr(self, name))
         _pos_int("m", self.m, 2)
+        _pos_int("sweep_max_samples", self.sweep_max_samples, 0)
+        for name in ("run_params", "sweep_params"):
+            v = getattr(self, name)
+            if not isinstance(v, dict) or not all(isinstance(x, dict) for x in v.values()):
+                raise ConfigError(f"budget {name} must map names to dicts, got {v!r}")
         for name in ("episode_duration", "noisy_mm"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
@@ -193,10 +208,18 @@ class ReproduceBudget:
                 "Table 1 / Table 2 / noisy Table 3 sweeps",
                 f"≤ {self.sweep_max_epochs} epochs, best of {self.sweep_runs} run(s)",
             ),
+            (
+                "sweep training frames",
+                "all" if not self.sweep_max_samples else f"≤ {self.sweep_max_samples:,}",
+            ),
             ("noisy training σ (Table 3)", f"{self.noisy_mm:g} mm"),
             ("Table 2 σ levels", ", ".join(f"{s:g}" for s in self.table2_noise_mm) + " mm"),
             ("seed", str(self.seed)),
         ]
+        for name, params in self.run_params.items():
+            out.append((f"{name} hyperparameters", json.dumps(params)))
+        for name, params in self.sweep_params.items():
+            out.append((f"sweep {name} hyperparameters", json.dumps(params)))
         return out
 
 
@@ -217,17 +240,36 @@ _QUICK_ESTIMATES = {
     "report": 5.0,
 }
 
+#: Quick-preset hyperparameters, sized so the whole quick reproduce fits ~25 min on 2 cores:
+#: RCEN on the 9×9 EFM costs ~10× a 3×3 map per sample, so the headline uses 16 channels
+#: (conv cost ∝ channels²), batches of 512 with a doubled learning rate (fewer, cheaper steps)
+#: and patience 3 under a 12-epoch cap. The paper preset keeps the models' defaults.
+_QUICK_RUN_PARAMS: dict[str, dict[str, Any]] = {
+    "rcen": {"channels": 16, "batch_size": 512, "lr": 2e-3, "patience": 3},
+    "cnn": {"channels": [16, 16, 32, 32, 32, 32], "batch_size": 512, "lr": 2e-3, "patience": 3},
+    "mlp": {"batch_size": 512, "patience": 4},
+    "bilstm": {"hidden_size": 32, "batch_size": 512, "lr": 2e-3, "patience": 3},
+}
+#: The sweeps' RCEN: the headline's net on ≤ sweep_max_samples frames, a few epochs.
+_QUICK_SWEEP_PARAMS: dict[str, dict[str, Any]] = {
+    "rcen": {"channels": 16, "batch_size": 256, "lr": 2e-3, "patience": 2},
+    **{k: v for k, v in _QUICK_RUN_PARAMS.items() if k != "rcen"},
+}
+
 PRESETS: dict[str, ReproduceBudget] = {
     "quick": ReproduceBudget(
         preset="quick",
         n_episodes=40,
         episode_duration=25.0,
-        headline_max_epochs=200,
         headline_runs=1,
-        model_max_epochs=30,
+        headline_max_epochs=12,
+        model_max_epochs=15,
         model_runs=1,
-        sweep_max_epochs=5,
+        sweep_max_epochs=4,
         sweep_runs=1,
+        run_params=_QUICK_RUN_PARAMS,
+        sweep_params=_QUICK_SWEEP_PARAMS,
+        sweep_max_samples=4000,
         estimates=_QUICK_ESTIMATES,
     ),
     "paper": ReproduceBudget(

@@ -163,7 +163,9 @@ def run_train(ctx: StageContext) -> dict[str, Any]:
             threads=ctx.workers,
             progress=False,
         )
-        run_path = Path(train(ctx.data_dir, ctx.out_dir / name, **kwargs))
+        # Model hyperparameters go to train's **model_params (they are the model's own names).
+        params = {k: v for k, v in b.run_params.get(name, {}).items() if k not in kwargs}
+        run_path = Path(train(ctx.data_dir, ctx.out_dir / name, **kwargs, **params))
         row: dict[str, Any] = {
             "run": name,
             "model": model,
@@ -172,6 +174,10 @@ def run_train(ctx: StageContext) -> dict[str, Any]:
             "max_epochs": kwargs.get("max_epochs"),
             "n_runs": kwargs.get("n_runs"),
         }
+        timing = json.loads((run_path / "config.json").read_text()).get("timing", {})
+        if isinstance(timing.get("wall_s"), (int, float)):
+            row["train_wall_s"] = timing["wall_s"]
+            metrics[f"{name}_train_wall_s"] = timing["wall_s"]
         if evaluate is not None:
             ev = evaluate(run_path, ctx.data_dir, **_supported_kwargs(evaluate, latency_calls=0))
             overall = ev.get("overall", ev)
@@ -255,12 +261,18 @@ def run_report(ctx: StageContext) -> dict[str, Any]:
 
 def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
     """The config dict each experiment gets as ``ctx.config`` (part of its input hash)."""
-    sweep = {"max_epochs": b.sweep_max_epochs, "n_runs": b.sweep_runs, "m": b.m}
+    sweep = {
+        "max_epochs": b.sweep_max_epochs,
+        "n_runs": b.sweep_runs,
+        "m": b.m,
+        "max_samples": b.sweep_max_samples,
+        "model_params": b.sweep_params,
+    }
     return {
         # (representation, points): "all" = every node, "configured" = Algorithm 1's m points.
         "table1": {
             **sweep,
-            "model": "cnn",
+            "model": "rcen",
             "rows": [
                 ["of", "all"],
                 ["rf", "all"],
@@ -275,7 +287,12 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
             "representation": "efm",
             "noise_mm": list(b.table2_noise_mm),
         },
-        "table3": {**sweep, "runs": sorted(b.runs), "noisy_mm": b.noisy_mm},
+        "table3": {
+            **sweep,
+            "runs": {k: list(v) for k, v in b.runs.items()},
+            "run_params": b.run_params,
+            "noisy_mm": b.noisy_mm,
+        },
         "fig8": {"run": "rcen", "speed_threshold": 0.25},
         "fig9": {"run": "rcen"},
         "timing": {"runs": sorted(b.runs), "repeats": 200},
@@ -305,6 +322,7 @@ def default_stages(b: ReproduceBudget) -> list[Stage]:
                 "runs": {k: list(v) for k, v in b.runs.items()},
                 "headline": [b.headline_max_epochs, b.headline_runs],
                 "others": [b.model_max_epochs, b.model_runs],
+                "run_params": b.run_params,
             },
             run_train,
             (TRAINING,),

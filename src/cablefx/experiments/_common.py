@@ -1,0 +1,192 @@
+"""Shared helpers of the paper's experiment stages (Tables 1–3, Figs. 6, 8, 9, timing).
+
+The sweeps train models directly (``build_xy`` + ``cablefx.models.make``) rather than through
+``estimator.training.train``: the data set is loaded once per noise level, the training frames
+can be sub-sampled to the sweep budget, and a flat representation can be laid out as a 1-row map
+so that Table 1 compares every representation with the same convolutional network.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Columns of the per-split loss / error summaries written by the sweeps.
+SUMMARY_KEYS = ("loss", "force_mae_N", "torque_mae_Nm", "force_error_ratio", "torque_error_ratio")
+
+
+def set_threads(ctx: Any) -> int:
+    """One process using every core the run was given (``ctx.workers``, default all)."""
+    import torch
+
+    n = int(getattr(ctx, "workers", None) or os.cpu_count() or 1)
+    torch.set_num_threads(n)
+    return n
+
+
+def node_indices(ctx: Any, points: str = "configured") -> list[int]:
+    """The configured feature nodes (Algorithm 1), or every node for ``points="all"``."""
+    from cablefx.representation import FeatureConfig
+
+    fc = FeatureConfig.load(ctx.feature_config)
+    if points == "all":
+        return list(range(fc.n_nodes))
+    return list(fc.node_indices)
+
+
+def load_split(data_dir: Path, noise_mm: float, seed: int) -> Any:
+    """The data set with measurement noise, split 80–20 by episode exactly as ``train`` does."""
+    from cablefx.data.load import load_dataset
+    from cablefx.estimator.training import _LOAD_FEATURES
+
+    return load_dataset(data_dir, noise_mm=noise_mm, seed=seed, features=_LOAD_FEATURES)
+
+
+def encode(
+    ds: Any, split: str, nodes: Sequence[int], representation: str
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """X, y, info of one split. ``of``/``rf`` given as ``"of_map"``/``"rf_map"`` become
+    (N, 6, 1, m) maps: the same vector, points along one row, so a 2-D network can read it."""
+    from cablefx.estimator.features import build_xy
+
+    flat = representation.endswith("_map")
+    rep = representation[: -len("_map")] if flat else representation
+    eps = ds.train if split == "train" else ds.val
+    idx = ds.train_index if split == "train" else ds.val_index
+    meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
+    X, y, info = build_xy(eps, nodes, rep, 1, 1.0 / ds.fps, [meta_of[i] for i in idx])
+    if flat:  # [p1, v1, ..., pm, vm] → channels = the 6 components, width = the points
+        X = np.ascontiguousarray(X.reshape(len(X), -1, 6).transpose(0, 2, 1)[:, :, None, :])
+    return X, y, info
+
+
+def subsample(X: np.ndarray, y: np.ndarray, n_max: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """At most ``n_max`` training frames, drawn without replacement (sorted, reproducible)."""
+    if n_max <= 0 or len(y) <= n_max:
+        return X, y
+    pick = np.sort(np.random.default_rng(seed).choice(len(y), n_max, replace=False))
+    return X[pick], y[pick]
+
+
+def fit_eval(
+    model: str,
+    params: dict[str, Any],
+    train_xy: tuple[np.ndarray, np.ndarray],
+    val_xy: tuple[np.ndarray, np.ndarray],
+    eval_train: tuple[np.ndarray, np.ndarray] | None = None,
+) -> dict[str, Any]:
+    """Fit one model (validation split for early stopping) and summarise both splits.
+
+    Returns
+    -------
+    dict
+        ``train`` and ``val``: ``cablefx.models.metrics.summary`` dicts; ``fit_s``; ``epochs``.
+    """
+    import cablefx.models as models
+    from cablefx.models.metrics import summary
+
+    est = models.make(model, **params)
+    t0 = time.perf_counter()
+    est.fit(train_xy[0], train_xy[1], val_xy[0], val_xy[1])
+    fit_s = time.perf_counter() - t0
+    a = getattr(est, "a_", None)
+    Xt, yt = eval_train if eval_train is not None else train_xy
+    hist = getattr(est, "history_", {}) or {}
+    return {
+        "train": summary(yt, est.predict(Xt), a=a),
+        "val": summary(val_xy[1], est.predict(val_xy[0]), a=a),
+        "fit_s": fit_s,
+        "epochs": len(hist.get("val_loss", [])),
+        "model": est,
+    }
+
+
+def rms_signal_mm(ds: Any, nodes: Sequence[int]) -> float:
+    """RMS of the training positions of the measured feature points (node 0, known from the
+    robot, left out) about each episode's mean, mm: the motion a camera must resolve."""
+    sq, n = 0.0, 0
+    meas = [i for i in nodes if i != 0]
+    for ep in ds.train:
+        p = ep["node_pos"][:, meas]
+        p = p[np.isfinite(p).all(axis=(1, 2))]
+        d = p - p.mean(axis=0, keepdims=True)
+        sq += float(np.sum(d**2))
+        n += d.size
+    return float(np.sqrt(sq / max(n, 1)) * 1e3)
+
+
+def fmt(v: Any) -> Any:
+    """Numbers rounded for tables (4 significant digits)."""
+    if isinstance(v, float):
+        return float(f"{v:.4g}") if np.isfinite(v) else None
+    return v
+
+
+def write_tables(out_dir: Path, columns: list[str], rows: list[list[Any]]) -> None:
+    """``table.md`` (pipe table) and ``table.csv`` beside ``result.json``."""
+    rows = [[fmt(v) for v in r] for r in rows]
+    with open(out_dir / "table.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(columns)
+        w.writerows(rows)
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join("–" if v is None else str(v) for v in r) + " |" for r in rows]
+    (out_dir / "table.md").write_text("\n".join(lines) + "\n")
+
+
+def result(
+    ctx: Any,
+    title: str,
+    columns: list[str],
+    rows: list[list[Any]],
+    metrics: dict[str, Any],
+    budget: dict[str, Any],
+    notes: str = "",
+) -> dict[str, Any]:
+    """Write table.md/csv and result.json per the results-folder contract; return the dict."""
+    out = Path(ctx.out_dir)
+    write_tables(out, columns, rows)
+    res = {
+        "experiment": ctx.name,
+        "title": title,
+        "columns": columns,
+        "rows": [[fmt(v) for v in r] for r in rows],
+        "metrics": {k: fmt(v) for k, v in metrics.items()},
+        "figures": sorted(p.name for p in out.glob("*.png")),
+        "notes": notes,
+        "budget": budget,
+    }
+    (out / "result.json").write_text(json.dumps(res, indent=2, default=str) + "\n")
+    return res
+
+
+def pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend (stages run headless)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def sweep_params(ctx: Any, model: str) -> dict[str, Any]:
+    """Hyperparameters of a sweep training of ``model``: the budget's per-model settings, the
+    sweep epoch cap and run count, the stage seed, no progress bar."""
+    cfg = ctx.config
+    params = dict(cfg.get("model_params", {}).get(model, {}))
+    if model in ("mlp", "cnn", "bilstm", "rcen"):
+        params.update(
+            max_epochs=int(cfg["max_epochs"]),
+            n_runs=int(cfg["n_runs"]),
+            seed=int(ctx.seed),
+            progress=False,
+        )
+    return params

@@ -1,0 +1,51 @@
+"""Predictions of a trained run on its held-out episodes, shared by Fig. 8 and Fig. 9."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def predict_val(run_dir: Path, data_dir: Path, noise_mm: float = 0.0, seed: int = 0) -> dict:
+    """Encode the run's validation episodes as in training and predict them.
+
+    Returns
+    -------
+    dict
+        ``y``, ``pred`` (N, 6); ``info`` (build_xy's per-sample arrays); ``episodes`` (data set
+        indices of the validation episodes); ``meta`` (their metadata); ``a`` (torque scale);
+        ``config`` (the run's config.json); ``time`` (N,) s.
+    """
+    import cablefx.models as models
+    from cablefx.data.load import load_dataset
+    from cablefx.estimator.estimator import read_run_config
+    from cablefx.estimator.features import build_xy
+    from cablefx.estimator.training import _LOAD_FEATURES
+
+    run = Path(run_dir)
+    cfg = read_run_config(run)
+    model = models.load(run / "model")
+    ds = load_dataset(
+        data_dir,
+        noise_mm=noise_mm,
+        seed=seed,
+        val_fraction=cfg["data"].get("val_fraction", 0.2),
+        features=_LOAD_FEATURES,
+    )
+    meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
+    idx = [int(i) for i in cfg["data"]["val_index"]]
+    eps = [ds.episode(i) for i in idx]
+    meta = [meta_of[i] for i in idx]
+    X, y, info = build_xy(
+        eps, cfg["node_indices"], cfg["representation"], cfg["history"], cfg["dt"], meta
+    )
+    return {
+        "y": y,
+        "pred": np.asarray(model.predict(X)),
+        "info": info,
+        "episodes": idx,
+        "meta": meta,
+        "a": getattr(model, "a_", None),
+        "config": cfg,
+    }

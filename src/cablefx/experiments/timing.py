@@ -1,0 +1,140 @@
+"""Computing time: batch-1 latency per method, one thread, PyTorch and ONNX Runtime.
+
+Beside the paper's figures (PLSR < 200 µs, MLP 1 ms, CNN 5 ms, bi-LSTM 18 ms, RCEN 34 ms; on
+its own hardware, presumably through Python/PyTorch on a GPU machine). ``step`` is the
+streaming call of ``CableEffectEstimator`` (Eq. 4 filling, velocities, history, the model).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from cablefx.experiments import _common as c
+from cablefx.experiments._latency import bench_run, peak_gflops
+
+PAPER_US = {
+    "rigid": None,
+    "plsr0": 200.0,
+    "plsr1": 200.0,
+    "mlp": 1000.0,
+    "cnn": 5000.0,
+    "bilstm": 18000.0,
+    "rcen": 34000.0,
+}
+ORDER = ("rigid", "plsr0", "plsr1", "mlp", "cnn", "bilstm", "rcen")
+
+
+def run(ctx: Any) -> dict[str, Any]:
+    """Time every trained run of the train stage.
+
+    Parameters
+    ----------
+    ctx : StageContext
+        ``ctx.config``: ``runs`` (run names), ``repeats`` (timed calls per figure).
+
+    Returns
+    -------
+    dict
+        The result.json dict (with table.md/csv and timing.png).
+    """
+    from cablefx.data.load import load_dataset
+    from cablefx.estimator.estimator import read_run_config
+    from cablefx.estimator.features import build_xy
+
+    cfg = ctx.config
+    calls = int(cfg.get("repeats", 200))
+    names = [n for n in ORDER if n in cfg["runs"]] + [n for n in cfg["runs"] if n not in ORDER]
+    ds = load_dataset(
+        ctx.data_dir,
+        seed=ctx.seed,
+        features=["node_pos", "node_vel", "wrench", "clamp_pos", "clamp_quat", "clamp_twist"],
+    )
+    ep = ds.val[0]
+    peak = peak_gflops()
+    rows, metrics = [], {"single_core_peak_gflops": peak}
+    for k, name in enumerate(names):
+        ctx.progress(k / len(names), name)
+        run_dir = ctx.run_dir(name)
+        if not (run_dir / "config.json").is_file():
+            continue
+        rc = read_run_config(run_dir)
+        X, _, _ = build_xy([ep], rc["node_indices"], rc["representation"], rc["history"], rc["dt"])
+        frames = None if rc["model"] == "rigid" else ep["node_pos"][:200][:, rc["node_indices"]]
+        r = bench_run(run_dir, frames, X[:1], calls)
+        t, o = r.get("torch", {}), r.get("onnx", {})
+
+        def g(d: dict, key: str, q: str = "p50_us") -> float | None:
+            return d.get(key, {}).get(q)
+
+        p50 = g(t, "step") or g(t, "model")
+        flops = r["flops"]
+        rows.append(
+            [
+                name,
+                p50,
+                g(t, "step", "p99_us") or g(t, "model", "p99_us"),
+                g(t, "model"),
+                g(t, "predict"),
+                g(o, "model"),
+                g(o, "predict"),
+                g(o, "step"),
+                g(o, "step", "p99_us"),
+                flops,
+                flops / (g(o, "model") or g(t, "model")) / 1e3 / peak if flops else None,
+                PAPER_US.get(name),
+            ]
+        )
+        metrics[f"{name}_step_p99_us_onnx"] = g(o, "step", "p99_us")
+        metrics[f"{name}_step_p99_us_torch"] = g(t, "step", "p99_us")
+        if "onnx_error" in r:
+            metrics[f"{name}_onnx_error"] = r["onnx_error"]
+    columns = [
+        "method",
+        "p50",
+        "p99",
+        "torch_model_p50_us",
+        "torch_predict_p50_us",
+        "onnx_model_p50_us",
+        "onnx_predict_p50_us",
+        "onnx_step_p50_us",
+        "onnx_step_p99_us",
+        "flops",
+        "peak_fraction_onnx_model",
+        "paper_us",
+    ]
+    _figure(ctx, rows)
+    notes = (
+        "µs per batch-1 call on one thread of this CPU. p50/p99 = torch CableEffectEstimator"
+        ".step (rigid: model.predict); 'model' = the bare model, 'predict'/'step' = through "
+        f"the estimator. peak = one-thread float32 matmul, {peak:.1f} GFLOP/s; "
+        "peak_fraction = FLOPs / ONNX model time / peak."
+    )
+    budget = {"repeats": calls, "threads": 1, "warmup": 20}
+    return c.result(
+        ctx,
+        "Computing time per method (batch 1, one thread)",
+        columns,
+        rows,
+        metrics,
+        budget,
+        notes,
+    )
+
+
+def _figure(ctx: Any, rows: list[list[Any]]) -> None:
+    plt = c.pyplot()
+    x = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.bar(x - 0.27, [r[1] or 0 for r in rows], 0.27, label="ours, torch step p50")
+    ax.bar(x, [r[7] or r[5] or 0 for r in rows], 0.27, label="ours, ONNX step p50")
+    ax.bar(x + 0.27, [r[11] or 0 for r in rows], 0.27, label="paper")
+    ax.set_xticks(x, [r[0] for r in rows])
+    ax.set_yscale("log")
+    ax.set_ylabel("µs per call")
+    ax.set_title("Batch-1 computing time")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(ctx.out_dir / "timing.png", dpi=110)
+    plt.close(fig)

@@ -1,0 +1,110 @@
+"""The experiment stages (Tables 1–3, Figs. 8, 9, timing) on a tiny fake data set.
+
+Each stage runs through a real ``StageContext`` on the outputs of the real configure and train
+stages, with a minimal budget, and must write a ``result.json`` with rows (and its figure).
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+from pathlib import Path
+
+import pytest
+
+from cablefx.config.cable import CableSpec
+from cablefx.data.fake import FakeEpisode
+from cablefx.data.generate import generate
+from cablefx.experiments._budget import ReproduceBudget
+from cablefx.experiments._stages import experiment_config, run_configure, run_train
+from cablefx.experiments.pipeline import StageContext
+from cablefx.sim.config import SimConfig
+
+TINY = {"channels": 4, "fc": 16, "patience": 1, "batch_size": 64, "device": "cpu"}
+
+
+def make_dataset(out: Path, n_episodes: int = 6) -> Path:
+    """A fake data set: 11 nodes, 40 frames per episode at 20 Hz (as tests/estimator)."""
+    config = SimConfig(
+        cable=CableSpec(n_segments=10), n_episodes=n_episodes, episode_duration=2.0, seed=3
+    )
+    generate(config, out, workers=1, progress=False, episode_fn=FakeEpisode())
+    return out
+
+
+def tiny_budget() -> ReproduceBudget:
+    return ReproduceBudget(
+        preset="test",
+        m=6,
+        headline_max_epochs=2,
+        model_max_epochs=2,
+        sweep_max_epochs=1,
+        sweep_max_samples=120,
+        noisy_mm=2.0,
+        table2_noise_mm=(0.0, 5.0),
+        runs={"rigid": ("rigid", "rf", 6), "plsr1": ("plsr", "rf", 6), "rcen": ("rcen", "efm", 6)},
+        run_params={"rcen": TINY, "plsr1": {"n_components": 4}},
+        sweep_params={"rcen": TINY},
+    )
+
+
+def make_ctx(results: Path, name: str, b: ReproduceBudget, config: dict) -> StageContext:
+    out = results / name
+    out.mkdir(parents=True, exist_ok=True)
+    inputs = {s: results / s for s in ("simulate", "configure", "train")}
+    return StageContext(name=name, out_dir=out, inputs=inputs, config=config, budget=b,
+                        results_dir=results, seed=0, workers=1)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("results")
+    make_dataset(root / "simulate", n_episodes=6)
+    b = tiny_budget()
+    run_configure(make_ctx(root, "configure", b, {}))
+    run_train(make_ctx(root, "train", b, {}))
+    return root
+
+
+@pytest.mark.parametrize("name", ["table1", "table2", "table3", "fig8", "fig9", "timing"])
+def test_experiment_writes_result_with_rows(results, name):
+    b = tiny_budget()
+    config = experiment_config(name, b)
+    if name == "timing":
+        config["repeats"] = 5
+    ctx = make_ctx(results, name, b, config)
+    res = importlib.import_module(f"cablefx.experiments.{name}").run(ctx)
+    on_disk = json.loads((ctx.out_dir / "result.json").read_text())
+    assert on_disk["rows"] and on_disk["columns"] and res["experiment"] == name
+    assert all(len(r) == len(on_disk["columns"]) for r in on_disk["rows"])
+    assert on_disk["figures"] and all((ctx.out_dir / f).is_file() for f in on_disk["figures"])
+    assert (ctx.out_dir / "table.md").is_file() and (ctx.out_dir / "table.csv").is_file()
+    assert isinstance(on_disk["budget"], dict)
+    cols = on_disk["columns"]
+    if name in ("table1", "table2", "table3"):
+        assert "test" in cols and "train" in cols
+    if name == "table2":
+        assert cols[0] == "noise" and [r[0] for r in on_disk["rows"]] == [0.0, 5.0]
+        assert on_disk["rows"][0][1] is None and on_disk["rows"][1][1] > 0  # SNR
+    if name == "table3":
+        assert {r[1] for r in on_disk["rows"]} == {0.0, 2.0}
+        assert "rcen_vs_plsr1_force_error_reduction_clean" in on_disk["metrics"]
+    if name == "fig8":
+        assert "error_ratio_force" in on_disk["metrics"]
+    if name == "timing":
+        assert "p50" in cols and on_disk["metrics"]["single_core_peak_gflops"] > 0
+        rcen = next(r for r in on_disk["rows"] if r[0] == "rcen")
+        assert rcen[cols.index("flops")] > 0
+
+
+def test_count_flops_matches_hand_count():
+    import numpy as np
+
+    import cablefx.models as models
+    from cablefx.experiments._latency import count_flops
+
+    X = np.random.default_rng(0).standard_normal((64, 12))
+    y = np.random.default_rng(1).standard_normal((64, 6))
+    mlp = models.make("mlp", hidden=[8], max_epochs=1, progress=False, device="cpu")
+    mlp.fit(X, y)
+    assert count_flops(mlp, X[:1]) == 2 * (12 * 8 + 8 * 6)
