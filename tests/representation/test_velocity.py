@@ -74,3 +74,15 @@ def test_errors_name_the_problem():
     online.update(p[0])
     with pytest.raises(DataError, match="shape changed"):
         online.update(p[0, :3])
+
+
+def test_online_velocity_uses_the_actual_time_step():
+    from cablefx.representation.missing import MissingPointFiller
+
+    filler = MissingPointFiller(4, dt=0.05, tau=0.0)
+    base = np.zeros((4, 3))
+    base[:, 0] = np.linspace(0, 0.3, 4)
+    filler.update(base, t=0.0)
+    # measured at 10 Hz although the nominal rate is 20 Hz: 1 cm in 0.1 s is 0.1 m/s
+    _, v = filler.update(base + [0.0, 0.0, 0.01], t=0.1)
+    np.testing.assert_allclose(v[:, 2], 0.1)

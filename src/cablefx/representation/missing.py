@@ -299,8 +299,10 @@ class MissingPointFiller:
         if self.tau > 0 and held.any():
             mu = _mu(t - self._last_t[held], self.tau)[:, None]
             out[held] = (1 - mu) * out[held] + mu * self._last_p[held]
+        step = None if self._t_prev is None else t - self._t_prev
         self._last_p[mask] = p[mask]
         self._last_t[mask] = t
         self._t_prev = t
         self._count += 1
-        return out, self._velocity.update(out)
+        # velocities from the actual time between frames, not the nominal rate
+        return out, self._velocity.update(out, dt=step)

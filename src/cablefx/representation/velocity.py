@@ -127,13 +127,19 @@ class OnlineVelocity:
         self._last: np.ndarray | None = None
         self._zi: np.ndarray | None = None
 
-    def update(self, positions: np.ndarray) -> np.ndarray:
-        """Velocity of the frame ``positions`` (any shape, m), in m/s, same shape."""
+    def update(self, positions: np.ndarray, dt: float | None = None) -> np.ndarray:
+        """Velocity of the frame ``positions`` (any shape, m), in m/s, same shape.
+
+        ``dt`` (s) is the time since the previous frame when it differs from the nominal rate
+        (a stream measured at 10 Hz fed to a model trained at 20 Hz); the low-pass filter, if
+        any, keeps its nominal design.
+        """
+        step = self.dt if dt is None else check_positive("dt (s)", dt)
         p = np.asarray(positions, dtype=float)
         check_finite("positions", p)
         if self._last is not None and self._last.shape != p.shape:
             raise DataError(f"frame shape changed from {self._last.shape} to {p.shape}")
-        v = np.zeros_like(p) if self._last is None else (p - self._last) / self.dt
+        v = np.zeros_like(p) if self._last is None else (p - self._last) / step
         self._last = p.copy()
         if self.sos is None:
             return v
