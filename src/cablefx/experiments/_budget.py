@@ -243,7 +243,8 @@ _QUICK_ESTIMATES = {
 #: Quick-preset hyperparameters, sized so the whole quick reproduce fits ~25 min on 2 cores:
 #: RCEN on the 9×9 EFM costs ~10× a 3×3 map per sample, so the headline uses 16 channels
 #: (conv cost ∝ channels²), batches of 512 with a doubled learning rate (fewer, cheaper steps)
-#: and patience 3 under a 12-epoch cap. The paper preset keeps the models' defaults.
+#: and patience 3 under a 25-epoch cap (12 epochs took 3.1 min with the val loss still
+#: falling). The paper preset keeps the models' defaults.
 _QUICK_RUN_PARAMS: dict[str, dict[str, Any]] = {
     "rcen": {"channels": 16, "batch_size": 512, "lr": 2e-3, "patience": 3},
     "cnn": {"channels": [16, 16, 32, 32, 32, 32], "batch_size": 512, "lr": 2e-3, "patience": 3},
@@ -262,7 +263,7 @@ PRESETS: dict[str, ReproduceBudget] = {
         n_episodes=40,
         episode_duration=25.0,
         headline_runs=1,
-        headline_max_epochs=12,
+        headline_max_epochs=25,
         model_max_epochs=15,
         model_runs=1,
         sweep_max_epochs=4,
