@@ -83,9 +83,16 @@ def _segment_geom(cable: CableSpec, mass: float) -> str:
 
 
 def cable_xml(
-    cable: CableSpec, settings: SimSettings, root_pos: str, root_quat: str
+    cable: CableSpec,
+    settings: SimSettings,
+    root_pos: str,
+    root_quat: str,
+    node_extras: dict[int, str] | None = None,
 ) -> tuple[str, str, str]:
     """MJCF pieces of the cable.
+
+    ``node_extras`` maps an interior node index to MJCF placed in the body ``seg{i}`` whose
+    origin is that node (the marker cubes).
 
     Returns
     -------
@@ -100,6 +107,7 @@ def cable_xml(
     arm = settings.cable_armature
     bounds = segment_bounds(n, settings.n_subchains)
     trees, welds = [], []
+    extras = node_extras or {}
     for c, (a, b) in enumerate(bounds):
         opening, closing = "", ""
         for i in range(a, b):
@@ -119,6 +127,7 @@ def cable_xml(
                 )
                 if i == 0:
                     opening += '<site name="cable_clamp" size="0.004"/>'
+            opening += extras.get(i, "")
             closing += "</body>"
         if c < len(bounds) - 1:
             opening += (
@@ -247,6 +256,8 @@ def scene_xml(
     robot: RobotSpec | None = None,
     actuation: str = "servo",
     with_cable: bool = True,
+    markers=None,
+    camera=None,
 ) -> str:
     """The whole scene as MJCF text.
 
@@ -256,11 +267,32 @@ def scene_xml(
     velocity servos with MuJoCo gravity compensation: data generation) or "torque" (joint-torque
     motors, no gravity compensation: controller tests). ``with_cable=False`` leaves only the
     robot and gripper (the clamp keeps its site, so the cable sensors read zero).
+
+    ``markers`` (:class:`cablefx.perception.MarkerCubes`) adds the marker cubes, whose textures
+    are the assets of :func:`cablefx.sim.camera.marker_assets`; ``camera``
+    (:class:`cablefx.perception.CameraSpec`) adds the fixed camera "camera". Both default to
+    None, which leaves the text unchanged.
     """
+    assets, visual, cam = "", "", ""
+    node_extras = None
+    if markers is not None or camera is not None:
+        # Lazy: OpenCV (the markers' textures) is an optional extra.
+        from cablefx.sim import camera as mjcam
+
+        if markers is not None:
+            if not with_cable:
+                raise ConfigError("marker cubes need the cable")
+            bad = [i for i in markers.nodes if not 0 < i < cable.n_segments]
+            if bad:
+                raise ConfigError(f"marker nodes must be interior (1..{cable.n_segments - 1})")
+            assets = f"<asset>{mjcam.marker_assets(markers)[0]}</asset>"
+            node_extras = {i: mjcam.cube_geoms(markers, j) for j, i in enumerate(markers.nodes)}
+        if camera is not None:
+            visual, cam = mjcam.visual_xml(camera), mjcam.camera_xml(camera)
     if actuation not in ACTUATIONS:
         raise ConfigError(f"unknown actuation {actuation!r}; valid: {list(ACTUATIONS)}")
     if with_cable:
-        attached, floating, equality = cable_xml(cable, settings, "0 0 0", "1 0 0 0")
+        attached, floating, equality = cable_xml(cable, settings, "0 0 0", "1 0 0 0", node_extras)
     else:
         if robot is None:
             raise ConfigError("a scene without cable needs a robot")
@@ -283,7 +315,7 @@ def scene_xml(
 <option timestep="{settings.timestep:.8g}" integrator="{settings.integrator}"
         solver="{settings.solver}" iterations="{settings.solver_iterations}" gravity="0 0 -9.81"/>
 <default><geom contype="0" conaffinity="0" group="1"/><joint type="hinge"/></default>
-<worldbody>
+{assets}{visual}<worldbody>{cam}
 <light pos="0 0 3" dir="0 0 -1"/>
 <geom name="floor" type="plane" pos="0 0 -0.35" size="2 2 0.1" rgba="0.9 0.9 0.9 1"/>
 {holder}

@@ -58,6 +58,10 @@ class Scene:
         compensation (``ctrl`` = tau, N·m, limited to the torque limits; see :meth:`apply_torque`).
     with_cable : bool
         False: robot and gripper only (cable accessors then raise, ``cable_wrench`` is zero).
+    markers : cablefx.perception.MarkerCubes, optional
+        Marker cubes on interior nodes (their mass is added to the cable's).
+    camera : cablefx.perception.CameraSpec, optional
+        A fixed camera named "camera" (render with :class:`cablefx.sim.camera.SceneCamera`).
     """
 
     def __init__(
@@ -68,11 +72,19 @@ class Scene:
         *,
         actuation: str = "servo",
         with_cable: bool = True,
+        markers=None,
+        camera=None,
     ):
         self.cable, self.settings, self.robot = cable, settings, robot
         self.actuation, self.with_cable = actuation, with_cable
-        self.xml = scene_xml(cable, settings, robot, actuation, with_cable)
-        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.markers, self.camera = markers, camera
+        self.xml = scene_xml(cable, settings, robot, actuation, with_cable, markers, camera)
+        if markers is None:
+            self.model = mujoco.MjModel.from_xml_string(self.xml)
+        else:
+            from cablefx.sim.camera import marker_assets
+
+            self.model = mujoco.MjModel.from_xml_string(self.xml, marker_assets(markers)[1])
         self.data = mujoco.MjData(self.model)
         m = self.model
         n = cable.n_segments

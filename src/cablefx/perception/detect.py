@@ -1,0 +1,217 @@
+"""Feature points from one camera image: ArUco detection, marker poses, cube centres.
+
+Works on rendered and real images alike (OpenCV and NumPy only). Conventions: see
+:mod:`cablefx.perception.camera` and docs/perception.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from cablefx.perception.camera import CameraSpec
+from cablefx.perception.markers import DICTIONARY
+from cablefx.perception.refine import refine_corners
+
+# Faces seen at more than 60 deg from their normal are foreshortened to a sliver: their
+# corners, hence their normal, are poorly determined (IPPE's two solutions both fit), and the
+# half-cube step inwards turns a wrong normal into a centre centimetres off. In rendered
+# frames faces at 75-80 deg gave 5-70 mm errors, faces within 20 deg 0.0-0.9 mm.
+MIN_COS_VIEW = 0.5
+# A marker whose shortest imaged side is below this is too small for a pose, px.
+MIN_SIDE_PX = 12.0
+# Mean reprojection error above which a marker pose is not trusted, px.
+MAX_REPROJ_PX = 1.0
+
+
+@dataclass(frozen=True)
+class PointInfo:
+    """How one feature point was measured.
+
+    Attributes
+    ----------
+    ids : tuple of int
+        Marker IDs whose pose entered the estimate.
+    status : str
+        "ok", "unseen" (no marker of the cube detected) or "inconsistent" (its faces disagree
+        by more than ``max_spread``; the point is then NaN rather than possibly wrong).
+    spread : float
+        Largest distance of a face's cube-centre estimate from the fused one, m (0 for one face).
+    reproj_px : float
+        Mean reprojection error of the markers used, px (NaN when none).
+    """
+
+    ids: tuple[int, ...] = ()
+    status: str = "unseen"
+    spread: float = 0.0
+    reproj_px: float = float("nan")
+
+
+@dataclass(frozen=True)
+class MarkerFrame:
+    """Measured feature points of one frame; unpacks as ``(positions, info)``.
+
+    Attributes
+    ----------
+    timestamp : float
+        The time passed to :func:`detect_markers`, s.
+    positions : ndarray (m, 3)
+        Cube centres in the world frame, m; NaN rows for points not measured.
+    info : list of PointInfo
+        One per point.
+    ignored_ids : tuple of int
+        Detected IDs not used: unknown to ``ids_to_points``, seen twice, or with a bad pose.
+    """
+
+    timestamp: float
+    positions: np.ndarray
+    info: list[PointInfo]
+    ignored_ids: tuple[int, ...] = field(default=())
+
+    def __iter__(self):
+        return iter((self.positions, self.info))
+
+    @property
+    def missing(self) -> np.ndarray:
+        """Boolean mask (m,) of points not measured."""
+        return np.isnan(self.positions[:, 0])
+
+
+@lru_cache(maxsize=4)
+def _detector(dictionary: int) -> cv2.aruco.ArucoDetector:
+    params = cv2.aruco.DetectorParameters()
+    # Sub-pixel corners: the pose (mostly its depth) is only as good as the corners.
+    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    params.cornerRefinementWinSize = 3
+    return cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(dictionary), params)
+
+
+def _square(size: float) -> np.ndarray:
+    # OpenCV's SOLVEPNP_IPPE_SQUARE order: top-left, top-right, bottom-right, bottom-left in the
+    # marker frame (x right, y up, z out of the marker towards the viewer).
+    h = size / 2
+    return np.array([[-h, h, 0], [h, h, 0], [h, -h, 0], [-h, -h, 0]], dtype=np.float64)
+
+
+def marker_poses(
+    image: np.ndarray, camera: CameraSpec, marker_size: float, dictionary: int = DICTIONARY
+) -> dict[int, tuple[np.ndarray, np.ndarray, float]]:
+    """Camera-frame poses of the markers detected once in ``image``.
+
+    Parameters
+    ----------
+    image : ndarray (h, w) or (h, w, 3)
+        Grey or RGB image, uint8.
+    camera : CameraSpec
+    marker_size : float
+        Side of the black marker square, m.
+
+    Returns
+    -------
+    dict
+        ``{id: (R (3, 3), t (3,), reprojection error px)}``: marker frame to camera frame
+        (OpenCV convention), t in m. IDs seen more than once are left out (ambiguous).
+    """
+    gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+    corners, ids, _ = _detector(dictionary).detectMarkers(np.ascontiguousarray(gray))
+    if ids is None:
+        return {}
+    ids = ids.ravel()
+    counts = {int(i): int(np.sum(ids == i)) for i in ids}
+    obj = _square(marker_size)
+    out = {}
+    for c, i in zip(corners, ids, strict=True):
+        if counts[int(i)] > 1:
+            continue
+        c = refine_corners(gray, c.reshape(4, 2))
+        if np.min(np.linalg.norm(c - np.roll(c, 1, axis=0), axis=1)) < MIN_SIDE_PX:
+            continue
+        n, rvecs, tvecs, errs = cv2.solvePnPGeneric(
+            obj,
+            c.reshape(4, 1, 2).astype(np.float64),
+            camera.K,
+            camera.dist,
+            flags=cv2.SOLVEPNP_IPPE_SQUARE,
+        )
+        if not n:
+            continue
+        k = int(np.argmin(np.ravel(errs)))
+        r, _ = cv2.Rodrigues(rvecs[k])
+        out[int(i)] = (r, np.ravel(tvecs[k]), float(np.ravel(errs)[k]))
+    return out
+
+
+def detect_markers(
+    image: np.ndarray,
+    camera: CameraSpec,
+    marker_size: float,
+    cube_size: float,
+    ids_to_points: dict[int, int],
+    timestamp: float = 0.0,
+    n_points: int | None = None,
+    max_spread: float = 0.004,
+    dictionary: int = DICTIONARY,
+) -> MarkerFrame:
+    """Measure the world positions of the marker cubes' centres in one image.
+
+    Each detected marker's pose comes from ``cv2.solvePnP`` (IPPE_SQUARE) with the known marker
+    size; the cube centre lies half the cube edge behind the face centre, along the face's
+    inward normal; it is moved to the world with ``camera.pose``. The faces seen of one cube are
+    averaged, weighted by the cosine of their viewing angle.
+
+    Parameters
+    ----------
+    image : ndarray (h, w) or (h, w, 3)
+        Grey or RGB image, uint8, undistorted or with ``camera.dist`` describing it.
+    camera : CameraSpec
+        Intrinsics and ``T_world_camera``.
+    marker_size, cube_size : float
+        Black-square side and cube edge, m.
+    ids_to_points : dict
+        ``{marker id: feature-point index}``; other IDs are ignored.
+    timestamp : float
+        Capture time, s, copied into the result.
+    n_points : int, optional
+        Number of feature points (default: largest index in ``ids_to_points`` + 1).
+    max_spread : float
+        Faces of a cube whose estimates lie farther than this from their mean make the point
+        NaN ("inconsistent"): a missing point is safer than a wrong one. m.
+
+    Returns
+    -------
+    MarkerFrame
+        ``positions`` (m, 3), world frame, m, NaN where not measured; per-point ``info``.
+    """
+    m = n_points if n_points is not None else max(ids_to_points.values(), default=-1) + 1
+    r_wc, t_wc = camera.pose[:3, :3], camera.pose[:3, 3]
+    per_point: dict[int, list[tuple[int, np.ndarray, float, float]]] = {}
+    ignored = []
+    for mid, (r, t, err) in marker_poses(image, camera, marker_size, dictionary).items():
+        if mid not in ids_to_points:
+            ignored.append(mid)
+            continue
+        normal = r[:, 2]  # outward face normal, camera frame
+        cos_view = float(-normal @ t / np.linalg.norm(t))
+        if err > MAX_REPROJ_PX or cos_view < MIN_COS_VIEW:
+            ignored.append(mid)
+            continue
+        centre = r_wc @ (t - 0.5 * cube_size * normal) + t_wc
+        per_point.setdefault(ids_to_points[mid], []).append((mid, centre, cos_view, err))
+    positions = np.full((m, 3), np.nan)
+    info = [PointInfo() for _ in range(m)]
+    for j, faces in per_point.items():
+        ids = tuple(f[0] for f in faces)
+        c = np.array([f[1] for f in faces])
+        w = np.array([f[2] for f in faces])
+        fused = w @ c / w.sum()
+        spread = float(np.max(np.linalg.norm(c - fused, axis=1)))
+        reproj = float(np.mean([f[3] for f in faces]))
+        if spread > max_spread:
+            info[j] = PointInfo(ids, "inconsistent", spread, reproj)
+            continue
+        positions[j] = fused
+        info[j] = PointInfo(ids, "ok", spread, reproj)
+    return MarkerFrame(float(timestamp), positions, info, tuple(sorted(ignored)))
