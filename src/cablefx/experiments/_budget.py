@@ -228,14 +228,14 @@ _QUICK_ESTIMATES = {
     # stage owners target (issue 4: headline RCEN < 10 min; issue 5: benchmark < 5 min), shrunk
     # by the quick budgets above. The display replaces them by measured times after one run.
     "simulate": 210.0,
-    "configure": 15.0,
-    "train": 420.0,
-    "table1": 150.0,
-    "table2": 180.0,
-    "table3": 120.0,
-    "fig8": 15.0,
-    "fig9": 20.0,
-    "timing": 30.0,
+    "configure": 5.0,
+    "train": 480.0,
+    "table1": 90.0,
+    "table2": 300.0,
+    "table3": 90.0,
+    "fig8": 5.0,
+    "fig9": 5.0,
+    "timing": 15.0,
     "control": 180.0,
     "report": 5.0,
 }
@@ -243,7 +243,7 @@ _QUICK_ESTIMATES = {
 #: Quick-preset hyperparameters, sized so the whole quick reproduce fits ~25 min on 2 cores:
 #: RCEN on the 9×9 EFM costs ~10× a 3×3 map per sample, so the headline uses 16 channels
 #: (conv cost ∝ channels²), batches of 512 with a doubled learning rate (fewer, cheaper steps)
-#: and patience 3 under a 25-epoch cap (12 epochs took 3.1 min with the val loss still
+#: and patience 3 under a 50-epoch cap (measured: 25 epochs in 2.5 min, val loss still
 #: falling). The paper preset keeps the models' defaults.
 _QUICK_RUN_PARAMS: dict[str, dict[str, Any]] = {
     "rcen": {"channels": 16, "batch_size": 512, "lr": 2e-3, "patience": 3},
@@ -263,14 +263,14 @@ PRESETS: dict[str, ReproduceBudget] = {
         n_episodes=40,
         episode_duration=25.0,
         headline_runs=1,
-        headline_max_epochs=25,
+        headline_max_epochs=50,
         model_max_epochs=15,
         model_runs=1,
-        sweep_max_epochs=4,
+        sweep_max_epochs=8,
         sweep_runs=1,
         run_params=_QUICK_RUN_PARAMS,
         sweep_params=_QUICK_SWEEP_PARAMS,
-        sweep_max_samples=4000,
+        sweep_max_samples=10_000,
         estimates=_QUICK_ESTIMATES,
     ),
     "paper": ReproduceBudget(
