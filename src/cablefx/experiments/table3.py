@@ -1,9 +1,11 @@
 """Table 3 / Fig. 6: rigid, PLSR0, PLSR1, MLP, CNN, bi-LSTM and RCEN on clean and noisy data.
 
 The clean half reuses the ``train`` stage's runs (their ``metrics.json``: train and held-out
-validation summaries); a run the train stage did not leave is trained here with the sweep
-budget. The noisy half trains every model again on data with σ = ``noisy_mm`` (train and
-test), with the sweep budget (epoch cap, sub-sampled training frames).
+validation summaries). The noisy half trains every model again through
+``estimator.training.train`` with σ = ``noisy_mm`` on the training and validation positions
+(velocities re-derived) and exactly the train stage's budget (epoch caps, runs,
+hyperparameters, 10 % augmentation), so that clean and noisy rows are comparable; a clean run
+the train stage did not leave is trained the same way.
 """
 
 from __future__ import annotations
@@ -34,30 +36,57 @@ def _nodes(ctx: Any, m: int) -> list[int]:
     return list(FeatureConfig.load(Path(ctx.inputs["configure"]) / name).node_indices)
 
 
-def _params(ctx: Any, run: str, model: str) -> dict[str, Any]:
-    params = dict(ctx.config.get("run_params", {}).get(run, {}))
-    if model in ("mlp", "cnn", "bilstm", "rcen"):
-        params.update(
-            max_epochs=int(ctx.config["max_epochs"]),
-            n_runs=int(ctx.config["n_runs"]),
-            seed=int(ctx.seed),
-            progress=False,
-        )
-    return params
+def _train_run(ctx: Any, name: str, spec: Any, sigma: float) -> dict[str, Any]:
+    """Train run ``name`` as the train stage does, at noise σ; its train/val summaries."""
+    from cablefx.estimator.training import train
+
+    b = ctx.budget
+    model, rep, m = spec
+    headline = name == "rcen"
+    fc = Path(ctx.inputs["configure"]) / (
+        "feature_config.json" if int(m) == b.m else f"feature_config_m{m}.json"
+    )
+    out = Path(ctx.out_dir) / "runs" / f"{name}_sigma{sigma:g}mm"
+    params = dict(ctx.config.get("run_params", {}).get(name, b.run_params.get(name, {})))
+    path = train(
+        ctx.data_dir,
+        out,
+        model=model,
+        representation=rep,
+        m=int(m),
+        feature_config=fc if model != "rigid" else None,
+        noise_mm=sigma,
+        n_runs=b.headline_runs if headline else b.model_runs,
+        seed=int(ctx.seed),
+        max_epochs=b.headline_max_epochs if headline else b.model_max_epochs,
+        threads=getattr(ctx, "workers", None),
+        progress=False,
+        **params,
+    )
+    res = _read_run(path)
+    res["source"] = f"table3/runs/{out.name}"
+    return res
 
 
-def _clean_from_train(ctx: Any, run: str) -> dict[str, Any] | None:
-    path = Path(ctx.inputs.get("train", "/nonexistent")) / run / "metrics.json"
-    if not path.is_file():
-        return None
-    m = json.loads(path.read_text())
-    cfg = json.loads((path.parent / "config.json").read_text())
+def _read_run(run: Path) -> dict[str, Any]:
+    m = json.loads((run / "metrics.json").read_text())
+    cfg = json.loads((run / "config.json").read_text())
+    hist = json.loads((run / "history.json").read_text())
     return {
         "train": m["train"],
         "val": m["val"],
-        "source": f"train/{run}",
-        "fit_s": cfg.get("timing", {}).get("fit_wall_s"),
+        "epochs": len(hist.get("val_loss", [])),
+        "fit_s": cfg.get("timing", {}).get("wall_s"),
     }
+
+
+def _clean_from_train(ctx: Any, run: str) -> dict[str, Any] | None:
+    path = Path(ctx.inputs.get("train", "/nonexistent")) / run
+    if not (path / "metrics.json").is_file():
+        return None
+    res = _read_run(path)
+    res["source"] = f"train/{run}"
+    return res
 
 
 def run(ctx: Any) -> dict[str, Any]:
@@ -80,31 +109,14 @@ def run(ctx: Any) -> dict[str, Any]:
     if not isinstance(specs, dict):
         specs = {k: ctx.budget.runs[k] for k in specs}
     names = [n for n in ORDER if n in specs] + [n for n in specs if n not in ORDER]
-    n_max = int(cfg.get("max_samples", 0))
     sigma = float(cfg["noisy_mm"])
     t0 = time.perf_counter()
-    data = {0.0: c.load_split(ctx.data_dir, 0.0, ctx.seed)}
     results: dict[tuple[str, float], dict[str, Any]] = {}
     steps = [(n, s) for s in (0.0, sigma) for n in names]
     for k, (name, s) in enumerate(steps):
         ctx.progress(k / len(steps), f"{name} σ={s:g}")
-        model, rep, m = specs[name]
-        if s == 0.0:
-            reused = _clean_from_train(ctx, name)
-            if reused is not None:
-                results[(name, s)] = reused
-                continue
-        if s not in data:
-            data[s] = c.load_split(ctx.data_dir, s, ctx.seed)
-        rep = "rigid" if model == "rigid" else rep
-        nodes = _nodes(ctx, int(m))
-        Xtr, ytr, _ = c.encode(data[s], "train", nodes, rep)
-        Xv, yv, _ = c.encode(data[s], "val", nodes, rep)
-        fit = c.fit_eval(
-            model, _params(ctx, name, model), c.subsample(Xtr, ytr, n_max, ctx.seed), (Xv, yv)
-        )
-        fit["source"] = "trained here (sweep budget)"
-        results[(name, s)] = fit
+        reused = _clean_from_train(ctx, name) if s == 0.0 else None
+        results[(name, s)] = reused or _train_run(ctx, name, specs[name], s)
     rows, metrics = [], {}
     for s in (0.0, sigma):
         for name in names:
@@ -152,19 +164,21 @@ def run(ctx: Any) -> dict[str, Any]:
         "fit_s",
     ]
     _figure(ctx, rows, sigma)
+    b = ctx.budget
     budget = {
         "noisy_mm": sigma,
-        "max_samples": n_max,
+        "noisy_runs": "estimator.training.train with the train stage's budget",
+        "headline_max_epochs": b.headline_max_epochs,
+        "model_max_epochs": b.model_max_epochs,
+        "n_runs": [b.headline_runs, b.model_runs],
+        "run_params": cfg.get("run_params", b.run_params),
         "threads": threads,
-        "max_epochs": cfg["max_epochs"],
-        "n_runs": cfg["n_runs"],
-        "run_params": cfg.get("run_params", {}),
         "wall_s": time.perf_counter() - t0,
     }
     notes = (
-        f"noise = σ (mm) in training and test data; clean rows reuse the train stage's "
-        f"runs; noisy rows are trained here with ≤ {cfg['max_epochs']} epochs on ≤ {n_max} "
-        "frames. mean_force_error = mean ‖F_err‖ on held-out episodes, N."
+        "noise = σ (mm) on the measured positions in training and test data (velocities "
+        "re-derived); clean rows reuse the train stage's runs, noisy rows are trained here "
+        "with the same budget. mean_force_error = mean ‖F_err‖ on held-out episodes, N."
     )
     return c.result(
         ctx,
