@@ -226,8 +226,10 @@ def run_control(ctx: StageContext) -> dict[str, Any] | None:
     from cablefx.estimator import CableEffectEstimator
 
     estimator = CableEffectEstimator.load(ctx.run_dir(ctx.config["run"]))
+    wanted = ctx.config["controllers"]
+    controllers = report.CONTROLLERS if wanted == "all" else tuple(wanted)
     result = report.run_benchmark(
-        tuple(ctx.config["controllers"]), (False, True), estimator, ctx.seed, log=lambda s: None
+        controllers, (False, True), estimator, ctx.seed, log=lambda s: None
     )
     files = report.write_all(result, ctx.out_dir)
     steady: dict[str, list[float]] = {}
@@ -348,8 +350,8 @@ def default_stages(b: ReproduceBudget) -> list[Stage]:
             "control",
             ("simulate", "configure", "train"),
             {"controllers": "all", "run": "rcen", "noise_mm": 5.0, "rate_hz": 10.0},
-            experiment_runner("cablefx.experiments.positioning"),
-            ("cablefx.experiments.positioning",),
+            run_control,
+            ("cablefx.experiments.positioning", "cablefx.experiments.control_report"),
         )
     )
     stages.append(
