@@ -232,7 +232,7 @@ _QUICK_ESTIMATES = {
     "train": 480.0,
     "table1": 90.0,
     "table2": 300.0,
-    "table3": 90.0,
+    "table3": 260.0,
     "fig8": 5.0,
     "fig9": 5.0,
     "timing": 15.0,
