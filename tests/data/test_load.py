@@ -23,7 +23,7 @@ def big_dir(tmp_path, config):
 
 
 def test_clean_load_equals_stored_data(dataset_dir, config):
-    ds = load_dataset(dataset_dir)
+    ds = load_dataset(dataset_dir, velocity_filter="simulator")
     assert len(ds) == 6 and ds.config == config and ds.fps == 20.0
     assert ds.stats["n_frames"] == 120
     for i in range(6):
@@ -99,13 +99,13 @@ def test_noise_is_deterministic_given_seed(dataset_dir):
 
 def test_missing_fraction(big_dir):
     out, _ = big_dir
-    ds = load_dataset(out, missing=0.15, seed=2)
+    ds = load_dataset(out, missing=0.15, seed=2, velocity_filter="simulator")
     pos, vel = ds.frames()["node_pos"], ds.frames()["node_vel"]
     gone = np.isnan(pos).any(axis=2)
     assert np.array_equal(gone, np.isnan(pos).all(axis=2))  # a point is missing as a whole
     assert not gone[:, 0].any()  # the gripper node is never missing
     assert gone[:, 1:].mean() == pytest.approx(0.15, abs=0.01)
-    # Without noise the stored velocities stay, except where the point is missing.
+    # With the simulator's velocities kept, only the missing points lose theirs.
     assert np.array_equal(np.isnan(vel).any(axis=2), gone)
     clean = load_dataset(out).frames()
     np.testing.assert_array_equal(pos[~gone], clean["node_pos"][~gone])

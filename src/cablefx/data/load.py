@@ -32,7 +32,7 @@ from cablefx.sim.schema import FEATURES
 
 logger = logging.getLogger("cablefx.data")
 
-VELOCITY_FILTERS = ("backward", "central")
+VELOCITY_FILTERS = ("backward", "central", "simulator")
 # Node 0 sits in the gripper clamp: its pose comes from the robot's joint encoders and forward
 # kinematics, not from the camera, so it is neither noisy nor ever missing.
 KNOWN_NODES = (0,)
@@ -242,7 +242,7 @@ def apply_measurement(
         pos[mask] = np.nan
     if "node_vel" in ep:
         vel = ep["node_vel"]
-        if noise_mm > 0 or velocity_filter is not None:
+        if velocity_filter != "simulator":
             derived = derive_velocities(pos, ep["time"], velocity_filter or "backward")
             vel[:, measured] = derived[:, measured]
         elif mask is not None:
@@ -276,16 +276,21 @@ def load_dataset(
         Seeds the split, the noise and the missing points (independent streams).
     val_fraction : float
         Fraction of episodes in the validation split (the paper: 0.2).
-    velocity_filter : {None, 'backward', 'central'}
-        How velocities are re-derived. None: the paper's backward difference, and only when noise
-        is applied (clean loads keep the simulator's velocities). A name forces re-derivation.
+    velocity_filter : {None, 'backward', 'central', 'simulator'}
+        How the measured nodes' velocities are obtained. None (default) and 'backward': the
+        paper's backward difference of the (noisy) positions, at every noise level including
+        zero, because a camera measures no velocities and a model must see at training time the
+        velocities it will be given at run time (``CableEffectEstimator.step`` derives them the
+        same way). 'central': central differences. 'simulator': keep the simulator's exact
+        instantaneous velocities (then a clean load equals the stored arrays exactly).
     features : sequence of str, optional
         Load only these features (default all); ``time`` is always loaded.
 
     Returns
     -------
     Dataset
-        With noise_mm=0 and missing=0 the arrays equal the stored ones exactly.
+        With noise_mm=0, missing=0 and velocity_filter='simulator' the arrays equal the stored
+        ones exactly.
 
     Raises
     ------
@@ -329,7 +334,7 @@ def load_dataset(
         _check_record(rec, root, seen)
         seen.add(rec["index"])
         ep = decode_episode(root / rec["file"], n_nodes, rec["n_frames"], names)
-        if noise_mm > 0 or missing > 0 or velocity_filter is not None:
+        if noise_mm > 0 or missing > 0 or velocity_filter != "simulator":
             apply_measurement(ep, rec["index"], noise_mm, missing, seed, velocity_filter)
         episodes.append(ep)
         indices.append(rec["index"])

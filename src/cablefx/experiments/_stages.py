@@ -225,7 +225,29 @@ def run_control(ctx: StageContext) -> dict[str, Any] | None:
     report = importlib.import_module("cablefx.experiments.control_report")
     from cablefx.estimator import CableEffectEstimator
 
-    estimator = CableEffectEstimator.load(ctx.run_dir(ctx.config["run"]))
+    run_dir = ctx.run_dir(ctx.config["run"])
+    noise = float(ctx.config.get("noise_mm", 0.0))
+    if noise > 0:
+        # The controller's camera is noisy (σ = noise_mm): like the paper, use a cable model
+        # trained for those measurement conditions (same network and budget as the headline).
+        train = _get(TRAINING, "train")
+        b = ctx.budget
+        kwargs = _supported_kwargs(
+            train,
+            model="rcen",
+            representation="efm",
+            m=b.m,
+            noise_mm=noise,
+            n_runs=b.headline_runs,
+            seed=ctx.seed,
+            max_epochs=b.headline_max_epochs,
+            feature_config=ctx.inputs["configure"] / "feature_config.json",
+            threads=ctx.workers,
+            progress=False,
+        )
+        params = {k: v for k, v in b.run_params.get("rcen", {}).items() if k not in kwargs}
+        run_dir = Path(train(ctx.data_dir, ctx.out_dir / f"rcen_{noise:g}mm", **kwargs, **params))
+    estimator = CableEffectEstimator.load(run_dir)
     wanted = ctx.config["controllers"]
     controllers = report.CONTROLLERS if wanted == "all" else tuple(wanted)
     result = report.run_benchmark(
