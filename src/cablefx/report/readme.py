@@ -120,6 +120,8 @@ def update_readme(
     snap = snapshot(results_dir)
     snap_path.parent.mkdir(parents=True, exist_ok=True)
     snap_path.write_text(json.dumps(snap, indent=2, sort_keys=True) + "\n")
+    # render from what was written, so that the test's re-rendering of the file agrees exactly
+    snap = json.loads(snap_path.read_text())
     text = readme.read_text()
     old = readme_block(text)
     if old is None:
