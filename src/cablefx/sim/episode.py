@@ -13,7 +13,7 @@ from cablefx.config.robot import UR5E
 from cablefx.sim.config import SimConfig
 from cablefx.sim.initial_shape import initial_frames
 from cablefx.sim.scene import Scene
-from cablefx.sim.schema import FEATURES, EpisodeResult
+from cablefx.sim.schema import FEATURES, EpisodeResult, frame_shape
 from cablefx.sim.trajectory import joint_trajectory
 
 
@@ -74,7 +74,7 @@ def run_episode(config: SimConfig, index: int) -> EpisodeResult:
     every = sim.steps_per_record
     n_frames = len(traj.t) // every
     n_nodes = config.cable.n_nodes
-    out = {k: np.empty((n_frames, *_shape(k, n_nodes))) for k in FEATURES}
+    out = {k: np.empty((n_frames, *frame_shape(k, n_nodes))) for k in FEATURES}
     for f in range(n_frames):
         base = f * every
         for k in range(every):
@@ -100,11 +100,6 @@ def run_episode(config: SimConfig, index: int) -> EpisodeResult:
         "wall_time": time.perf_counter() - wall0,
     }
     return EpisodeResult(out, meta)
-
-
-def _shape(name: str, n_nodes: int) -> tuple[int, ...]:
-    shape = FEATURES[name][0]
-    return tuple(n_nodes if s == "N" else s for s in shape)
 
 
 def _record(scene: Scene, out: dict[str, np.ndarray], f: int, q_ref: np.ndarray) -> None:

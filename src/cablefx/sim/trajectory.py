@@ -207,7 +207,6 @@ def joint_trajectory(
     tau = t / scale
     q_ref = spline(tau)
     qd_ref = spline(tau, 1) / scale
-    p0 = clamp_pose(q_ref[0], robot)[:3, 3]
     path = np.array([clamp_pose(qq, robot)[:3, 3] for qq in q_ref[:: int(0.05 / dt)]])
-    dist = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) + 0 * p0[0]
+    dist = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
     return JointTrajectory(t, q_ref, qd_ref, dist / duration, scale)
