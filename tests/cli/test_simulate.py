@@ -44,6 +44,10 @@ def _one_line_error(capsys, argv, *needles):
         (["--workers", "0"], ["--workers"]),
         (["--seed", "-1"], ["--seed"]),
         (["--ray", ""], ["--ray"]),
+        (["--exposure", "0.01"], ["--exposure need --camera"]),
+        (["--camera", "--subframes", "0"], ["--subframes"]),
+        (["--camera", "--exposure", "0.5"], ["camera exposure"]),
+        (["--camera", "--feature-config", "nope.json"], ["nope.json"]),
     ],
 )
 def test_bad_arguments_give_one_line(capsys, tmp_path, args, needles):

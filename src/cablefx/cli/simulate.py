@@ -38,6 +38,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="ADDRESS",
         help="run on Ray: no ADDRESS starts a local instance; 'auto' or HOST:PORT joins a cluster",
     )
+    parser.add_argument(
+        "--camera",
+        action="store_true",
+        help="also record the camera-measured feature points (rendered ArUco marker cubes, "
+        "30 Hz, motion blur); needs OpenCV (pip install 'cablefx[camera]') and MUJOCO_GL=egl "
+        "without a display",
+    )
+    parser.add_argument(
+        "--feature-config",
+        metavar="FILE",
+        help="with --camera: put the cubes on this feature_config.json's interior points "
+        "(default: the quick configuration's 5 9 14 18 23 29 36 43)",
+    )
+    parser.add_argument(
+        "--exposure", metavar="S", help="with --camera: exposure time, s (default 0.01)"
+    )
+    parser.add_argument(
+        "--subframes",
+        metavar="N",
+        help="with --camera: renders averaged per frame for motion blur (default 4)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -83,6 +104,38 @@ def build_config(args: argparse.Namespace) -> Any:
     return config.replace(**changes) if changes else config
 
 
+def build_camera(args: argparse.Namespace) -> Any:
+    """The CameraConfig that ``args`` ask for (None without ``--camera``); ConfigError if bad."""
+    given = [f"--{n}" for n in ("feature-config", "exposure", "subframes")]
+    used = [g for g in given if getattr(args, g[2:].replace("-", "_"), None) is not None]
+    if not getattr(args, "camera", False):
+        if used:
+            raise ConfigError(f"{', '.join(used)} need --camera")
+        return None
+    try:
+        from cablefx.sim.camera import CameraConfig
+    except ImportError as exc:
+        raise ConfigError(f"--camera needs OpenCV: pip install 'cablefx[camera]' ({exc})") from None
+    changes: dict[str, Any] = {}
+    if args.feature_config is not None:
+        from cablefx.representation import FeatureConfig
+
+        try:
+            fc = FeatureConfig.load(args.feature_config)
+        except OSError as exc:
+            raise ConfigError(
+                f"cannot read --feature-config {args.feature_config}: {exc.strerror}"
+            ) from None
+        changes["nodes"] = tuple(i for i in fc.node_indices if 0 < i < fc.n_nodes - 1)
+    exposure = _float("--exposure", args.exposure)
+    if exposure is not None:
+        changes["exposure"] = exposure
+    subframes = _int("--subframes", args.subframes, 1)
+    if subframes is not None:
+        changes["subframes"] = subframes
+    return CameraConfig(**changes)
+
+
 def estimate_cost(config: Any, workers: int) -> str:
     """One line: the estimated wall time of generating ``config`` on ``workers`` cores."""
     sim_s = config.n_episodes * (config.episode_duration + config.sim.settle_time)
@@ -93,6 +146,23 @@ def estimate_cost(config: Any, workers: int) -> str:
         f"{config.sim.settle_time:g} s settling) x {ASSUMED_SECONDS_PER_SIM_SECOND:g} s per "
         f"simulated s per core / {workers} workers = {_duration(wall)} wall "
         f"({core_s / 3600:.2f} core-hours, {config.n_episodes * config.frames_per_episode} samples)"
+    )
+
+
+# Wall seconds per rendered 1280x960 sub-frame and per detection on this 2-core machine
+# (software OpenGL, no shadows or MSAA), measured with both cores busy: ~70 ms each.
+ASSUMED_RENDER_S = 0.07
+ASSUMED_DETECT_S = 0.07
+
+
+def camera_cost(config: Any, camera: Any, workers: int) -> str:
+    """One line: the camera's extra cost (frames reported at the record rate are rendered)."""
+    frames = config.n_episodes * config.frames_per_episode
+    core_s = frames * (camera.subframes * ASSUMED_RENDER_S + ASSUMED_DETECT_S)
+    return (
+        f"camera: {frames} frames x ({camera.subframes} renders x {ASSUMED_RENDER_S * 1e3:.0f} "
+        f"ms + {ASSUMED_DETECT_S * 1e3:.0f} ms detection) / {workers} workers = "
+        f"+{_duration(core_s / max(workers, 1))} wall"
     )
 
 
@@ -109,6 +179,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.out:
         raise ConfigError("--out DIR is required (the data set directory)")
     config = build_config(args)
+    camera = build_camera(args)
     workers = _int("--workers", args.workers, 1)
     if args.ray is not None and not args.ray.strip():
         raise ConfigError("--ray ADDRESS must not be empty (omit it to start a local instance)")
@@ -120,12 +191,15 @@ def run(args: argparse.Namespace) -> int:
         print(estimate_cost(config, shown_workers), flush=True)
     else:
         print(estimate_cost(config, 1).replace("/ 1 workers", "/ (Ray cluster CPUs)"), flush=True)
+    if camera is not None:
+        print(camera_cost(config, camera, shown_workers or 1), flush=True)
     summary = gen.generate(
         config,
         args.out,
         workers=workers,
         ray_address=args.ray,
         progress=not args.no_progress,
+        **({"camera": camera} if camera is not None else {}),
     )
     if args.no_progress:
         print(summary.text(), flush=True)

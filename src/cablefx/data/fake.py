@@ -116,3 +116,32 @@ def _fake_arrays(config: SimConfig, index: int) -> tuple[dict[str, np.ndarray], 
         "physics_steps": n_t * config.sim.steps_per_record,
     }
     return arrays, meta
+
+
+@dataclass(frozen=True)
+class FakeCameraEpisode:
+    """:class:`FakeEpisode` plus fake camera columns (``CAMERA_FEATURES``), no rendering.
+
+    Each record reports a "frame" taken half a record period earlier: ``camera_true_pos`` is
+    the true position of the ``nodes`` then (linearly interpolated), ``camera_pos`` that plus
+    1 mm along x, NaN for every ``every_missing``-th record and point.
+    """
+
+    nodes: tuple[int, ...] = (1, 2, 3)
+    every_missing: int = 7
+
+    def __call__(self, config: SimConfig, index: int) -> EpisodeResult:
+        """The fake episode with camera columns."""
+        res = FakeEpisode()(config, index)
+        a = res.arrays
+        t, pos = a["time"], a["node_pos"][:, list(self.nodes)]
+        half = 0.5 / config.sim.record_hz
+        prev = np.concatenate([pos[:1], pos[:-1]])
+        truth = 0.5 * (pos + prev)
+        meas = truth + np.array([1e-3, 0.0, 0.0])
+        k = np.arange(meas.shape[0] * meas.shape[1]).reshape(meas.shape[:2])
+        meas[k % self.every_missing == 0] = np.nan
+        a["camera_time"] = t - half
+        a["camera_pos"] = meas
+        a["camera_true_pos"] = truth
+        return res

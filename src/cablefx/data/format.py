@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from cablefx.config.errors import DataError
-from cablefx.sim.schema import FEATURES, frame_shape
+from cablefx.sim.schema import CAMERA_FEATURES, FEATURES, frame_shape
 
 FORMAT_NAME = "cablefx-dataset"
 SCHEMA_VERSION = 1
@@ -61,23 +61,36 @@ def episode_file(index: int) -> str:
     return f"{DATA_DIR}/episode_{index:06d}.parquet"
 
 
-def feature_specs(n_nodes: int) -> dict[str, dict[str, Any]]:
+def feature_specs(n_nodes: int, n_points: int | None = None) -> dict[str, dict[str, Any]]:
     """The ``features`` block of ``info.json`` for a cable with ``n_nodes`` nodes.
+
+    Parameters
+    ----------
+    n_nodes : int
+    n_points : int, optional
+        Camera-measured points: adds the ``CAMERA_FEATURES`` columns.
 
     Returns
     -------
     dict
         name -> {"dtype", "shape" (per frame, list of int), "unit", "description"}.
     """
+    table = dict(FEATURES) | (CAMERA_FEATURES if n_points else {})
     return {
         name: {
             "dtype": "float64",
-            "shape": list(frame_shape(name, n_nodes)),
+            "shape": list(frame_shape(name, n_nodes, n_points)),
             "unit": unit,
             "description": desc,
         }
-        for name, (_, unit, desc) in FEATURES.items()
+        for name, (_, unit, desc) in table.items()
     }
+
+
+def camera_points(info: dict[str, Any]) -> int | None:
+    """Number of camera-measured points of a data set (None: recorded without the camera)."""
+    cam = info.get("camera")
+    return len(cam["nodes"]) if isinstance(cam, dict) and "nodes" in cam else None
 
 
 def library_versions() -> dict[str, str | None]:
@@ -93,11 +106,13 @@ def library_versions() -> dict[str, str | None]:
     return out
 
 
-def build_info(config: Any) -> dict[str, Any]:
-    """The content of ``meta/info.json`` for a data set generated from ``config`` (SimConfig)."""
+def build_info(config: Any, camera: Any = None) -> dict[str, Any]:
+    """The content of ``meta/info.json`` for a data set generated from ``config`` (SimConfig),
+    with the camera's settings (``CameraConfig``, under ``"camera"``) when it was recorded."""
     from cablefx import __version__
 
-    return {
+    n_points = len(camera.nodes) if camera is not None else None
+    info = {
         "format": FORMAT_NAME,
         "schema_version": SCHEMA_VERSION,
         "fps": config.sim.record_hz,
@@ -106,11 +121,14 @@ def build_info(config: Any) -> dict[str, Any]:
         "n_episodes_requested": config.n_episodes,
         "frames_per_episode": config.frames_per_episode,
         "data_path": "data/episode_{index:06d}.parquet",
-        "features": feature_specs(config.cable.n_nodes),
+        "features": feature_specs(config.cable.n_nodes, n_points),
         "config": config.to_dict(),
         "cablefx_version": __version__,
         "libraries": library_versions(),
     }
+    if camera is not None:
+        info["camera"] = camera.to_dict()
+    return info
 
 
 # Keys of info.json that may legitimately change between a run and its resumption.
@@ -132,13 +150,23 @@ def validate_info(info: Any, where: str = INFO_PATH) -> None:
     feats = info.get("features")
     if not isinstance(feats, dict):
         raise DataError(f"{where}: 'features' is missing or not an object")
-    if set(feats) != set(FEATURES):
-        missing, extra = sorted(set(FEATURES) - set(feats)), sorted(set(feats) - set(FEATURES))
+    cam = info.get("camera")
+    if cam is not None and not (
+        isinstance(cam, dict)
+        and isinstance(cam.get("nodes"), list)
+        and cam["nodes"]
+        and all(isinstance(i, int) and 0 < i < n_nodes - 1 for i in cam["nodes"])
+    ):
+        raise DataError(f"{where}: 'camera' must hold a non-empty list of interior 'nodes'")
+    n_points = camera_points(info)
+    expected = set(FEATURES) | (set(CAMERA_FEATURES) if n_points else set())
+    if set(feats) != expected:
+        missing, extra = sorted(expected - set(feats)), sorted(set(feats) - expected)
         raise DataError(
             f"{where}: feature set differs from the schema (missing {missing}, extra {extra})"
         )
     for name, spec in feats.items():
-        want = list(frame_shape(name, n_nodes))
+        want = list(frame_shape(name, n_nodes, n_points))
         if not isinstance(spec, dict) or spec.get("shape") != want:
             got = spec.get("shape") if isinstance(spec, dict) else spec
             raise DataError(f"{where}: feature {name!r} has shape {got!r}, expected {want}")
@@ -305,7 +333,8 @@ def encode_episode(arrays: dict[str, np.ndarray], n_nodes: int, index: int) -> b
     Parameters
     ----------
     arrays : dict of str to ndarray
-        Every feature of the schema, shaped (T, *frame_shape).
+        Every feature of the schema, shaped (T, *frame_shape); the ``CAMERA_FEATURES``
+        columns too when present (all of them; NaN = not detected).
     n_nodes : int
         Cable node count N.
     index : int
@@ -321,11 +350,17 @@ def encode_episode(arrays: dict[str, np.ndarray], n_nodes: int, index: int) -> b
     import pyarrow.parquet as pq
 
     n_frames = len(arrays["time"])
+    names = list(FEATURES)
+    n_points = None
+    if "camera_pos" in arrays:
+        names += list(CAMERA_FEATURES)
+        n_points = int(np.shape(arrays["camera_pos"])[1])
     fields, columns = [], []
-    for name in FEATURES:
-        shape = frame_shape(name, n_nodes)
+    for name in names:
+        shape = frame_shape(name, n_nodes, n_points)
+        unit = (FEATURES.get(name) or CAMERA_FEATURES[name])[1]
         a = np.ascontiguousarray(arrays[name], dtype=np.float64)
-        meta = {b"shape": json.dumps(list(shape)).encode(), b"unit": FEATURES[name][1].encode()}
+        meta = {b"shape": json.dumps(list(shape)).encode(), b"unit": unit.encode()}
         if shape == ():
             col = pa.array(a.reshape(n_frames), type=pa.float64())
             typ = pa.float64()
@@ -351,7 +386,11 @@ def encode_episode(arrays: dict[str, np.ndarray], n_nodes: int, index: int) -> b
 
 
 def decode_episode(
-    path: Path, n_nodes: int, n_frames: int | None = None, features: Iterable[str] | None = None
+    path: Path,
+    n_nodes: int,
+    n_frames: int | None = None,
+    features: Iterable[str] | None = None,
+    n_points: int | None = None,
 ) -> dict[str, np.ndarray]:
     """Read one episode written by :func:`encode_episode`, checking its schema.
 
@@ -364,7 +403,10 @@ def decode_episode(
     n_frames : int, optional
         Expected row count (from ``episodes.jsonl``).
     features : iterable of str, optional
-        Subset of features to read (default all).
+        Subset of features to read (default all of ``FEATURES``; camera columns only when
+        named).
+    n_points : int, optional
+        Camera-measured points M (from ``info.json``), needed to read camera columns.
 
     Returns
     -------
@@ -385,7 +427,7 @@ def decode_episode(
         raise DataError(f"{path} has {table.num_rows} frames, episodes.jsonl says {n_frames}")
     out: dict[str, np.ndarray] = {}
     for name in names:
-        shape = frame_shape(name, n_nodes)
+        shape = frame_shape(name, n_nodes, n_points)
         col = table.column(name).combine_chunks()
         if shape == ():
             ok = pa.types.is_float64(col.type)

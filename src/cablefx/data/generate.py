@@ -120,12 +120,12 @@ class GenerateSummary:
         return "\n".join(lines)
 
 
-def _default_episode_fn() -> Callable[[Any, int], Any]:
+def _default_episode_fn(camera: Any = None) -> Callable[[Any, int], Any]:
     try:
-        from cablefx.sim.episode import run_episode
+        from cablefx.sim.episode import CameraEpisode, run_episode
     except ImportError as exc:
         raise ConfigError(f"the physics (cablefx.sim.episode) is not available: {exc}") from exc
-    return run_episode
+    return run_episode if camera is None else CameraEpisode(camera)
 
 
 def prepare_out_dir(out: Path) -> None:
@@ -271,6 +271,7 @@ def generate(
     ray_address: str | None = None,
     progress: bool = True,
     episode_fn: Callable[[Any, int], Any] | None = None,
+    camera: Any = None,
 ) -> GenerateSummary:
     """Simulate every episode of ``config`` into the data set at ``out_dir``.
 
@@ -292,6 +293,9 @@ def generate(
     episode_fn : callable, optional
         ``(config, index) -> EpisodeResult``; default ``cablefx.sim.episode.run_episode``.
         Must be picklable by reference (a module-level function or instance) for workers.
+    camera : CameraConfig, optional
+        Also record the camera measurement (``CAMERA_FEATURES`` columns; the settings go to
+        ``info.json["camera"]``, so resuming with other settings is refused).
 
     Returns
     -------
@@ -316,8 +320,8 @@ def generate(
         raise ConfigError(f"workers must be >= 1, got {workers}")
     out = Path(out_dir)
     prepare_out_dir(out)
-    fn = episode_fn if episode_fn is not None else _default_episode_fn()
-    _check_or_write_info(out, build_info(config))
+    fn = episode_fn if episode_fn is not None else _default_episode_fn(camera)
+    _check_or_write_info(out, build_info(config, camera))
     remove_stale_temporaries(out)
     n = config.n_episodes
     finished = _finished_episodes(out, n)

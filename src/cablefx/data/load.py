@@ -22,17 +22,19 @@ from cablefx.data.format import (
     EPISODES_PATH,
     INFO_PATH,
     STATS_PATH,
+    camera_points,
     decode_episode,
     read_json,
     read_jsonl,
     validate_info,
 )
 from cablefx.sim.config import SimConfig
-from cablefx.sim.schema import FEATURES
+from cablefx.sim.schema import CAMERA_FEATURES, FEATURES
 
 logger = logging.getLogger("cablefx.data")
 
 VELOCITY_FILTERS = ("backward", "central", "simulator")
+MEASUREMENTS = ("truth", "camera")
 # Node 0 sits in the gripper clamp: its pose comes from the robot's joint encoders and forward
 # kinematics, not from the camera, so it is neither noisy nor ever missing.
 KNOWN_NODES = (0,)
@@ -64,7 +66,7 @@ class Dataset:
         Each episode's metadata from ``meta/episodes.jsonl``.
     train_index, val_index : list of int
         Generation indices in the training / validation split.
-    noise_mm, missing, seed, velocity_filter
+    noise_mm, missing, seed, velocity_filter, measurement
         The load options used.
     """
 
@@ -81,6 +83,7 @@ class Dataset:
     missing: float = 0.0
     seed: int = 0
     velocity_filter: str | None = None
+    measurement: str = "truth"
     _pos: dict[int, int] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
@@ -93,6 +96,12 @@ class Dataset:
     def fps(self) -> float:
         """Recording rate, Hz."""
         return float(self.info["fps"])
+
+    @property
+    def camera_nodes(self) -> tuple[int, ...] | None:
+        """Cable nodes measured by the camera (marker cubes), None without camera columns."""
+        cam = self.info.get("camera")
+        return tuple(int(i) for i in cam["nodes"]) if isinstance(cam, dict) else None
 
     @property
     def n_frames(self) -> int:
@@ -250,6 +259,48 @@ def apply_measurement(
     return ep
 
 
+def apply_camera(ep: dict[str, np.ndarray], camera_nodes: Sequence[int]) -> dict[str, np.ndarray]:
+    """Replace the true node states by what the camera measured (in place).
+
+    The cube nodes take ``camera_pos`` (NaN where not detected); the clamped end nodes (node 0
+    in the gripper, the last node in the fixture) keep their true states, known from the robot
+    and fixture poses; every other node becomes NaN (nothing measures it). Velocities of the
+    cube nodes are backward differences over the *camera* timestamps, since consecutive records
+    can report frames 1/30 s or 2/30 s apart.
+
+    Parameters
+    ----------
+    ep : dict
+        Needs ``node_pos`` (T, N, 3) m, ``camera_pos`` (T, M, 3) m, ``camera_time`` (T,) s;
+        ``node_vel`` (T, N, 3) m/s when loaded.
+    camera_nodes : sequence of int
+        The M cube nodes.
+    """
+    pos = ep["node_pos"]
+    n = pos.shape[1]
+    nodes = list(camera_nodes)
+    keep = np.zeros(n, dtype=bool)
+    keep[[0, n - 1]] = True
+    cam = ep["camera_pos"]
+    pos[:, ~keep] = np.nan
+    pos[:, nodes] = cam
+    if "node_vel" in ep:
+        vel = ep["node_vel"]
+        vel[:, ~keep] = np.nan
+        tc = ep["camera_time"]
+        v = np.full_like(cam, np.nan)
+        if len(tc) > 1:
+            dt = np.diff(tc)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                v[1:] = np.diff(cam, axis=0) / dt[:, None, None]
+            # A repeated frame (camera slower than the records) carries the last velocity.
+            for k in np.flatnonzero(~(dt > 0)):
+                v[k + 1] = v[k]
+            v[0] = v[1]
+        vel[:, nodes] = v
+    return ep
+
+
 def load_dataset(
     path: str | os.PathLike[str],
     noise_mm: float = 0.0,
@@ -258,6 +309,7 @@ def load_dataset(
     val_fraction: float = 0.2,
     velocity_filter: str | None = None,
     features: Sequence[str] | None = None,
+    measurement: str = "truth",
 ) -> Dataset:
     """Load a data set written by :func:`cablefx.data.generate`.
 
@@ -284,7 +336,12 @@ def load_dataset(
         same way). 'central': central differences. 'simulator': keep the simulator's exact
         instantaneous velocities (then a clean load equals the stored arrays exactly).
     features : sequence of str, optional
-        Load only these features (default all); ``time`` is always loaded.
+        Load only these features (default all, the camera columns included when the data set
+        has them); ``time`` is always loaded.
+    measurement : {'truth', 'camera'}
+        'camera' (a ``simulate --camera`` data set only): ``node_pos``/``node_vel`` become the
+        camera measurement, see :func:`apply_camera`; noise and missing points must then be 0
+        (the camera makes its own) and velocity_filter may not be 'simulator'.
 
     Returns
     -------
@@ -318,10 +375,24 @@ def load_dataset(
         else None
     )
 
-    names = list(FEATURES) if features is None else list(dict.fromkeys(["time", *features]))
-    unknown = [n for n in names if n not in FEATURES]
+    n_points = camera_points(info)
+    valid = list(FEATURES) + (list(CAMERA_FEATURES) if n_points else [])
+    if measurement not in MEASUREMENTS:
+        raise DataError(f"measurement must be one of {MEASUREMENTS}, got {measurement!r}")
+    if measurement == "camera":
+        if not n_points:
+            raise DataError(f"{root} has no camera measurements (generate with simulate --camera)")
+        if noise_mm > 0 or missing > 0 or velocity_filter == "simulator":
+            raise DataError(
+                "measurement='camera' takes no noise_mm, missing or velocity_filter='simulator'"
+            )
+    names = valid if features is None else list(dict.fromkeys(["time", *features]))
+    if measurement == "camera":
+        names = list(dict.fromkeys([*names, "node_pos", *CAMERA_FEATURES]))
+    unknown = [n for n in names if n not in valid]
     if unknown:
-        raise DataError(f"unknown features {unknown}; valid: {list(FEATURES)}")
+        hint = " (camera columns need a simulate --camera data set)" if not n_points else ""
+        raise DataError(f"unknown features {unknown}; valid: {valid}{hint}")
 
     records, torn = read_jsonl(root / EPISODES_PATH, "episode index")
     if torn:
@@ -333,8 +404,10 @@ def load_dataset(
     ):
         _check_record(rec, root, seen)
         seen.add(rec["index"])
-        ep = decode_episode(root / rec["file"], n_nodes, rec["n_frames"], names)
-        if noise_mm > 0 or missing > 0 or velocity_filter != "simulator":
+        ep = decode_episode(root / rec["file"], n_nodes, rec["n_frames"], names, n_points)
+        if measurement == "camera":
+            apply_camera(ep, info["camera"]["nodes"])
+        elif noise_mm > 0 or missing > 0 or velocity_filter != "simulator":
             apply_measurement(ep, rec["index"], noise_mm, missing, seed, velocity_filter)
         episodes.append(ep)
         indices.append(rec["index"])
@@ -356,6 +429,7 @@ def load_dataset(
         missing=float(missing),
         seed=int(seed),
         velocity_filter=velocity_filter,
+        measurement=measurement,
     )
 
 

@@ -1,4 +1,6 @@
-"""MuJoCo side of the camera measurement: marker-cube MJCF, the camera element, rendering.
+"""MuJoCo side of the camera measurement: marker-cube MJCF, the camera element, rendering, and
+the per-episode recorder of ``cablefx simulate --camera`` (:class:`CameraConfig`,
+:class:`CameraRecorder`).
 
 Camera conventions: :class:`cablefx.perception.CameraSpec` poses are OpenCV camera frames
 (+z forward, +y down the image); a MuJoCo camera looks along its −z with +y up the image. The
@@ -7,11 +9,17 @@ two differ by a half turn about x: ``R_mujoco = R_opencv @ diag(1, -1, -1)``.
 
 from __future__ import annotations
 
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
 import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from cablefx.perception.camera import CameraSpec
+from cablefx.config.errors import ConfigError
+from cablefx.perception.camera import CameraSpec, look_at
+from cablefx.perception.detect import detect_markers
 from cablefx.perception.markers import FACE_FRAMES, MarkerCubes, face_texture_png
 
 CAMERA_NAME = "camera"
@@ -132,13 +140,24 @@ class SceneCamera:
     ----------
     scene : Scene
         Built with a ``camera`` (its ``CameraSpec`` gives the image size).
+    shadows : bool, optional
+        Draw shadows (default: as the model says, i.e. on). Off is ~3x cheaper on a software
+        renderer (the shadow map is a 4096² depth pass) and changes no marker pixel that the
+        diffuse ring light reaches.
+    samples : int, optional
+        Multisample anti-aliasing samples (default: the model's, 4); 0 is ~3x cheaper again.
     """
 
-    def __init__(self, scene) -> None:
+    def __init__(self, scene, shadows: bool | None = None, samples: int | None = None) -> None:
         if scene.camera is None:
             raise ValueError("the scene was built without a camera")
         self.scene, self.camera = scene, scene.camera
+        if samples is not None:
+            # Read when the OpenGL context is made: a visual-only setting, physics unchanged.
+            scene.model.vis.quality.offsamples = int(samples)
         self._renderer = mujoco.Renderer(scene.model, self.camera.height, self.camera.width)
+        if shadows is not None:
+            self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
 
     def render(self, boxes: list[tuple[np.ndarray, np.ndarray]] = ()) -> np.ndarray:
         """RGB image (height, width, 3), uint8, row 0 at the top, of the current state.
@@ -160,3 +179,255 @@ class SceneCamera:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+# ------------------------------------------------------------------ recording during episodes
+#: Interior nodes of the quick data set's Algorithm-1 points (0 5 9 14 18 23 29 36 43 50): the
+#: default cube positions when no feature configuration is given. The end nodes sit in the
+#: gripper and fixture clamps, whose poses are known, so they carry no cube.
+DEFAULT_CAMERA_NODES = (5, 9, 14, 18, 23, 29, 36, 43)
+
+
+def _num(name: str, v: Any, lo: float, hi: float = math.inf, lo_open: bool = True) -> None:
+    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    ok = ok and (v > lo if lo_open else v >= lo) and v <= hi
+    if not ok:
+        rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+        raise ConfigError(f"camera {name} must be a number in {rng}, got {v!r}")
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """The simulated camera measurement of ``cablefx simulate --camera``.
+
+    Parameters
+    ----------
+    width, height : int
+        Image size, px.
+    fovy : float
+        Vertical field of view, degrees (ideal pinhole, centred principal point).
+    eye, target : tuple of 3 floats
+        Camera position and the point it looks at, world frame, m; image "up" is world +z.
+        The default views the workspace from +x, in front of the robot, ~1.1 m from the cable.
+    fps : float
+        Frame rate, Hz (the paper's camera: 30). Frame ``k`` ends its exposure at ``k / fps``
+        s after recording starts (k >= 1).
+    exposure : float
+        Exposure time, s (<= 1 / fps). Motion blur is approximated by averaging ``subframes``
+        renders taken at the midpoints of equal slices of the exposure.
+    subframes : int
+        Renders averaged per frame (1: no blur; the image is the mid-exposure state).
+    nodes : tuple of int
+        Cable nodes carrying a marker cube (interior nodes only), i.e. the configured feature
+        points minus the two clamped ends.
+    cube_size, marker_size, cube_mass : float
+        Cube edge (m), black-square side (m), mass of one cube (kg, added to the cable). The
+        default 40 mm cubes image their 30 mm markers at ~28 px from 1.1 m; measured on a
+        0.25 m/s episode: 1.2 mm mean / 6.2 mm p95 error, against 6.7 / 18 mm with the 25 mm
+        cubes of :class:`MarkerCubes` (18 px markers: the depth is the weak direction).
+    shadows : bool
+        Render shadows (costly in software rendering; see :class:`SceneCamera`).
+    samples : int
+        MSAA samples of the off-screen buffer (0: none; the sub-frame average anti-aliases).
+    """
+
+    width: int = 1280
+    height: int = 960
+    fovy: float = 45.0
+    eye: tuple[float, float, float] = (1.45, 0.0, 0.1)
+    target: tuple[float, float, float] = (0.4, 0.0, 0.05)
+    fps: float = 30.0
+    exposure: float = 0.01
+    subframes: int = 4
+    nodes: tuple[int, ...] = DEFAULT_CAMERA_NODES
+    cube_size: float = 0.04
+    marker_size: float = 0.03
+    cube_mass: float = 0.01
+    shadows: bool = False
+    samples: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height", "subframes"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"camera {name} must be an integer >= 1, got {v!r}")
+        if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 0:
+            raise ConfigError(f"camera samples must be an integer >= 0, got {self.samples!r}")
+        _num("fovy (deg)", self.fovy, 0.0, 179.0)
+        _num("fps (Hz)", self.fps, 0.0, 1000.0)
+        _num("exposure (s)", self.exposure, 0.0, 1.0 / self.fps)
+        _num("cube_size (m)", self.cube_size, 0.0, 0.2)
+        _num("marker_size (m)", self.marker_size, 0.0, self.cube_size)
+        _num("cube_mass (kg)", self.cube_mass, 0.0, 1.0, lo_open=False)
+        for name in ("eye", "target"):
+            v = tuple(getattr(self, name))
+            if len(v) != 3:
+                raise ConfigError(f"camera {name} must have 3 coordinates (m), got {v!r}")
+            for x in v:
+                _num(name, x, -math.inf)
+            object.__setattr__(self, name, tuple(float(x) for x in v))
+        try:
+            nodes = tuple(int(i) for i in self.nodes)
+        except (TypeError, ValueError):
+            raise ConfigError(f"camera nodes must be integers, got {self.nodes!r}") from None
+        if not nodes or len(set(nodes)) != len(nodes) or min(nodes) < 1:
+            raise ConfigError(f"camera nodes must be distinct interior nodes >= 1, got {nodes}")
+        object.__setattr__(self, "nodes", nodes)
+
+    def spec(self) -> CameraSpec:
+        """The calibrated camera (intrinsics and ``T_world_camera``)."""
+        return CameraSpec.from_fovy(
+            self.width, self.height, self.fovy, look_at(self.eye, self.target)
+        )
+
+    def cubes(self) -> MarkerCubes:
+        """The marker cubes on ``nodes``."""
+        return MarkerCubes(self.nodes, self.cube_size, self.marker_size, self.cube_mass)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (stored in the data set's ``meta/info.json``)."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> CameraConfig:
+        """Inverse of :meth:`to_dict`; unknown keys are a ConfigError."""
+        known = {f.name for f in fields(cls)}
+        if not isinstance(d, dict) or set(d) - known:
+            bad = sorted(set(d) - known) if isinstance(d, dict) else d
+            raise ConfigError(f"unknown camera settings {bad}; valid: {sorted(known)}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+    def replace(self, **changes: Any) -> CameraConfig:
+        """A validated copy with some fields changed."""
+        return CameraConfig(**{**asdict(self), **changes})
+
+
+@dataclass
+class CameraTotals:
+    """Cost of the camera measurement in one episode (wall seconds and counts)."""
+
+    frames: int = 0
+    renders: int = 0
+    render_s: float = 0.0
+    detect_s: float = 0.0
+
+    def meta(self) -> dict[str, float]:
+        """Episode-metadata entries: counts, ms per render (one sub-frame), ms per detection."""
+        return {
+            "camera_frames": self.frames,
+            "camera_renders": self.renders,
+            "camera_render_ms": 1e3 * self.render_s / max(self.renders, 1),
+            "camera_detect_ms": 1e3 * self.detect_s / max(self.frames, 1),
+        }
+
+
+class CameraRecorder:
+    """Renders and measures the camera frames of one episode while the physics steps.
+
+    Only the frames that some record will report are rendered: a record at step ``r`` reports
+    the latest frame whose exposure ended at or before ``r`` (what a real-time estimator has),
+    so with a 30 Hz camera and 20 Hz records one frame in three is never needed.
+
+    Parameters
+    ----------
+    scene : Scene
+        Built with ``markers=config.cubes()`` and ``camera=config.spec()``.
+    config : CameraConfig
+    timestep : float
+        Physics step, s; the sub-frames are rounded to physics steps.
+    steps_per_record : int
+        Physics steps between two records.
+    n_records : int
+        Records of the episode.
+    """
+
+    def __init__(
+        self, scene, config: CameraConfig, timestep: float, steps_per_record: int, n_records: int
+    ) -> None:
+        if config.exposure / config.subframes < timestep * (1 - 1e-9):
+            raise ConfigError(
+                f"camera exposure / subframes = {config.exposure / config.subframes:g} s is "
+                f"shorter than the physics step {timestep:g} s"
+            )
+        self.config, self.scene = config, scene
+        self.spec, self.cubes = scene.camera, scene.markers
+        self._ids = self.cubes.ids_to_points()
+        self._nodes = list(self.cubes.nodes)
+        n = config.subframes
+        record_steps = (np.arange(n_records) + 1) * steps_per_record
+        n_cam = int(np.floor(record_steps[-1] * timestep * config.fps + 1e-9)) if n_records else 0
+        ends = np.round(np.arange(1, n_cam + 1) / config.fps / timestep).astype(int)
+        offs = config.exposure * (1 - (np.arange(n) + 0.5) / n)  # before the exposure end, s
+        self._subs: dict[int, list[int]] = {}  # step -> frames taking a sub-frame there
+        useful = sorted({int(np.searchsorted(ends, r, side="right")) - 1 for r in record_steps})
+        for k in useful:
+            if k < 0:
+                continue
+            steps = ends[k] - np.round(offs / timestep).astype(int)
+            if steps.min() < 1:
+                continue  # exposure began before recording: no frame
+            for s in steps:
+                self._subs.setdefault(int(s), []).append(k)
+        self._acc: dict[int, list] = {}  # frame -> [image sum, count, time sum, truth sum]
+        self.latest: tuple[float, np.ndarray, np.ndarray] | None = None
+        self.totals = CameraTotals()
+        self._cam = SceneCamera(scene, shadows=config.shadows, samples=config.samples)
+
+    def after_step(self, step: int) -> None:
+        """Call after physics step ``step`` (1-based since recording started)."""
+        frames = self._subs.get(step)
+        if not frames:
+            return
+        import time
+
+        t0 = time.perf_counter()
+        img = self._cam.render().astype(np.float32)
+        self.totals.render_s += time.perf_counter() - t0
+        self.totals.renders += 1
+        truth = self.scene.node_positions()[self._nodes]
+        now = float(self.scene.data.time)
+        for k in frames:
+            acc = self._acc.setdefault(k, [0.0, 0, 0.0, 0.0])
+            acc[0] = acc[0] + img
+            acc[1] += 1
+            acc[2] += now
+            acc[3] = acc[3] + truth
+            if acc[1] == self.config.subframes:
+                self._finish(k)
+
+    def _finish(self, k: int) -> None:
+        import time
+
+        total, n, t_sum, truth_sum = self._acc.pop(k)
+        # A sensor integrates light linearly over the exposure: the mean of the sub-frames.
+        image = np.clip(np.rint(total / n), 0, 255).astype(np.uint8)
+        t0 = time.perf_counter()
+        frame = detect_markers(
+            image,
+            self.spec,
+            self.cubes.marker_size,
+            self.cubes.cube_size,
+            self._ids,
+            timestamp=t_sum / n,
+            n_points=len(self._nodes),
+        )
+        self.totals.detect_s += time.perf_counter() - t0
+        self.totals.frames += 1
+        self.last_image = image
+        self.latest = (frame.timestamp, frame.positions, truth_sum / n)
+
+    def record(self, out: dict[str, np.ndarray], f: int) -> None:
+        """Write the latest frame's measurement into record ``f`` of ``out``."""
+        if self.latest is None:
+            out["camera_time"][f] = np.nan
+            out["camera_pos"][f] = np.nan
+            out["camera_true_pos"][f] = np.nan
+            return
+        t, pos, truth = self.latest
+        out["camera_time"][f] = t
+        out["camera_pos"][f] = pos
+        out["camera_true_pos"][f] = truth
+
+    def close(self) -> None:
+        """Free the renderer."""
+        self._cam.close()

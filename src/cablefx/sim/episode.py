@@ -1,4 +1,9 @@
-"""One data-generation episode: a chaotic trajectory, the robot's servo, recording at 20 Hz."""
+"""One data-generation episode: a chaotic trajectory, the robot's servo, recording at 20 Hz.
+
+With a :class:`cablefx.sim.camera.CameraConfig` the scene carries the marker cubes (their mass
+on the cable) and a fixed camera; each record then also holds the latest camera frame's
+measurement (``CAMERA_FEATURES`` of :mod:`cablefx.sim.schema`).
+"""
 
 from __future__ import annotations
 
@@ -8,18 +13,40 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
-from cablefx.config.errors import SimulationError
+from cablefx.config.errors import ConfigError, SimulationError
 from cablefx.config.robot import UR5E
 from cablefx.sim.config import SimConfig
 from cablefx.sim.initial_shape import initial_frames
 from cablefx.sim.scene import Scene
-from cablefx.sim.schema import FEATURES, EpisodeResult, frame_shape
+from cablefx.sim.schema import CAMERA_FEATURES, FEATURES, EpisodeResult, frame_shape
 from cablefx.sim.trajectory import joint_trajectory
 
 
 @lru_cache(maxsize=2)
-def _scene(cable, settings) -> Scene:  # compiled once per process and configuration
-    return Scene(cable, settings, UR5E)
+def _scene(cable, settings, camera=None) -> Scene:  # compiled once per process and configuration
+    if camera is None:
+        return Scene(cable, settings, UR5E)
+    bad = [i for i in camera.nodes if not 0 < i < cable.n_segments]
+    if bad:
+        raise ConfigError(
+            f"camera nodes {bad} are not interior nodes of the cable (1..{cable.n_segments - 1})"
+        )
+    return Scene(cable, settings, UR5E, markers=camera.cubes(), camera=camera.spec())
+
+
+class CameraEpisode:
+    """``run_episode`` with the camera: a picklable ``episode_fn`` for the data generator.
+
+    Parameters
+    ----------
+    camera : CameraConfig
+    """
+
+    def __init__(self, camera) -> None:
+        self.camera = camera
+
+    def __call__(self, config: SimConfig, index: int) -> EpisodeResult:
+        return run_episode(config, index, camera=self.camera)
 
 
 def _fixture_pose(scene: Scene, position: np.ndarray, twist: float) -> np.ndarray:
@@ -39,8 +66,16 @@ def _fixture_pose(scene: Scene, position: np.ndarray, twist: float) -> np.ndarra
     return pose
 
 
-def run_episode(config: SimConfig, index: int) -> EpisodeResult:
+def run_episode(config: SimConfig, index: int, camera=None) -> EpisodeResult:
     """Simulate episode ``index`` of a data set; deterministic given (config.seed, index).
+
+    Parameters
+    ----------
+    config : SimConfig
+    index : int
+    camera : CameraConfig, optional
+        Also record the camera measurement (renders off-screen: set ``MUJOCO_GL=egl`` on a
+        machine without a display). The trajectory and fixture draws are the same as without.
 
     Raises
     ------
@@ -57,7 +92,7 @@ def run_episode(config: SimConfig, index: int) -> EpisodeResult:
     fixture_pos = np.asarray(fix_cfg.center) + np.asarray(fix_cfg.half_size) * rng.uniform(-1, 1, 3)
     twist = float(rng.uniform(-fix_cfg.twist_range, fix_cfg.twist_range))
 
-    scene = _scene(config.cable, sim)
+    scene = _scene(config.cable, sim, camera)
     m, d = scene.model, scene.data
     mujoco.mj_resetData(m, d)
     scene.set_robot_state(traj.q[0])
@@ -75,15 +110,32 @@ def run_episode(config: SimConfig, index: int) -> EpisodeResult:
     n_frames = len(traj.t) // every
     n_nodes = config.cable.n_nodes
     out = {k: np.empty((n_frames, *frame_shape(k, n_nodes))) for k in FEATURES}
-    for f in range(n_frames):
-        base = f * every
-        for k in range(every):
-            d.ctrl[:6] = traj.q[base + k]
-            d.ctrl[6:] = traj.qd[base + k]
-            mujoco.mj_step(m, d)
-        scene.check_stable()
-        _record(scene, out, f, traj.q[base + every - 1])
-    if not all(np.all(np.isfinite(a)) for a in out.values()):
+    cam = None
+    if camera is not None:
+        from cablefx.sim.camera import CameraRecorder
+
+        cam = CameraRecorder(scene, camera, sim.timestep, every, n_frames)
+        m_pts = len(camera.nodes)
+        out.update(
+            {k: np.empty((n_frames, *frame_shape(k, n_nodes, m_pts))) for k in CAMERA_FEATURES}
+        )
+    try:
+        for f in range(n_frames):
+            base = f * every
+            for k in range(every):
+                d.ctrl[:6] = traj.q[base + k]
+                d.ctrl[6:] = traj.qd[base + k]
+                mujoco.mj_step(m, d)
+                if cam is not None:
+                    cam.after_step(base + k + 1)
+            scene.check_stable()
+            _record(scene, out, f, traj.q[base + every - 1])
+            if cam is not None:
+                cam.record(out, f)
+    finally:
+        if cam is not None:
+            cam.close()
+    if not all(np.all(np.isfinite(out[k])) for k in FEATURES):
         raise SimulationError("non-finite values in the recorded episode")
     speeds = np.linalg.norm(out["clamp_twist"][:, :3], axis=1)
     meta = {
@@ -99,6 +151,8 @@ def run_episode(config: SimConfig, index: int) -> EpisodeResult:
         "physics_steps": n_frames * every + n_settle,
         "wall_time": time.perf_counter() - wall0,
     }
+    if cam is not None:
+        meta.update(cam.totals.meta())
     return EpisodeResult(out, meta)
 
 
