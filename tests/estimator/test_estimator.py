@@ -185,3 +185,107 @@ def test_crafted_run_directory_cannot_execute_code(plsr_run, tmp_path):
     with pytest.raises(ConfigError):
         CableEffectEstimator.load(run)
     assert not marker.exists()
+
+
+# The fast path (docs/estimator.md): index-map encoding, preallocated buffers, IOBinding,
+# no Eq. 4 work on complete frames. Each is compared with the plain computation it replaces.
+def _reference_stream(est, frames):
+    """step's result computed the slow way: filler, representation, model.predict."""
+    from cablefx.representation import MissingPointFiller, get
+
+    filler = MissingPointFiller(est.n_points, est.dt, tau=est.tau, arc=np.asarray(est._arc))
+    rep, hist, out = get(est.representation), [], []
+    for k, frame in enumerate(frames):
+        hist.append(filler.update(frame, t=k * est.dt))
+        window = ([hist[0]] * est.history + hist)[-est.history :]
+        p, v = np.stack([h[0] for h in window]), np.stack([h[1] for h in window])
+        if est.history == 1:
+            p, v = p[0], v[0]
+        X = rep.transform(p[None], v[None]).astype(np.float32)
+        out.append(est.model.predict(X)[0])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("run", ["plsr_run", "seq_run", "rcen_run"])
+@pytest.mark.parametrize("holes", [False, True])
+def test_fast_step_and_predict_match_the_reference(run, holes, request, episode):
+    est = CableEffectEstimator.load(request.getfixturevalue(run))
+    p, v = _pv(est, episode)
+    if holes:
+        p = p.copy()
+        p[5:9, 3] = np.nan
+        p[12, [1, 4]] = np.nan
+    ref = _reference_stream(est, p)
+    streamed = np.array([est.step(k * est.dt, frame) for k, frame in enumerate(p)])
+    np.testing.assert_allclose(streamed, ref, rtol=1e-6, atol=1e-9)
+    if est.history == 1 and not holes:
+        from cablefx.representation import get
+
+        rep = get(est.representation)
+        for k in (0, 7, 20):
+            # Batch 1 against batch 1: a network's float32 sums depend on the batch size.
+            X = rep.transform(p[k : k + 1], v[k : k + 1]).astype(np.float32)
+            np.testing.assert_allclose(
+                est.predict(p[k], v[k]), est.model.predict(X)[0], rtol=1e-6, atol=1e-9
+            )
+
+
+@pytest.mark.parametrize("run", ["plsr_run", "seq_run", "rcen_run"])
+def test_index_map_encoding_is_bit_identical_to_the_representation(run, request):
+    from cablefx.representation import get
+
+    est = CableEffectEstimator.load(request.getfixturevalue(run))
+    assert est._plan is not None
+    shape = (4, est.history, est.n_points, 3) if est.history > 1 else (4, est.n_points, 3)
+    p, v = np.random.default_rng(1).normal(size=(2, *shape))
+    want = get(est.representation).transform(p, v).astype(np.float32)
+    np.testing.assert_array_equal(est._encode(p, v), want)
+    est._infer1(p[2:3], v[2:3])  # fills the preallocated batch-1 input
+    np.testing.assert_array_equal(est._x1, want[2:3])
+
+
+def test_onnx_fast_path_matches_session_run(rcen_run, episode, tmp_path):
+    import shutil
+
+    from cablefx.estimator.export import export_run_onnx
+
+    run = tmp_path / "run"
+    shutil.copytree(rcen_run, run)
+    export_run_onnx(run)
+    ort_est = CableEffectEstimator.load(run, onnx=True)
+    torch_est = CableEffectEstimator.load(run)
+    p, v = _pv(ort_est, episode)
+    X = ort_est._encode(p, v)
+    ref = ort_est._session.run(None, {"features": X})[0].astype(np.float64)
+    single = np.array([ort_est.predict(p[k], v[k]) for k in range(len(p))])
+    np.testing.assert_allclose(single, ref, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(ort_est.predict(p, v), ref, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(single, torch_est.predict(p, v), rtol=1e-4, atol=1e-4)
+    streamed = np.array([ort_est.step(k * ort_est.dt, f) for k, f in enumerate(p)])
+    torch_streamed = np.array([torch_est.step(k * torch_est.dt, f) for k, f in enumerate(p)])
+    np.testing.assert_allclose(streamed, torch_streamed, rtol=1e-4, atol=1e-4)
+    # Results are fresh arrays, not views of the reused output buffer.
+    a = ort_est.predict(p[0], v[0])
+    ort_est.predict(p[5], v[5])
+    np.testing.assert_array_equal(a, single[0])
+
+
+def test_fast_path_keeps_every_error(plsr_run, episode):
+    est = CableEffectEstimator.load(plsr_run)
+    p, _ = _pv(est, episode)
+    est.step(0.0, p[0])
+    with pytest.raises(DataError, match="not after"):
+        est.step(0.0, p[1])  # time must increase on the all-measured path too
+    bad = p[1].copy()
+    bad[2, 0] = -np.inf
+    with pytest.raises(DataError, match="infinite"):
+        est.step(0.1, bad)
+    with pytest.raises(DataError, match=r"m = 6, got shape \(6, 2\)"):
+        est.step(0.1, p[1][:, :2])
+    with pytest.raises(DataError, match="numeric"):
+        est.step(0.1, [["a", "b", "c"]] * 6)
+    with pytest.raises(DataError, match="finite time"):
+        est.step(float("nan"), p[1])
+    assert np.all(np.isfinite(est.step(0.1, p[1].tolist())))  # lists are still accepted
+    assert np.all(np.isfinite(est.step(0.15, p[2].astype(np.float32))))
+    assert est.last_valid and est.last_valid_mask.tolist() == [True]

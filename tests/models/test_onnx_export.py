@@ -33,3 +33,20 @@ def test_export_checks_the_sample(fitted, splits, tmp_path):
 
     with pytest.raises(DataError, match="shape"):
         M.export_onnx(fitted["rcen"], tmp_path / "m.onnx", splits["rcen"][2][:, :3])
+
+
+def test_bound_session_reuses_its_buffers_and_matches_run(fitted, splits, tmp_path):
+    from cablefx.models.onnx_export import BoundSession
+
+    model, Xt = fitted["rcen"], splits["rcen"][2]
+    sess = onnx_session(M.export_onnx(model, tmp_path / "rcen.onnx", Xt))
+    x = np.zeros((1, *model.input_shape_), dtype=np.float32)
+    bound = BoundSession(sess, x)
+    for row in Xt[:3]:
+        x[0] = row  # written in place: the binding holds the buffer's address
+        want = sess.run(None, {INPUT_NAME: x})[0]
+        got = bound.run()
+        assert got is bound.out
+        np.testing.assert_array_equal(got, want)
+    with pytest.raises(ExportError, match="float32"):
+        BoundSession(sess, x.astype(np.float64))

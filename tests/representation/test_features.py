@@ -162,3 +162,29 @@ def test_wrong_shapes_and_nan_are_rejected_with_a_message():
         sequential_feature_map(p[None], v[None], stacking="diagonal")
     with pytest.raises(ConfigError, match="pad_at"):
         feature_map(p, v, pad_at="middle")
+
+
+@pytest.mark.parametrize(
+    ("name", "state"),
+    [("of", (7, 3)), ("rf", (7, 3)), ("rf_seq", (7, 3)), ("fm", (10, 3)), ("efm", (10, 3)),
+     ("efm", (13, 3)), ("efm_seq", (3, 10, 3)), ("efm_seq", (5, 7, 3))],
+)  # fmt: skip
+def test_difference_gather_reproduces_each_representation_bit_for_bit(name, state):
+    from cablefx.representation import get
+    from cablefx.representation.features import difference_gather
+
+    rep = get(name)
+    plus, minus, shape = difference_gather(rep.transform, state)
+    rng = np.random.default_rng(5)
+    p, v = rng.normal(size=(2, 3, *state)) * 10.0 ** rng.integers(-3, 3, size=(2, 3, *state))
+    s = np.concatenate([p.reshape(3, -1), v.reshape(3, -1), np.zeros((3, 1))], axis=1)
+    got = (s[:, plus] - s[:, minus]).reshape(3, *shape)
+    np.testing.assert_array_equal(got, rep.transform(p, v))
+
+
+def test_difference_gather_refuses_other_maps():
+    from cablefx.representation.features import difference_gather
+
+    assert difference_gather(lambda p, v: 2.0 * p, (4, 3)) is None  # not a copy or difference
+    assert difference_gather(lambda p, v: p + v, (4, 3)) is None  # two plus terms
+    assert difference_gather(lambda p, v: np.abs(p - v), (4, 3)) is None  # not linear

@@ -145,3 +145,21 @@ def test_bad_inputs_name_the_problem():
     filler.update(truth[0], t=1.0)
     with pytest.raises(DataError, match="not after"):
         filler.update(truth[1], t=1.0)
+
+
+def test_complete_frames_skip_the_fill_with_the_same_result():
+    # A complete frame takes the shortcut (no weights, nothing held); the general path with
+    # the unit matrix must give the same positions, velocities and memory.
+    t, truth = _episode()
+    meas = truth.copy()
+    meas[10:14, 4] = np.nan  # a gap, then complete frames again
+    fast = MissingPointFiller(11, dt=0.01, tau=0.02)
+    out = [fast.update(frame, t=k * 0.01) for k, frame in enumerate(meas)]
+    off = fill_missing(meas, dt=0.01, tau=0.02, scheme="backward")
+    np.testing.assert_allclose(np.array([p for p, _ in out]), off.positions, atol=1e-12)
+    np.testing.assert_allclose(np.array([v for _, v in out]), off.velocities, atol=1e-9)
+    np.testing.assert_array_equal(fast._last_p, meas[-1])
+    with pytest.raises(DataError, match="not after"):
+        fast.update(meas[0], t=0.0)
+    with pytest.raises(ConfigError, match="dt"):
+        fast.update(meas[0], t=np.inf)  # an infinite step is still refused by the velocity

@@ -23,6 +23,7 @@ from cablefx.representation import (
     interpolation_weights,
     wrench_from_reference,
 )
+from cablefx.representation.features import difference_gather
 
 #: Fewest measured points of a frame that is still trusted (besides: not both ends missing).
 DEFAULT_MIN_POINTS = 3
@@ -149,6 +150,7 @@ class CableEffectEstimator:
         self._arc = np.asarray(self.node_indices, dtype=float)
         self._session = onnx_session
         self._torch = model.export_module() if hasattr(model, "export_module") else None
+        self._init_fast_path()
         self.length = self.cable_length
         self._lam = 1.0
         if length is not None:
@@ -239,6 +241,37 @@ class CableEffectEstimator:
         self.length = float(length)
         self._lam = self.length / self.cable_length
 
+    def _init_fast_path(self) -> None:
+        """Precompute what every call would otherwise rebuild (see docs/estimator.md).
+
+        The representation becomes two index maps into the flat state ``s = [p, v, 0]``
+        (``difference_gather``; None when it is not of that form, then ``transform`` runs).
+        Batch-1 calls write ``s`` and the float32 model input into buffers allocated here, the
+        torch input is a view of that buffer and ONNX Runtime reads and writes fixed buffers
+        through an IOBinding. One estimator therefore serves one thread at a time.
+        """
+        m = self.n_points
+        state = (self.history, m, 3) if self._rep.needs_history else (m, 3)
+        self._frame_shape = (m, 3)
+        self._n_state = int(np.prod(state))
+        self._plan = difference_gather(self._rep.transform, state)
+        self._bound = self._xt1 = None
+        if self._plan is None:
+            return
+        plus, minus, shape = self._plan
+        self._s1 = np.zeros(2 * self._n_state + 1)  # the last entry stays 0
+        self._gp, self._gm = np.empty(len(plus)), np.empty(len(minus))
+        self._x1 = np.zeros((1, *shape), dtype=np.float32)
+        self._x1_flat = self._x1.reshape(-1)
+        if self._session is not None:
+            from cablefx.models.onnx_export import BoundSession
+
+            self._bound = BoundSession(self._session, self._x1)
+        elif self._torch is not None:
+            import torch
+
+            self._xt1 = torch.from_numpy(self._x1)
+
     def with_length(self, length: float) -> CableEffectEstimator:
         """A copy for a cable of length ``length`` (m), by the length scaling of Eq. 5."""
         other = copy.copy(self)
@@ -265,6 +298,11 @@ class CableEffectEstimator:
         """(…, m) measured mask → (…) whether the frame is trusted."""
         ends = measured[..., 0] | measured[..., -1]
         return (measured.sum(axis=-1) >= self.min_points) & ends
+
+    def _all_valid(self, n: int) -> None:
+        """What :meth:`_insufficient` records for ``n`` frames that all have every point."""
+        self.last_valid = True
+        self.last_valid_mask = np.ones(n, dtype=bool)
 
     def _insufficient(self, usable: np.ndarray, what: str) -> None:
         self.last_valid = bool(usable.all())
@@ -304,17 +342,53 @@ class CableEffectEstimator:
             c = p[..., -1:, :]
             p0, v = features_to_reference(p - c, v, self._lam, None, self.velocity_exponent)
             p = p0 + c
-        X = np.ascontiguousarray(self._rep.transform(p, v), dtype=np.float32)
+        if self._plan is not None and len(p) == 1:
+            w = self._infer1(p, v)
+        else:
+            w = self._infer(self._encode(p, v))
+        return w if self._lam == 1.0 else wrench_from_reference(w, self._lam)
+
+    def _encode(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """States (B, m, 3) or (B, T, m, 3), m and m/s → model input, float32 (B, *shape)."""
+        if self._plan is None:
+            return np.ascontiguousarray(self._rep.transform(p, v), dtype=np.float32)
+        plus, minus, shape = self._plan
+        n, b = self._n_state, len(p)
+        s = np.zeros((b, 2 * n + 1))
+        s[:, :n] = p.reshape(b, n)
+        s[:, n : 2 * n] = v.reshape(b, n)
+        # Difference in float64, then round: the same operations as the representation.
+        return (s[:, plus] - s[:, minus]).astype(np.float32).reshape(b, *shape)
+
+    def _infer(self, X: np.ndarray) -> np.ndarray:
+        """Model input, float32 (B, *shape) → wrench (B, 6), float64."""
         if self._session is not None:
-            w = self._session.run(None, {"features": X})[0].astype(np.float64)
-        elif self._torch is not None:
+            return self._session.run(None, {"features": X})[0].astype(np.float64)
+        if self._torch is not None:
             import torch
 
             with torch.inference_mode():
-                w = self._torch(torch.from_numpy(X)).numpy().astype(np.float64)
-        else:
-            w = self.model.predict(X)
-        return w if self._lam == 1.0 else wrench_from_reference(w, self._lam)
+                return self._torch(torch.from_numpy(X)).numpy().astype(np.float64)
+        return self.model.predict(X)
+
+    def _infer1(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """:meth:`_infer` of one state (1, m, 3) or (1, T, m, 3), in the preallocated buffers."""
+        plus, minus, _ = self._plan
+        n, s = self._n_state, self._s1
+        s[:n] = p.reshape(n)
+        s[n : 2 * n] = v.reshape(n)
+        np.take(s, plus, out=self._gp)
+        np.take(s, minus, out=self._gm)
+        # float64 loop, result rounded into the float32 input (what astype(float32) does).
+        np.subtract(self._gp, self._gm, out=self._x1_flat, casting="same_kind")
+        if self._bound is not None:
+            return self._bound.run().astype(np.float64)
+        if self._xt1 is not None:
+            import torch
+
+            with torch.inference_mode():
+                return self._torch(self._xt1).numpy().astype(np.float64)
+        return self.model.predict(self._x1)
 
     def _scatter(self, usable: np.ndarray, w: np.ndarray) -> np.ndarray:
         out = np.full((len(usable), 6), np.nan)
@@ -353,24 +427,36 @@ class CableEffectEstimator:
         p = self._points("positions", positions, (2, 3))
         single = p.ndim == 2
         p = p[None] if single else p
-        pm = ~np.isnan(p).any(axis=-1)
+        # _points rejected inf, so finite means "no NaN": no masks to build in the usual case.
+        full = bool(np.isfinite(p).all())
+        pm = np.ones(p.shape[:-1], dtype=bool) if full else ~np.isnan(p).any(axis=-1)
         if velocities is None and len(p) > 1:
             w = self._predict_sequence(p, pm)
             return w[0] if single else w
         if velocities is None:
-            v, vm = np.zeros_like(p), np.ones_like(pm)
+            v = np.zeros_like(p)
         else:
             v = self._points("velocities", velocities, (2,) if single else (3,))
             v = v[None] if single else v
             if v.shape != p.shape:
                 raise DataError(f"velocities {v.shape} must match positions {p.shape}")
-            vm = ~np.isnan(v).any(axis=-1)
-        usable = self._usable(pm) & self._usable(vm)
-        self._insufficient(usable, "predict")
-        pf, vf = self._fill_frames(p, pm)[usable], self._fill_frames(v, vm)[usable]
+            full = full and bool(np.isfinite(v).all())
+        usable = None
+        if full:
+            # Nothing missing: every frame is usable and the Eq. 4 fill is the identity.
+            self._all_valid(len(p))
+            pf, vf = p, v
+        else:
+            vm = np.ones_like(pm) if velocities is None else ~np.isnan(v).any(axis=-1)
+            usable = self._usable(pm) & self._usable(vm)
+            self._insufficient(usable, "predict")
+            pf, vf = self._fill_frames(p, pm)[usable], self._fill_frames(v, vm)[usable]
         if self.history > 1:
             pf, vf = self._windows(pf, vf)
-        w = self._scatter(usable, self._wrench(pf, vf) if usable.any() else np.empty((0, 6)))
+        if usable is None:
+            w = self._wrench(pf, vf)
+        else:
+            w = self._scatter(usable, self._wrench(pf, vf) if usable.any() else np.empty((0, 6)))
         return w[0] if single else w
 
     def _predict_sequence(self, p: np.ndarray, pm: np.ndarray) -> np.ndarray:
@@ -421,22 +507,41 @@ class CableEffectEstimator:
             padded with the first frame. An unusable frame raises ``EstimatorInputError``
             (or gives NaN, ``on_insufficient="nan"``) and leaves the stream state untouched.
         """
-        p = self._points("positions", positions, (2,))
+        p = self._frame(positions)
         if not isinstance(t, (int, float, np.floating, np.integer)) or not math.isfinite(t):
             raise DataError(f"t must be a finite time in s, got {t!r}")
-        usable = self._usable(~np.isnan(p).any(axis=-1))[None]
-        self._insufficient(usable, f"step at t={t} s")
-        if not usable[0]:
-            return np.full(6, np.nan)
-        pf, vf = self._filler.update(p, t=float(t))
+        if np.isfinite(p).all():
+            # Every point measured (the usual case): the frame is usable and Eq. 4 is the
+            # identity, so the filler only records the frame and differences the velocity.
+            self._all_valid(1)
+            pf, vf = self._filler._update_measured(p, float(t))
+        else:
+            usable = self._usable(~np.isnan(p).any(axis=-1))[None]
+            self._insufficient(usable, f"step at t={t} s")
+            if not usable[0]:
+                return np.full(6, np.nan)
+            pf, vf = self._filler.update(p, t=float(t))
         self._hist.append((pf, vf))
+        if self.history == 1:
+            return self._wrench(pf[None], vf[None])[0]
         frames = list(self._hist)
         frames = [frames[0]] * (self.history - len(frames)) + frames
         hp = np.stack([f[0] for f in frames])
         hv = np.stack([f[1] for f in frames])
-        if self.history == 1:
-            return self._wrench(hp, hv)[0]
         return self._wrench(hp[None], hv[None])[0]
+
+    def _frame(self, positions: Any) -> np.ndarray:
+        """One frame (m, 3) as float64: :meth:`_points` with its checks done only on failure."""
+        if type(positions) is np.ndarray and positions.dtype == np.float64:
+            p = positions
+        else:
+            try:
+                p = np.asarray(positions, dtype=np.float64)
+            except (TypeError, ValueError):
+                p = None
+        if p is None or p.shape != self._frame_shape or np.isinf(p).any():
+            return self._points("positions", positions, (2,))  # raises the precise error
+        return p
 
     def decouple(self, measured_wrench: Any, positions: Any, velocities: Any = None) -> np.ndarray:
         """Manipulation wrench = measured − cable effect.

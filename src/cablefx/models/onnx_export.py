@@ -82,12 +82,19 @@ def _torch_graph(model: CableEffectModel, sample: np.ndarray) -> bytes:
 
 
 def onnx_session(path_or_bytes: str | Path | bytes, threads: int = 1) -> Any:
-    """An ONNX Runtime CPU session with ``threads`` intra-op threads (1 = real-time use)."""
+    """An ONNX Runtime CPU session with ``threads`` intra-op threads (1 = real-time use).
+
+    Graph optimisations are all on (constant folding, batch norm folded into the convolutions,
+    fused activations, x86 blocked layouts) and nodes run sequentially: a batch-1 graph has no
+    parallel branches worth a thread pool.
+    """
     import onnxruntime as ort
 
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = threads
     opts.inter_op_num_threads = 1
+    opts.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+    opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
     src = path_or_bytes if isinstance(path_or_bytes, bytes) else str(path_or_bytes)
     return ort.InferenceSession(src, sess_options=opts, providers=["CPUExecutionProvider"])
 
@@ -138,3 +145,43 @@ def export_onnx(
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(data)
     return path
+
+
+class BoundSession:
+    """Batch-1 ONNX Runtime calls on fixed buffers: ``run`` without per-call allocations.
+
+    An IOBinding points the session's input at ``x`` and its output at :attr:`out`, so a call
+    neither builds an input dict and OrtValue nor allocates and converts the output. Write the
+    next input into ``x`` in place, then call :meth:`run`.
+
+    Parameters
+    ----------
+    session : onnxruntime.InferenceSession
+        A CPU session of a cablefx graph (one input, one (N, 6) output).
+    x : ndarray, float32, C-contiguous, shape (N, *input_shape)
+        The input buffer, kept alive here; its address must not change.
+
+    Attributes
+    ----------
+    out : ndarray, float32, shape (N, 6)
+        The output buffer, overwritten by every :meth:`run` (N and N·m).
+    """
+
+    def __init__(self, session: Any, x: np.ndarray) -> None:
+        if x.dtype != np.float32 or not x.flags.c_contiguous:
+            raise ExportError("the bound input must be a C-contiguous float32 array")
+        self.session, self.x = session, x
+        self.out = np.zeros((x.shape[0], 6), dtype=np.float32)
+        self._binding = session.io_binding()
+        self._binding.bind_input(
+            session.get_inputs()[0].name, "cpu", 0, np.float32, list(x.shape), x.ctypes.data
+        )
+        self._binding.bind_output(
+            session.get_outputs()[0].name, "cpu", 0, np.float32, list(self.out.shape),
+            self.out.ctypes.data,
+        )  # fmt: skip
+
+    def run(self) -> np.ndarray:
+        """Run the graph on the current contents of ``x``; returns :attr:`out` (not a copy)."""
+        self.session.run_with_iobinding(self._binding)
+        return self.out

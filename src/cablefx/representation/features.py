@@ -8,6 +8,7 @@ point) and point m-1 the fixed clamp.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import lru_cache
 from typing import Literal
 
@@ -264,3 +265,50 @@ def map_shape(m: int) -> tuple[int, int, int]:
     """Shape (6, H, W) of the FM of a cable with ``m`` feature points."""
     h, w, _, _ = helix_layout(check_int("m (feature points)", m, 2) - 1)
     return 6, h, w
+
+
+def difference_gather(
+    transform: Callable[[np.ndarray, np.ndarray], np.ndarray], state_shape: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]] | None:
+    """Index form of a representation that only copies and differences state entries.
+
+    Every representation above maps a state to entries ``p_i``, ``v_i``, ``p_j - p_i``,
+    ``v_j - v_i`` or 0. With ``s = [p.ravel(), v.ravel(), 0]`` such a map is
+    ``X.ravel() = s[plus] - s[minus]``, two gathers and one subtraction, far cheaper per frame
+    than running the function (validation, ``diff``, helix placement, tiling) each time. The
+    float64 difference is the same IEEE operation the function does, so the result is
+    bit-identical; it is checked on a random state before it is returned.
+
+    Parameters
+    ----------
+    transform : callable
+        ``transform(positions, velocities)`` on arrays shaped (B, *state_shape), vectorised
+        over B, e.g. ``Representation.transform``.
+    state_shape : tuple of int
+        Shape of one sample's positions, (m, 3) or (T, m, 3).
+
+    Returns
+    -------
+    (plus, minus, output_shape) or None
+        ``plus``, ``minus`` : int arrays, shape (D,), indices into ``s`` (length ``2 n + 1``,
+        ``n = prod(state_shape)``; index ``2 n`` is the zero); ``output_shape`` is one
+        sample's output shape. None when ``transform`` is not of this form.
+    """
+    n = int(np.prod(state_shape))
+    basis = np.eye(2 * n).reshape(2 * n, 2, *state_shape)
+    cols = np.asarray(transform(basis[:, 0], basis[:, 1]), dtype=np.float64)
+    out_shape = tuple(int(d) for d in cols.shape[1:])
+    a = cols.reshape(2 * n, -1).T  # (D, 2n): coefficient of each state entry in each output
+    pos, neg = a == 1.0, a == -1.0
+    if not np.all(pos | neg | (a == 0.0)) or pos.sum(1).max() > 1 or neg.sum(1).max() > 1:
+        return None
+    zero = 2 * n
+    plus = np.where(pos.any(1), pos.argmax(1), zero)
+    minus = np.where(neg.any(1), neg.argmax(1), zero)
+    rng = np.random.default_rng(0)
+    p, v = rng.normal(size=(2, 2, *state_shape))
+    s = np.concatenate([p.reshape(2, n), v.reshape(2, n), np.zeros((2, 1))], axis=1)
+    want = np.asarray(transform(p, v), dtype=np.float64).reshape(2, -1)
+    if not np.array_equal(s[:, plus] - s[:, minus], want):
+        return None
+    return plus, minus, out_shape

@@ -8,6 +8,7 @@ frame with that pattern: offline filling of a whole episode is a handful of matr
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -290,10 +291,14 @@ class MissingPointFiller:
         if p.shape != (self.m, 3):
             raise DataError(f"frame must be shaped ({self.m}, 3), got {p.shape}")
         t = self._count * self.dt if t is None else float(t)
-        if self._t_prev is not None and not t > self._t_prev:
-            raise DataError(f"frame time {t} s is not after the previous one, {self._t_prev} s")
         mask = np.all(np.isfinite(p), axis=-1)
-        w = interpolation_weights(mask, np.asarray(self.arc))
+        if mask.all():
+            return self._update_measured(p, t)
+        self._check_time(t)
+        n_meas = int(mask.sum())
+        # The weights straight from the cache: interpolation_weights would re-validate the arc
+        # on every frame. It still raises the "at least 2" error.
+        w = _weights(tuple(mask.tolist()), self.arc) if n_meas >= 2 else interpolation_weights(mask)
         out = w @ np.where(mask[:, None], p, 0.0)
         held = ~mask & np.isfinite(self._last_t)
         if self.tau > 0 and held.any():
@@ -302,7 +307,31 @@ class MissingPointFiller:
         step = None if self._t_prev is None else t - self._t_prev
         self._last_p[mask] = p[mask]
         self._last_t[mask] = t
+        return self._advance(out, t, step)
+
+    def _check_time(self, t: float) -> None:
+        if self._t_prev is not None and not t > self._t_prev:
+            raise DataError(f"frame time {t} s is not after the previous one, {self._t_prev} s")
+
+    def _update_measured(self, p: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`update` of a frame whose every point is finite, ``p`` float (m, 3), t in s.
+
+        Eq. 4 is then the identity (the weights are the unit matrix, nothing is held), so the
+        interpolation is skipped: the real-time estimator calls this directly.
+        """
+        self._check_time(t)
+        step = None if self._t_prev is None else t - self._t_prev
+        self._last_p[:] = p
+        self._last_t[:] = t
+        return self._advance(p.copy(), t, step)
+
+    def _advance(
+        self, out: np.ndarray, t: float, step: float | None
+    ) -> tuple[np.ndarray, np.ndarray]:
         self._t_prev = t
         self._count += 1
-        # velocities from the actual time between frames, not the nominal rate
-        return out, self._velocity.update(out, dt=step)
+        # Velocities from the actual time between frames, not the nominal rate. A finite t
+        # after t_prev gives a step > 0; only an infinite one needs the velocity's own check.
+        if step is not None and not step < math.inf:
+            return out, self._velocity.update(out, dt=step)
+        return out, self._velocity._update(out, self.dt if step is None else step)

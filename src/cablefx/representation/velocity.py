@@ -139,6 +139,11 @@ class OnlineVelocity:
         check_finite("positions", p)
         if self._last is not None and self._last.shape != p.shape:
             raise DataError(f"frame shape changed from {self._last.shape} to {p.shape}")
+        return self._update(p, step)
+
+    def _update(self, p: np.ndarray, step: float) -> np.ndarray:
+        """:meth:`update` without the checks, for callers that validated ``p`` (finite float
+        array of the stream's shape) and ``step`` (s, > 0) themselves: the real-time path."""
         v = np.zeros_like(p) if self._last is None else (p - self._last) / step
         self._last = p.copy()
         if self.sos is None:
