@@ -183,3 +183,20 @@ def _cuda() -> bool:
 
 def _skip():
     pytest.skip("CUDA present")
+
+
+def test_channel_standardization_keeps_padding_and_round_trips(tmp_path):
+    X, y = cable_like((6, 3, 3), 96)
+    X[:, :, 0, 0] = 0.0  # zero padding of a feature map
+    params = {**TINY["rcen"], "max_epochs": 3, "standardize": "channel", "dropout": 0.2}
+    model = M.make("rcen", **params).fit(X, y, X, y)  # statistics over all of X
+    mask = np.ones((3, 3), bool)
+    mask[0, 0] = False
+    live = X[:, 1][:, mask]
+    assert model.x_mean_[1, 2, 2] == pytest.approx(live.mean())
+    assert model.x_std_[1, 2, 2] == pytest.approx(live.std())
+    assert model.x_mean_[1, 0, 0] == 0.0 and model.x_std_[1, 0, 0] == 1.0
+    back = M.load(model.save(tmp_path / "m"))
+    np.testing.assert_array_equal(back.predict(X), model.predict(X))  # dropout off in eval
+    with pytest.raises(ConfigError, match="standardize"):
+        M.make("rcen", **{**params, "standardize": "global"}).fit(X, y)

@@ -7,7 +7,14 @@ import pytest
 import torch
 
 from cablefx.config.errors import ConfigError
-from cablefx.models.trainer import TrainConfig, evaluate_loss, resolve_device, train, wrench_loss
+from cablefx.models.trainer import (
+    TrainConfig,
+    evaluate_loss,
+    lr_factor,
+    resolve_device,
+    train,
+    wrench_loss,
+)
 
 
 def _data(n=128, seed=0):
@@ -71,3 +78,55 @@ def test_single_process_ignores_torchrun_absence(monkeypatch):
     X, y = _data()
     res = train(_build, X, y, X, y, TrainConfig(max_epochs=1, progress=False))
     assert isinstance(res.net, torch.nn.Linear)  # no DDP wrapper on the result
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [{"optimizer": "sgd"}, {"lr_schedule": "step"}, {"warmup": 1.0}, {"plateau_patience": 0}],
+)
+def test_schedule_validation(kw):
+    with pytest.raises(ConfigError):
+        TrainConfig(**kw)
+
+
+def test_lr_factor_shapes():
+    cos = TrainConfig(lr_schedule="cosine", min_lr_ratio=0.0)
+    assert lr_factor(cos, 0, 100) == pytest.approx(1.0)
+    assert lr_factor(cos, 50, 100) == pytest.approx(0.5)
+    assert lr_factor(cos, 100, 100) == pytest.approx(0.0, abs=1e-12)
+    one = TrainConfig(lr_schedule="onecycle", warmup=0.2, min_lr_ratio=0.0)
+    assert lr_factor(one, 0, 100) == pytest.approx(0.04)
+    assert lr_factor(one, 20, 100) == pytest.approx(1.0)
+    assert lr_factor(one, 10, 100) < 1.0 and lr_factor(one, 60, 100) == pytest.approx(0.5)
+    for flat in ("constant", "plateau"):
+        assert lr_factor(TrainConfig(lr_schedule=flat), 77, 100) == 1.0
+
+
+def test_cosine_schedule_is_recorded_and_decays():
+    X, y = _data()
+    cfg = TrainConfig(
+        max_epochs=10, batch_size=32, lr=0.05, patience=10, lr_schedule="cosine", progress=False
+    )
+    lrs = train(_build, X, y, X, y, cfg).history["lr"]
+    assert len(lrs) == 10 and lrs[0] < 0.05
+    assert all(a > b for a, b in zip(lrs[:-1], lrs[1:], strict=True))
+    assert 0.05 * 0.01 <= lrs[-1] < 0.05 * 0.02  # the last step sits just above the floor
+
+
+def test_plateau_halves_the_rate_and_adamw_trains():
+    X, y = _data()
+    Xv = X + 100.0  # a validation set the model never improves on after a while
+    cfg = TrainConfig(
+        max_epochs=12,
+        batch_size=32,
+        lr=0.05,
+        patience=12,
+        lr_schedule="plateau",
+        plateau_patience=2,
+        optimizer="adamw",
+        weight_decay=1e-2,
+        progress=False,
+    )
+    lrs = train(_build, X, y, Xv, y, cfg).history["lr"]
+    assert lrs[0] == 0.05 and min(lrs) < 0.05
+    assert all(b in (a, a / 2) for a, b in zip(lrs[:-1], lrs[1:], strict=True))

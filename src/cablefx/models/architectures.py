@@ -134,7 +134,7 @@ class RCENNet(nn.Module):
     ``n_blocks`` residual blocks of two 3×3 convolutions, a ``fc``-unit fully connected
     layer and the 6-unit output. Batch norm after every hidden layer, ELU everywhere but
     the output. The map is flattened, not pooled: the helix position of a cell says which
-    part of the cable it describes.
+    part of the cable it describes. ``dropout`` > 0 adds dropout before the output layer.
 
     Input (N, C, H, W); output (N, 6).
     """
@@ -147,6 +147,7 @@ class RCENNet(nn.Module):
         channels: int = 64,
         n_blocks: int = 4,
         fc: int = 256,
+        dropout: float = 0.0,
     ):
         super().__init__()
         self.stem = nn.Sequential(*_conv_bn(in_channels, channels, 3), nn.ELU())
@@ -156,6 +157,8 @@ class RCENNet(nn.Module):
             nn.Linear(channels * height * width, fc, bias=False),
             nn.BatchNorm1d(fc),
             nn.ELU(),
+            # Identity at 0 (the default), so older weights load unchanged.
+            nn.Dropout(dropout) if dropout > 0 else nn.Identity(),
             nn.Linear(fc, 6),
         )
 

@@ -43,6 +43,22 @@ def _floored_std(x: np.ndarray) -> np.ndarray:
     return np.where(tiny, 1.0, std)
 
 
+def _channel_stats(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-channel mean and σ of (N, C, ...) maps, broadcast back to the sample shape.
+
+    Cells that are constant over the training set (zero padding) keep mean 0 and σ 1, and
+    are left out of their channel's statistics, so that padding stays exactly 0.
+    """
+    const = x.std(axis=0) <= 1e-12  # (C, ...)
+    mean, std = np.zeros(x.shape[1:]), np.ones(x.shape[1:])
+    for c in range(x.shape[1]):
+        live = ~const[c]
+        if live.any():
+            v = x[:, c][:, live]
+            mean[c][live], std[c][live] = v.mean(), max(float(v.std()), 1e-12)
+    return mean, std
+
+
 def _jsonable(v: Any) -> Any:
     if isinstance(v, float) and not np.isfinite(v):
         return None
@@ -74,6 +90,10 @@ class TorchModel(CableEffectModel):
     --------------------------------
     max_epochs, batch_size, lr, weight_decay, patience, n_runs, seed, k, device, progress
         See ``trainer.TrainConfig``.
+    standardize : {"feature", "channel"}
+        Input standardization: per input element (default), or per channel of a feature
+        map (one mean and σ per channel over all its cells, which keeps the relative
+        scale of the cells; maps only).
     val_fraction : float
         Share of the training set held out (randomly, with ``seed``) for early stopping
         when ``fit`` gets no ``X_val``. Random rows of a time series are correlated with
@@ -102,6 +122,11 @@ class TorchModel(CableEffectModel):
         "batch_size",
         "lr",
         "weight_decay",
+        "optimizer",
+        "lr_schedule",
+        "warmup",
+        "min_lr_ratio",
+        "plateau_patience",
         "patience",
         "n_runs",
         "seed",
@@ -144,7 +169,13 @@ class TorchModel(CableEffectModel):
         self.a_ = wrench_scale_factor(y)
         scale = np.array([1.0, 1.0, 1.0, self.a_, self.a_, self.a_])
         ys, yvs = y * scale, y_val * scale
-        self.x_mean_, self.x_std_ = X.mean(axis=0), _floored_std(X)
+        standardize = getattr(self, "standardize", "feature")
+        if standardize == "channel" and X.ndim == 4:
+            self.x_mean_, self.x_std_ = _channel_stats(X)
+        elif standardize in ("feature", "channel"):
+            self.x_mean_, self.x_std_ = X.mean(axis=0), _floored_std(X)
+        else:
+            raise ConfigError(f"standardize must be 'feature' or 'channel', got {standardize!r}")
         self.y_mean_, self.y_std_ = ys.mean(axis=0), _floored_std(ys)
         shape = tuple(X.shape[1:])
         result = train(lambda: self._build_net(shape), X, ys, X_val, yvs, cfg, sample_weight)
@@ -264,6 +295,11 @@ class MLPModel(TorchModel):
         batch_size: int = 256,
         lr: float = 1e-3,
         weight_decay: float = 0.0,
+        optimizer: str = "adam",
+        lr_schedule: str = "constant",
+        warmup: float = 0.1,
+        min_lr_ratio: float = 0.01,
+        plateau_patience: int = 3,
         patience: int = 20,
         n_runs: int = 1,
         seed: int = 0,
@@ -298,10 +334,16 @@ class CNNModel(TorchModel):
         batch_size: int = 256,
         lr: float = 1e-3,
         weight_decay: float = 0.0,
+        optimizer: str = "adam",
+        lr_schedule: str = "constant",
+        warmup: float = 0.1,
+        min_lr_ratio: float = 0.01,
+        plateau_patience: int = 3,
         patience: int = 20,
         n_runs: int = 1,
         seed: int = 0,
         k: float = 1.0,
+        standardize: str = "feature",
         val_fraction: float = 0.2,
         device: str = "auto",
         progress: bool = True,
@@ -309,6 +351,7 @@ class CNNModel(TorchModel):
         self.channels = channels
         self.kernel_size = kernel_size
         self._set_train_params(**{n: v for n, v in locals().items() if n in self._TRAIN_PARAMS})
+        self.standardize = standardize
         self.val_fraction = val_fraction
 
     def _check_input_shape(self, X: np.ndarray, fitting: bool) -> np.ndarray:
@@ -338,6 +381,11 @@ class BiLSTMModel(TorchModel):
         batch_size: int = 256,
         lr: float = 1e-3,
         weight_decay: float = 0.0,
+        optimizer: str = "adam",
+        lr_schedule: str = "constant",
+        warmup: float = 0.1,
+        min_lr_ratio: float = 0.01,
+        plateau_patience: int = 3,
         patience: int = 20,
         n_runs: int = 1,
         seed: int = 0,
@@ -384,15 +432,22 @@ class RCENModel(TorchModel):
         channels: int = 64,
         n_blocks: int = 4,
         fc: int = 256,
+        dropout: float = 0.0,
         *,
         max_epochs: int = 200,
         batch_size: int = 256,
         lr: float = 1e-3,
         weight_decay: float = 0.0,
+        optimizer: str = "adam",
+        lr_schedule: str = "constant",
+        warmup: float = 0.1,
+        min_lr_ratio: float = 0.01,
+        plateau_patience: int = 3,
         patience: int = 20,
         n_runs: int = 1,
         seed: int = 0,
         k: float = 1.0,
+        standardize: str = "feature",
         val_fraction: float = 0.2,
         device: str = "auto",
         progress: bool = True,
@@ -400,7 +455,9 @@ class RCENModel(TorchModel):
         self.channels = channels
         self.n_blocks = n_blocks
         self.fc = fc
+        self.dropout = dropout
         self._set_train_params(**{n: v for n, v in locals().items() if n in self._TRAIN_PARAMS})
+        self.standardize = standardize
         self.val_fraction = val_fraction
 
     def _check_input_shape(self, X: np.ndarray, fitting: bool) -> np.ndarray:
@@ -408,4 +465,6 @@ class RCENModel(TorchModel):
 
     def _build_core(self, input_shape: tuple[int, ...]) -> nn.Module:
         c, h, w = input_shape
-        return RCENNet(c, h, w, int(self.channels), int(self.n_blocks), int(self.fc))
+        return RCENNet(
+            c, h, w, int(self.channels), int(self.n_blocks), int(self.fc), float(self.dropout)
+        )

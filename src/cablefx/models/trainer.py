@@ -1,4 +1,4 @@
-"""The one trainer every network shares: Adam, mini-batches, early stopping, best-of-N.
+"""The one trainer every network shares: Adam(W), mini-batches, LR schedule, early stopping.
 
 Runs on the CPU by default and on CUDA when asked or present (``device="auto"``). Launched
 under ``torchrun`` (``WORLD_SIZE > 1``) it wraps the network in DistributedDataParallel and
@@ -23,6 +23,8 @@ from tqdm.auto import tqdm
 from cablefx.config.errors import ConfigError
 
 EVAL_CHUNK = 8192
+OPTIMIZERS = ("adam", "adamw")
+LR_SCHEDULES = ("constant", "cosine", "onecycle", "plateau")
 
 
 @dataclass
@@ -36,7 +38,21 @@ class TrainConfig:
     batch_size : int
         Samples per mini-batch (per process under DDP).
     lr, weight_decay : float
-        Adam's learning rate and L2 weight decay.
+        Peak learning rate and weight decay (L2 in the gradient for Adam, decoupled for AdamW).
+    optimizer : {"adam", "adamw"}
+        Adam, or AdamW (decoupled weight decay, which does not shrink with the adaptive step).
+    lr_schedule : {"constant", "cosine", "onecycle", "plateau"}
+        ``constant``: ``lr`` throughout. ``cosine``: per-step cosine decay from ``lr`` to
+        ``lr · min_lr_ratio`` over ``max_epochs``. ``onecycle``: per-step linear warm-up
+        over the first ``warmup`` share of ``max_epochs`` and cosine decay after it.
+        ``plateau``: ``lr`` halves after ``plateau_patience`` epochs without a validation
+        improvement. The decaying schedules end at ``max_epochs``: early stopping may cut
+        them short, so ``max_epochs`` sets how fast the rate falls.
+    warmup, min_lr_ratio : float
+        ``onecycle``'s warm-up share of the run; the last rate of the decaying schedules as a
+        share of ``lr``.
+    plateau_patience : int
+        Stale epochs before ``plateau`` halves the rate (keep it below ``patience``).
     patience : int
         Epochs without a validation improvement of more than ``min_delta`` before a run
         stops; the best epoch's weights are kept.
@@ -59,6 +75,11 @@ class TrainConfig:
     batch_size: int = 256
     lr: float = 1e-3
     weight_decay: float = 0.0
+    optimizer: str = "adam"
+    lr_schedule: str = "constant"
+    warmup: float = 0.1
+    min_lr_ratio: float = 0.01
+    plateau_patience: int = 3
     patience: int = 20
     min_delta: float = 0.0
     n_runs: int = 1
@@ -68,16 +89,24 @@ class TrainConfig:
     progress: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("max_epochs", "batch_size", "patience", "n_runs"):
+        for name in ("max_epochs", "batch_size", "patience", "n_runs", "plateau_patience"):
             v = getattr(self, name)
             if not isinstance(v, int | np.integer) or v < 1:
                 raise ConfigError(f"{name} must be a positive int, got {v!r}")
-        for name in ("lr", "weight_decay", "min_delta", "k"):
+        for name in ("lr", "weight_decay", "min_delta", "k", "warmup", "min_lr_ratio"):
             v = getattr(self, name)
             if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
                 raise ConfigError(f"{name} must be a finite number >= 0, got {v!r}")
         if self.lr <= 0:
             raise ConfigError(f"lr must be > 0, got {self.lr}")
+        if self.optimizer not in OPTIMIZERS:
+            raise ConfigError(f"optimizer must be one of {OPTIMIZERS}, got {self.optimizer!r}")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ConfigError(
+                f"lr_schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}"
+            )
+        if not self.warmup < 1 or not self.min_lr_ratio <= 1:
+            raise ConfigError("warmup must be < 1 and min_lr_ratio <= 1")
 
 
 @dataclass
@@ -115,6 +144,27 @@ def wrench_loss(
     if weight is None:
         return per_sample.mean()
     return (per_sample * weight).sum() / weight.sum()
+
+
+def lr_factor(cfg: TrainConfig, step: int, total_steps: int) -> float:
+    """Multiplier of ``cfg.lr`` at optimizer step ``step`` of ``total_steps`` (per-step schedules).
+
+    ``constant`` and ``plateau`` return 1 (``plateau`` acts per epoch, see ``train``).
+    """
+    if cfg.lr_schedule in ("constant", "plateau"):
+        return 1.0
+    floor = cfg.min_lr_ratio
+    warm = int(round(cfg.warmup * total_steps)) if cfg.lr_schedule == "onecycle" else 0
+    if step < warm:
+        # Start at 1/25 of the peak, as torch's OneCycleLR does.
+        return 0.04 + 0.96 * step / warm
+    frac = min(1.0, (step - warm) / max(total_steps - warm, 1))
+    return floor + (1.0 - floor) * 0.5 * (1.0 + math.cos(math.pi * frac))
+
+
+def _make_optimizer(cfg: TrainConfig, params) -> torch.optim.Optimizer:
+    kind = torch.optim.AdamW if cfg.optimizer == "adamw" else torch.optim.Adam
+    return kind(params, lr=cfg.lr, weight_decay=cfg.weight_decay)
 
 
 def resolve_device(device: str) -> torch.device:
@@ -214,9 +264,19 @@ def train(
                 net, device_ids=[device.index] if device.type == "cuda" else None
             )
             sampler = DistributedSampler(range(n), shuffle=True, seed=seed, drop_last=False)
-        opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+        opt = _make_optimizer(cfg, model.parameters())
+        n_local = len(sampler) if sampler is not None else n
+        steps_per_epoch = max(1, math.ceil(n_local / cfg.batch_size))
+        total_steps, step = steps_per_epoch * cfg.max_epochs, 0
+        plateau = (
+            torch.optim.lr_scheduler.ReduceLROnPlateau(
+                opt, factor=0.5, patience=cfg.plateau_patience - 1, threshold=0.0
+            )
+            if cfg.lr_schedule == "plateau"
+            else None
+        )
         gen = torch.Generator().manual_seed(seed)
-        hist: dict[str, list[float]] = {"train_loss": [], "val_loss": []}
+        hist: dict[str, list[float]] = {"train_loss": [], "val_loss": [], "lr": []}
         run_best, run_best_epoch, run_state, stale = math.inf, -1, None, 0
         bar = tqdm(
             range(cfg.max_epochs),
@@ -236,6 +296,10 @@ def train(
                 idx = order[i : i + cfg.batch_size]
                 if idx.numel() < 2:
                     continue  # batch norm cannot train on a single sample
+                for group in opt.param_groups:
+                    if plateau is None:
+                        group["lr"] = cfg.lr * lr_factor(cfg, step, total_steps)
+                step += 1
                 opt.zero_grad(set_to_none=True)
                 loss = wrench_loss(model(Xt[idx]), yt[idx], cfg.k, None if wt is None else wt[idx])
                 loss.backward()
@@ -247,8 +311,11 @@ def train(
             hist["train_loss"].append(train_loss)
             hist["val_loss"].append(val_loss)
             bar.set_postfix(train=f"{train_loss:.4g}", val=f"{val_loss:.4g}")
+            hist["lr"].append(float(opt.param_groups[0]["lr"]))
             if not (math.isfinite(train_loss) and math.isfinite(val_loss)):
                 break  # diverged: keep what was best before
+            if plateau is not None:
+                plateau.step(val_loss)
             if val_loss < run_best - cfg.min_delta:
                 run_best, run_best_epoch, stale = val_loss, epoch, 0
                 run_state = copy.deepcopy(net.state_dict())
