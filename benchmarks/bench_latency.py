@@ -1,14 +1,21 @@
 """Batch-1 latency of every model on one core: ``predict`` and ``step`` of
-``CableEffectEstimator``, PyTorch and ONNX Runtime, p50 / p99, FLOPs and the fraction of this
-CPU's single-core peak.
+``CableEffectEstimator``, PyTorch and ONNX Runtime, p50 / p99, the split into model inference
+and estimator overhead, FLOPs and the fraction of this CPU's single-core peak.
 
 Usage::
 
-    python benchmarks/bench_latency.py --runs DIR [--data DATA] [--calls 1000] [--json OUT]
+    python benchmarks/bench_latency.py --runs DIR [--data DATA] [--calls 2000] [--json OUT]
+    python benchmarks/bench_latency.py --rcen-channels 16 32 64 --data DATA [--repeat 3]
 
-``--runs`` is a folder of run directories (e.g. ``results/train``) or a list of runs. Frames
-come from the first validation episode of each run's data set (``--data`` overrides the path
-stored in the run). Pinned to one core (``os.sched_setaffinity``) and one thread.
+``--runs`` is a folder of run directories (e.g. ``results/train``) or a list of runs;
+``--rcen-channels`` trains scratch RCEN / EFM / m = 10 runs of those widths for one epoch on
+``--data`` into a temporary folder (latency does not depend on accuracy) and times them too.
+Frames come from the first validation episode of each run's data set (``--data`` overrides the
+path stored in the run). Pinned to one core (``os.sched_setaffinity``) and one thread; with
+``--repeat R`` every figure is the median over R passes, which damps the bursts of a shared
+machine. Columns, µs: ``net`` the inference alone as the estimator calls it, ``predict`` /
+``step`` the whole batch-1 call, ``overhead`` = step − net (checks, Eq. 4 bookkeeping,
+velocity, encoding).
 """
 
 from __future__ import annotations
@@ -17,6 +24,7 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -38,14 +46,40 @@ def _frames(run: Path, data: Path | None) -> tuple[np.ndarray | None, np.ndarray
     return frames, X[:1]
 
 
+def _scratch_rcen(data: Path, channels: list[int], out: Path) -> list[Path]:
+    from cablefx.estimator.training import train
+
+    return [
+        train(data, out / f"rcen{c}", model="rcen", representation="efm", m=10, channels=c,
+              max_epochs=1, progress=False, threads=1, device="cpu")
+        for c in channels
+    ]  # fmt: skip
+
+
+def _median(results: list[dict]) -> dict:
+    """Element-wise median of nested dicts of numbers (the timing passes of one run)."""
+    first = results[0]
+    if isinstance(first, dict):
+        return {k: _median([r[k] for r in results]) for k in first if all(k in r for r in results)}
+    if isinstance(first, (int, float)) and not isinstance(first, bool):
+        return float(np.median(results)) if isinstance(first, float) else first
+    return first
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print a Markdown table (and JSON with ``--json``)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", nargs="+", required=True, type=Path)
+    ap.add_argument("--runs", nargs="*", default=[], type=Path)
+    ap.add_argument("--rcen-channels", nargs="*", default=[], type=int)
     ap.add_argument("--data", type=Path, default=None)
-    ap.add_argument("--calls", type=int, default=1000)
+    ap.add_argument("--calls", type=int, default=2000)
+    ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
+    if not args.runs and not args.rcen_channels:
+        ap.error("give --runs and/or --rcen-channels")
+    if args.rcen_channels and args.data is None:
+        ap.error("--rcen-channels needs --data")
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     import torch
@@ -54,20 +88,29 @@ def main(argv: list[str] | None = None) -> int:
     from cablefx.estimator.training import is_complete_run
     from cablefx.experiments._latency import bench_run, peak_gflops
 
+    scratch = tempfile.TemporaryDirectory(prefix="cablefx-bench-runs-")
     runs = []
     for r in args.runs:
         runs += [r] if is_complete_run(r) else sorted(p for p in r.iterdir() if is_complete_run(p))
+    if args.rcen_channels:
+        runs += _scratch_rcen(args.data, args.rcen_channels, Path(scratch.name))
     peak = peak_gflops()
     print(f"single-core peak (1 thread, float32 1024² matmul): {peak:.1f} GFLOP/s")
-    out = {"peak_gflops": peak, "calls": args.calls, "runs": {}}
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    out = {"peak_gflops": peak, "calls": args.calls, "repeat": args.repeat, "runs": {}}
+    inputs = {run: _frames(run, args.data) for run in runs}
+    passes: dict[Path, list[dict]] = {run: [] for run in runs}
+    for _ in range(args.repeat):  # interleaved, so a burst of load hits every run alike
+        for run in runs:
+            frames, X1 = inputs[run]
+            passes[run].append(bench_run(run, frames, X1, args.calls))
     head = (
-        "| run | FLOPs | backend | model p50 | predict p50 | predict p99 | step p50 | "
-        "step p99 | % peak |"
+        "| run | FLOPs | backend | net p50 | net p99 | predict p50 | predict p99 | step p50 | "
+        "step p99 | overhead p50 | % peak |"
     )
-    print(head + "\n|" + "---|" * 9)
+    print(head + "\n|" + "---|" * 11)
     for run in runs:
-        frames, X1 = _frames(run, args.data)
-        r = bench_run(run, frames, X1, args.calls)
+        r = _median(passes[run])
         out["runs"][run.name] = r
         for backend in ("torch", "onnx"):
             d = r.get(backend)
@@ -78,11 +121,16 @@ def main(argv: list[str] | None = None) -> int:
                 v = d.get(key, {}).get(q)
                 return "–" if v is None else f"{v:.1f}"
 
-            frac = r["flops"] / (d["model"]["p50_us"] * 1e3) / peak if r["flops"] else 0.0
+            net = d.get("net", d["model"])["p50_us"]
+            frac = r["flops"] / (net * 1e3) / peak if r["flops"] else 0.0
             print(
-                f"| {run.name} | {r['flops']:,} | {backend} | {g('model')} | {g('predict')} | "
-                f"{g('predict', 'p99_us')} | {g('step')} | {g('step', 'p99_us')} | "
-                f"{100 * frac:.2f} |"
+                f"| {run.name} | {r['flops']:,} | {backend} | {g('net')} | {g('net', 'p99_us')} | "
+                f"{g('predict')} | {g('predict', 'p99_us')} | {g('step')} | "
+                f"{g('step', 'p99_us')} | {g('overhead_us')} | {100 * frac:.2f} |"
+                if "overhead_us" in d
+                else f"| {run.name} | {r['flops']:,} | {backend} | {g('model')} | "
+                f"{g('model', 'p99_us')} | {g('predict')} | {g('predict', 'p99_us')} | "
+                f"{g('step')} | {g('step', 'p99_us')} | – | {100 * frac:.2f} |"
             )
         if "onnx_error" in r:
             print(f"  ({run.name}: ONNX export failed: {r['onnx_error']})")
@@ -91,6 +139,8 @@ def main(argv: list[str] | None = None) -> int:
             best = min(r[b]["step"]["p99_us"] for b in ("torch", "onnx") if "step" in r.get(b, {}))
             ok = "meets" if best <= TARGET_STEP_P99_US else "misses"
             print(f"{run}: best step p99 {best:.0f} µs {ok} the {TARGET_STEP_P99_US:.0f} µs target")
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    scratch.cleanup()
     if args.json:
         args.json.write_text(json.dumps(out, indent=2) + "\n")
     return 0

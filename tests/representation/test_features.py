@@ -188,3 +188,19 @@ def test_difference_gather_refuses_other_maps():
     assert difference_gather(lambda p, v: 2.0 * p, (4, 3)) is None  # not a copy or difference
     assert difference_gather(lambda p, v: p + v, (4, 3)) is None  # two plus terms
     assert difference_gather(lambda p, v: np.abs(p - v), (4, 3)) is None  # not linear
+
+
+def test_gather_encoder_batch_and_in_place_batch_1_agree_bit_for_bit():
+    from cablefx.representation import get
+    from cablefx.representation.features import GatherEncoder
+
+    rep = get("efm_seq")
+    enc = GatherEncoder.build(rep.transform, (3, 10, 3))
+    p, v = np.random.default_rng(2).normal(size=(2, 4, 3, 10, 3))
+    want = rep.transform(p, v).astype(np.float32)
+    np.testing.assert_array_equal(enc.encode(p, v), want)
+    x1 = enc.x1
+    for k in range(4):
+        assert enc.encode1(p[k], v[k]) is x1  # the same buffer every call
+        np.testing.assert_array_equal(x1[0], want[k])
+    assert GatherEncoder.build(lambda p, v: p * v, (4, 3)) is None

@@ -23,7 +23,7 @@ from cablefx.representation import (
     interpolation_weights,
     wrench_from_reference,
 )
-from cablefx.representation.features import difference_gather
+from cablefx.representation.features import GatherEncoder
 
 #: Fewest measured points of a frame that is still trusted (besides: not both ends missing).
 DEFAULT_MIN_POINTS = 3
@@ -244,33 +244,24 @@ class CableEffectEstimator:
     def _init_fast_path(self) -> None:
         """Precompute what every call would otherwise rebuild (see docs/estimator.md).
 
-        The representation becomes two index maps into the flat state ``s = [p, v, 0]``
-        (``difference_gather``; None when it is not of that form, then ``transform`` runs).
-        Batch-1 calls write ``s`` and the float32 model input into buffers allocated here, the
-        torch input is a view of that buffer and ONNX Runtime reads and writes fixed buffers
-        through an IOBinding. One estimator therefore serves one thread at a time.
+        The representation becomes two index maps into the flat state ``[p, v, 0]``
+        (``GatherEncoder``; None when it is not of that form, then ``transform`` runs). Batch-1
+        calls encode into its fixed float32 buffer, which the torch input views and ONNX
+        Runtime reads through an IOBinding: one estimator serves one thread at a time.
         """
         m = self.n_points
         state = (self.history, m, 3) if self._rep.needs_history else (m, 3)
         self._frame_shape = (m, 3)
-        self._n_state = int(np.prod(state))
-        self._plan = difference_gather(self._rep.transform, state)
+        self._enc = GatherEncoder.build(self._rep.transform, state)
         self._bound = self._xt1 = None
-        if self._plan is None:
-            return
-        plus, minus, shape = self._plan
-        self._s1 = np.zeros(2 * self._n_state + 1)  # the last entry stays 0
-        self._gp, self._gm = np.empty(len(plus)), np.empty(len(minus))
-        self._x1 = np.zeros((1, *shape), dtype=np.float32)
-        self._x1_flat = self._x1.reshape(-1)
-        if self._session is not None:
+        if self._enc is not None and self._session is not None:
             from cablefx.models.onnx_export import BoundSession
 
-            self._bound = BoundSession(self._session, self._x1)
-        elif self._torch is not None:
+            self._bound = BoundSession(self._session, self._enc.x1)
+        elif self._enc is not None and self._torch is not None:
             import torch
 
-            self._xt1 = torch.from_numpy(self._x1)
+            self._xt1 = torch.from_numpy(self._enc.x1)
 
     def with_length(self, length: float) -> CableEffectEstimator:
         """A copy for a cable of length ``length`` (m), by the length scaling of Eq. 5."""
@@ -342,7 +333,7 @@ class CableEffectEstimator:
             c = p[..., -1:, :]
             p0, v = features_to_reference(p - c, v, self._lam, None, self.velocity_exponent)
             p = p0 + c
-        if self._plan is not None and len(p) == 1:
+        if self._enc is not None and len(p) == 1:
             w = self._infer1(p, v)
         else:
             w = self._infer(self._encode(p, v))
@@ -350,15 +341,9 @@ class CableEffectEstimator:
 
     def _encode(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """States (B, m, 3) or (B, T, m, 3), m and m/s → model input, float32 (B, *shape)."""
-        if self._plan is None:
+        if self._enc is None:
             return np.ascontiguousarray(self._rep.transform(p, v), dtype=np.float32)
-        plus, minus, shape = self._plan
-        n, b = self._n_state, len(p)
-        s = np.zeros((b, 2 * n + 1))
-        s[:, :n] = p.reshape(b, n)
-        s[:, n : 2 * n] = v.reshape(b, n)
-        # Difference in float64, then round: the same operations as the representation.
-        return (s[:, plus] - s[:, minus]).astype(np.float32).reshape(b, *shape)
+        return self._enc.encode(p, v)
 
     def _infer(self, X: np.ndarray) -> np.ndarray:
         """Model input, float32 (B, *shape) → wrench (B, 6), float64."""
@@ -373,14 +358,7 @@ class CableEffectEstimator:
 
     def _infer1(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """:meth:`_infer` of one state (1, m, 3) or (1, T, m, 3), in the preallocated buffers."""
-        plus, minus, _ = self._plan
-        n, s = self._n_state, self._s1
-        s[:n] = p.reshape(n)
-        s[n : 2 * n] = v.reshape(n)
-        np.take(s, plus, out=self._gp)
-        np.take(s, minus, out=self._gm)
-        # float64 loop, result rounded into the float32 input (what astype(float32) does).
-        np.subtract(self._gp, self._gm, out=self._x1_flat, casting="same_kind")
+        x1 = self._enc.encode1(p, v)
         if self._bound is not None:
             return self._bound.run().astype(np.float64)
         if self._xt1 is not None:
@@ -388,7 +366,7 @@ class CableEffectEstimator:
 
             with torch.inference_mode():
                 return self._torch(self._xt1).numpy().astype(np.float64)
-        return self.model.predict(self._x1)
+        return self.model.predict(x1)
 
     def _scatter(self, usable: np.ndarray, w: np.ndarray) -> np.ndarray:
         out = np.full((len(usable), 6), np.nan)
@@ -507,10 +485,10 @@ class CableEffectEstimator:
             padded with the first frame. An unusable frame raises ``EstimatorInputError``
             (or gives NaN, ``on_insufficient="nan"``) and leaves the stream state untouched.
         """
-        p = self._frame(positions)
+        p, complete = self._frame(positions)
         if not isinstance(t, (int, float, np.floating, np.integer)) or not math.isfinite(t):
             raise DataError(f"t must be a finite time in s, got {t!r}")
-        if np.isfinite(p).all():
+        if complete:
             # Every point measured (the usual case): the frame is usable and Eq. 4 is the
             # identity, so the filler only records the frame and differences the velocity.
             self._all_valid(1)
@@ -530,8 +508,9 @@ class CableEffectEstimator:
         hv = np.stack([f[1] for f in frames])
         return self._wrench(hp[None], hv[None])[0]
 
-    def _frame(self, positions: Any) -> np.ndarray:
-        """One frame (m, 3) as float64: :meth:`_points` with its checks done only on failure."""
+    def _frame(self, positions: Any) -> tuple[np.ndarray, bool]:
+        """One frame as float64 (m, 3) and whether every point is measured: :meth:`_points`,
+        with one finiteness pass in the usual case and the precise checks only on failure."""
         if type(positions) is np.ndarray and positions.dtype == np.float64:
             p = positions
         else:
@@ -539,9 +518,13 @@ class CableEffectEstimator:
                 p = np.asarray(positions, dtype=np.float64)
             except (TypeError, ValueError):
                 p = None
-        if p is None or p.shape != self._frame_shape or np.isinf(p).any():
-            return self._points("positions", positions, (2,))  # raises the precise error
-        return p
+        if p is not None and p.shape == self._frame_shape:
+            if np.isfinite(p).all():
+                return p, True
+            if not np.isinf(p).any():
+                return p, False  # NaN only: missing points
+        p = self._points("positions", positions, (2,))  # raises the precise error
+        return p, bool(np.isfinite(p).all())
 
     def decouple(self, measured_wrench: Any, positions: Any, velocities: Any = None) -> np.ndarray:
         """Manipulation wrench = measured − cable effect.

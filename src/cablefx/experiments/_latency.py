@@ -112,8 +112,13 @@ def bench_run(
     calls: int = 500,
     onnx: bool = True,
 ) -> dict[str, Any]:
-    """Batch-1 latency of one run: model ``predict`` and, where the estimator serves the
-    model, ``CableEffectEstimator.predict`` and ``step``; torch and ONNX Runtime.
+    """Batch-1 latency of one run: the bare model, ``model.predict`` and, where the estimator
+    serves the model, ``CableEffectEstimator.predict`` and ``step``; torch and ONNX Runtime.
+
+    ``net`` is the inference alone as the estimator runs it (torch: the module on a fixed
+    tensor under ``inference_mode``; ONNX Runtime: one ``run_with_iobinding`` on fixed
+    buffers), so ``step − net`` is the estimator's own overhead (checks, Eq. 4 bookkeeping,
+    velocity, encoding, output conversion).
 
     Parameters
     ----------
@@ -131,8 +136,10 @@ def bench_run(
     Returns
     -------
     dict
-        ``{"torch": {"model": {...}, "predict": {...}, "step": {...}}, "onnx": {...},
-        "flops": int, "onnx_error": str (if export failed)}``.
+        ``{"torch": {"net", "model", "predict", "step", "overhead_us"}, "onnx": {...},
+        "flops": int, "onnx_error": str (if export failed)}``; each timing is
+        :func:`percentiles`' dict, ``overhead_us`` the p50 / p99 of ``step`` minus those of
+        ``net``.
     """
     import torch
 
@@ -147,20 +154,30 @@ def bench_run(
         model = models.load(Path(run_dir) / "model")
         out["flops"] = count_flops(model, sample_X)
         X1 = np.asarray(sample_X[:1], dtype=np.float64)
+        X32 = np.ascontiguousarray(X1, dtype=np.float32)
         out["torch"] = {"model": time_calls(lambda i: model.predict(X1), calls)}
+        if hasattr(model, "export_module"):
+            module, xt = model.export_module(), torch.from_numpy(X32)
+
+            def bare(i: int) -> None:
+                with torch.inference_mode():
+                    module(xt)
+
+            out["torch"]["net"] = time_calls(bare, calls)
         backends = {"torch": False}
         if onnx:
             run_copy = tmp / "run"
             shutil.copytree(run_dir, run_copy, ignore=shutil.ignore_patterns("model.onnx"))
             try:
                 from cablefx.estimator.export import export_run_onnx
-                from cablefx.models.onnx_export import onnx_session
+                from cablefx.models.onnx_export import BoundSession, onnx_session
 
                 path, _ = export_run_onnx(run_copy)
                 sess = onnx_session(path, threads=1)
-                X32 = X1.astype(np.float32)
+                bound = BoundSession(sess, X32.copy())
                 out["onnx"] = {
-                    "model": time_calls(lambda i: sess.run(None, {"features": X32}), calls)
+                    "model": time_calls(lambda i: sess.run(None, {"features": X32}), calls),
+                    "net": time_calls(lambda i: bound.run(), calls),
                 }
                 backends["onnx"] = True
             except Exception as exc:  # reported, not fatal: the torch figures still stand
@@ -171,13 +188,14 @@ def bench_run(
                 est = CableEffectEstimator.load(src, onnx=use_onnx, threads=1)
                 vel = np.zeros_like(frames[0])
                 k = len(frames)
-                out[name]["predict"] = time_calls(
+                d = out[name]
+                d["predict"] = time_calls(
                     lambda i, e=est, v=vel, n=k: e.predict(frames[i % n], v), calls
                 )
                 est.reset()
-                out[name]["step"] = time_calls(
-                    lambda i, e=est, n=k: e.step(i * e.dt, frames[i % n]), calls
-                )
+                d["step"] = time_calls(lambda i, e=est, n=k: e.step(i * e.dt, frames[i % n]), calls)
+                if "net" in d:
+                    d["overhead_us"] = {q: d["step"][q] - d["net"][q] for q in ("p50_us", "p99_us")}
     finally:
         torch.set_num_threads(prev)
         shutil.rmtree(tmp, ignore_errors=True)

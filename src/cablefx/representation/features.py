@@ -312,3 +312,63 @@ def difference_gather(
     if not np.array_equal(s[:, plus] - s[:, minus], want):
         return None
     return plus, minus, out_shape
+
+
+class GatherEncoder:
+    """A representation as :func:`difference_gather` index maps, with batch-1 buffers.
+
+    Build it with :meth:`build`.
+
+    Parameters
+    ----------
+    plan : tuple
+        ``difference_gather``'s result (not None).
+    state_shape : tuple of int
+        The ``state_shape`` it was made for.
+
+    Attributes
+    ----------
+    x1 : ndarray, float32, shape (1, *output_shape)
+        The batch-1 output, rewritten in place by :meth:`encode1` (its address never changes,
+        so a model runtime may be bound to it). One encoder serves one thread at a time.
+    """
+
+    def __init__(
+        self, plan: tuple[np.ndarray, np.ndarray, tuple[int, ...]], state_shape: tuple[int, ...]
+    ) -> None:
+        self.plus, self.minus, self.output_shape = plan
+        self.n = int(np.prod(state_shape))
+        self._s1 = np.zeros(2 * self.n + 1)  # [p, v, 0]: the last entry stays 0
+        self._gp, self._gm = np.empty(len(self.plus)), np.empty(len(self.minus))
+        self.x1 = np.zeros((1, *self.output_shape), dtype=np.float32)
+        self._x1_flat = self.x1.reshape(-1)
+
+    @classmethod
+    def build(
+        cls, transform: Callable[[np.ndarray, np.ndarray], np.ndarray], state_shape: tuple[int, ...]
+    ) -> GatherEncoder | None:
+        """The encoder of ``transform`` on states ``state_shape``, or None if it has no
+        index form (see :func:`difference_gather`)."""
+        plan = difference_gather(transform, state_shape)
+        return None if plan is None else cls(plan, state_shape)
+
+    def encode(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """States (B, *state_shape), m and m/s → representation, float32 (B, *output_shape)."""
+        n, b = self.n, len(p)
+        s = np.zeros((b, 2 * n + 1))
+        s[:, :n] = p.reshape(b, n)
+        s[:, n : 2 * n] = v.reshape(b, n)
+        # Difference in float64, then round: what the representation and astype(float32) do.
+        out = (s[:, self.plus] - s[:, self.minus]).astype(np.float32)
+        return out.reshape(b, *self.output_shape)
+
+    def encode1(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """:meth:`encode` of one state (any shape with ``n`` entries) into :attr:`x1`."""
+        s, n = self._s1, self.n
+        s[:n] = p.reshape(n)
+        s[n : 2 * n] = v.reshape(n)
+        np.take(s, self.plus, out=self._gp)
+        np.take(s, self.minus, out=self._gm)
+        # The float64 loop, its result rounded into the float32 buffer: bit-equal to encode.
+        np.subtract(self._gp, self._gm, out=self._x1_flat, casting="same_kind")
+        return self.x1
