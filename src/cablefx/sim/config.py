@@ -105,21 +105,31 @@ class TrajectoryConfig:
     speed_range : (float, float)
         Mean Cartesian clamp speed, m/s; each episode draws one (log-uniform).
     waypoint_spacing : float
-        Mean distance between chaotic waypoints, m.
+        Distance along the chaotic orbit between two waypoints (B-spline control points), m.
     max_joint_velocity : float
-        rad/s, trajectories are slowed down to respect it.
-    max_joint_acceleration : float
-        rad/s².
+        rad/s; the reference respects it (UR5e: pi rad/s; the servo overshoots the reference by up
+        to ~6 %, so it is kept 11 % below).
+    max_joint_acceleration, max_wrist_acceleration : float
+        rad/s², joints 1-3 and joints 4-6; chosen so that the servo stays within the UR5e
+        torque limits (docs/trajectories.md).
+    max_clamp_acceleration : float
+        Cartesian clamp acceleration bound, m/s².
+    max_cruise_ratio : float
+        The clamp may cruise up to this factor faster than the requested mean speed on
+        straight stretches, to make up for the slow-downs in curves.
     """
 
     system: str = "lorenz"
-    center: tuple[float, float, float] = (0.4, 0.0, 0.35)
-    half_size: tuple[float, float, float] = (0.15, 0.25, 0.12)
+    center: tuple[float, float, float] = (0.45, 0.0, 0.33)
+    half_size: tuple[float, float, float] = (0.25, 0.45, 0.2)
     tilt: float = 0.35
     speed_range: tuple[float, float] = (0.1, 1.0)
-    waypoint_spacing: float = 0.25
-    max_joint_velocity: float = 2.5
-    max_joint_acceleration: float = 30.0
+    waypoint_spacing: float = 0.3
+    max_joint_velocity: float = 2.8
+    max_joint_acceleration: float = 50.0
+    max_wrist_acceleration: float = 80.0
+    max_clamp_acceleration: float = 16.0
+    max_cruise_ratio: float = 1.8
 
     def __post_init__(self) -> None:
         if self.system not in CHAOTIC_SYSTEMS:
@@ -138,14 +148,19 @@ class TrajectoryConfig:
             raise ConfigError(
                 f"speed_range must satisfy 0 < low <= high (m/s), got {self.speed_range}"
             )
-        for name in ("tilt", "waypoint_spacing", "max_joint_velocity", "max_joint_acceleration"):
+        positive = (
+            "waypoint_spacing",
+            "max_joint_velocity",
+            "max_joint_acceleration",
+            "max_wrist_acceleration",
+            "max_clamp_acceleration",
+        )
+        for name in ("tilt", "max_cruise_ratio", *positive):
             _finite(name, getattr(self, name))
-        if (
-            self.waypoint_spacing <= 0
-            or self.max_joint_velocity <= 0
-            or self.max_joint_acceleration <= 0
-        ):
-            raise ConfigError("waypoint_spacing and joint limits must be > 0")
+            if name in positive and getattr(self, name) <= 0:
+                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.max_cruise_ratio < 1:
+            raise ConfigError(f"max_cruise_ratio must be >= 1, got {self.max_cruise_ratio}")
 
 
 @dataclass(frozen=True)
