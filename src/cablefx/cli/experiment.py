@@ -12,7 +12,7 @@ import sys
 from cablefx.cli.reproduce import add_common, summarize, workers_arg
 from cablefx.config.errors import ConfigError
 
-NAMES = ("table1", "table2", "table3", "fig8", "fig9", "timing", "control")
+NAMES = ("table1", "table2", "table3", "fig8", "fig9", "timing", "control", "camera")
 HELP = "Run one experiment (" + " ".join(NAMES) + ") and the stages it needs."
 
 

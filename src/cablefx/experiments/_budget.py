@@ -26,6 +26,7 @@ STAGE_ORDER: tuple[str, ...] = (
     "fig9",
     "timing",
     "control",
+    "camera",
     "report",
 )
 
@@ -88,6 +89,9 @@ class ReproduceBudget:
     estimates : dict
         Stage -> expected wall seconds on 2 cores, for the time-left display before a stage has
         been measured once.
+    camera_seconds : float
+        Seconds recorded per requested speed by the camera experiment (rendered frames cost
+        ~0.3 s each on 2 cores, 20 per simulated second).
     """
 
     preset: str
@@ -109,6 +113,7 @@ class ReproduceBudget:
     sweep_params: dict[str, dict[str, Any]] = field(default_factory=dict)
     sweep_max_samples: int = 0
     estimates: dict[str, float] = field(default_factory=dict)
+    camera_seconds: float = 2.5
 
     def __post_init__(self) -> None:
         if not isinstance(self.preset, str) or not self.preset:
@@ -131,7 +136,7 @@ class ReproduceBudget:
             v = getattr(self, name)
             if not isinstance(v, dict) or not all(isinstance(x, dict) for x in v.values()):
                 raise ConfigError(f"budget {name} must map names to dicts, got {v!r}")
-        for name in ("episode_duration", "noisy_mm"):
+        for name in ("episode_duration", "noisy_mm", "camera_seconds"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ConfigError(f"budget {name} must be a positive finite number, got {v!r}")
@@ -214,6 +219,7 @@ class ReproduceBudget:
             ),
             ("noisy training σ (Table 3)", f"{self.noisy_mm:g} mm"),
             ("Table 2 σ levels", ", ".join(f"{s:g}" for s in self.table2_noise_mm) + " mm"),
+            ("camera experiment", f"{self.camera_seconds:g} s per speed"),
             ("seed", str(self.seed)),
         ]
         for name, params in self.run_params.items():
@@ -237,6 +243,7 @@ _QUICK_ESTIMATES = {
     "fig9": 5.0,
     "timing": 15.0,
     "control": 180.0,
+    "camera": 150.0,
     "report": 5.0,
 }
 

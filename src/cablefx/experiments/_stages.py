@@ -8,7 +8,8 @@ Each function takes a :class:`~cablefx.experiments.pipeline.StageContext` and wr
 - ``cablefx.estimator.training.train(data_dir, out_dir, model=, representation=, m=, ...)``
 - ``cablefx.estimator.evaluate.evaluate(run_dir, data_dir, noise_mm=0, missing=0) -> dict``
 - ``cablefx.experiments.<name>.run(ctx) -> dict`` for table1 table2 table3 fig8 fig9 timing,
-  and ``cablefx.experiments.positioning.run(ctx) -> dict`` for the control benchmark (Fig. 11).
+  and ``cablefx.experiments.positioning.run(ctx) -> dict`` for the control benchmark (Fig. 11),
+  ``cablefx.experiments.camera.run(ctx) -> dict`` for the camera measurement (issue 7).
 """
 
 from __future__ import annotations
@@ -320,11 +321,30 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
         "fig8": {"run": "rcen", "speed_threshold": 0.25},
         "fig9": {"run": "rcen"},
         "timing": {"runs": sorted(b.runs), "repeats": 200},
+        "camera": {
+            "speeds": [0.1, 0.25, 0.5, 1.0],
+            "seconds": b.camera_seconds,
+            "camera": camera_settings(),
+            "run": "rcen",
+        },
     }[name]
 
 
+def camera_settings() -> dict[str, Any]:
+    """The default ``CameraConfig`` as a dict without ``nodes`` (the cubes go on the configured
+    points); empty when OpenCV is missing (the camera stage is then unavailable)."""
+    try:
+        from cablefx.sim.camera import CameraConfig
+    except ImportError:
+        return {}
+    d = CameraConfig().to_dict()
+    d.pop("nodes")
+    return d
+
+
 def default_stages(b: ReproduceBudget) -> list[Stage]:
-    """The reproduce graph: simulate → configure → train → experiments → control → report."""
+    """The reproduce graph: simulate → configure → train → experiments → control → camera →
+    report."""
     data = {"sim": sim_config_dict(b)}
     stages = [
         Stage("simulate", (), data, run_simulate, ("cablefx.data.generate",), resumable=True),
@@ -374,6 +394,15 @@ def default_stages(b: ReproduceBudget) -> list[Stage]:
             {"controllers": "all", "run": "rcen", "noise_mm": 5.0, "rate_hz": 10.0},
             run_control,
             ("cablefx.experiments.positioning", "cablefx.experiments.control_report"),
+        )
+    )
+    stages.append(
+        Stage(
+            "camera",
+            ("simulate", "configure", "train"),
+            experiment_config("camera", b),
+            experiment_runner("cablefx.experiments.camera"),
+            ("cablefx.experiments.camera", "cv2"),
         )
     )
     stages.append(

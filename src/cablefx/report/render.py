@@ -30,6 +30,7 @@ TITLES = {
     "fig9": "Fig. 9: error against manipulation speed",
     "timing": "Computing time per estimate",
     "control": "Fig. 11: positioning benchmark (PID vs DRSMC)",
+    "camera": "Camera measurement against manipulation speed (ArUco cubes, 30 Hz)",
 }
 
 CSS = """

@@ -1,0 +1,322 @@
+"""Camera measurement against manipulation speed (issue 7): perception error, missing points,
+and the headline RCEN fed camera measurements instead of the true feature points.
+
+One short episode per requested speed is simulated with the marker cubes on the configured
+feature points and the 30 Hz camera (``cablefx simulate --camera``'s recorder, motion blur by
+averaged sub-frames). Per speed:
+
+* position error = ``|camera_pos - camera_true_pos|`` over detected points, where the truth is
+  the cube centre averaged over the frame's exposure (what the blurred image shows); also the
+  error against the state at the record time, which adds the frame's age (0–33 ms);
+* missing rate = fraction of (record, point) pairs with no measurement;
+* RCEN (the ``train`` stage's run) on the same records, inputs from the true positions (the
+  loader's default: backward-difference velocities) versus from the camera
+  (``load_dataset(measurement="camera")``: missing points filled by Eq. 4).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cablefx.experiments import _common as c
+
+
+def _speed_dir(root: Path, speed: float) -> Path:
+    return root / "data" / f"speed_{speed:g}"
+
+
+def _generate_one(config: Any, out: str, camera: Any) -> str:
+    """Worker: one camera data set (runs in a fresh process; module level to be picklable)."""
+    from cablefx.data.generate import generate
+
+    generate(config, out, workers=1, progress=False, camera=camera)
+    return out
+
+
+def simulate_speeds(ctx: Any, speeds: list[float], seconds: float, camera: Any) -> list[Path]:
+    """One ``seconds``-long camera episode per requested speed, over the stage's cores.
+
+    Returns
+    -------
+    list of Path
+        The data set of each speed (``data/speed_<v>`` in the stage folder).
+    """
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    from cablefx.data.executors import _mp_context
+    from cablefx.experiments._stages import sim_config
+
+    base = sim_config(ctx.budget)
+    dirs = [_speed_dir(Path(ctx.out_dir), s) for s in speeds]
+    jobs = []
+    for s, d in zip(speeds, dirs, strict=True):
+        traj = dataclasses.replace(base.trajectory, speed_range=(float(s), float(s)))
+        cfg = base.replace(n_episodes=1, episode_duration=float(seconds), trajectory=traj)
+        jobs.append((cfg, str(d), camera))
+    workers = max(1, min(len(jobs), int(ctx.workers or 0) or _cpu_count()))
+    if workers == 1:
+        for k, job in enumerate(jobs):
+            ctx.progress(k / len(jobs), f"{speeds[k]:g} m/s")
+            _generate_one(*job)
+        return dirs
+    # Never fork (MuJoCo's GL context, torch threads): the executors' start method.
+    with ProcessPoolExecutor(workers, mp_context=_mp_context()) as pool:
+        futures = [pool.submit(_generate_one, *job) for job in jobs]
+        for k, fut in enumerate(as_completed(futures)):
+            fut.result()
+            ctx.progress((k + 1) / len(jobs), f"{k + 1}/{len(jobs)} speeds")
+    return dirs
+
+
+def _cpu_count() -> int:
+    import os
+
+    return os.cpu_count() or 1
+
+
+def perception_metrics(ep: dict[str, np.ndarray], nodes: list[int]) -> dict[str, float]:
+    """Position error (mm) and missing rate of one camera episode (true-state load).
+
+    Parameters
+    ----------
+    ep : dict
+        ``camera_pos``, ``camera_true_pos`` (T, M, 3) m; ``camera_time`` (T,) s; ``node_pos``
+        (T, N, 3) m; ``node_vel`` (T, N, 3) m/s (the simulator's).
+    nodes : list of int
+        The M cube nodes.
+    """
+    has_frame = np.isfinite(ep["camera_time"])
+    meas, truth = ep["camera_pos"][has_frame], ep["camera_true_pos"][has_frame]
+    err = 1e3 * np.linalg.norm(meas - truth, axis=-1)
+    seen = np.isfinite(err)
+    lag = 1e3 * np.linalg.norm(meas - ep["node_pos"][has_frame][:, nodes], axis=-1)
+    speed = np.linalg.norm(ep["node_vel"][:, nodes], axis=-1)
+    age = ep["time"][has_frame] - ep["camera_time"][has_frame]
+    return {
+        "frames": int(has_frame.sum()),
+        "point_speed": float(speed.mean()),
+        "missing_rate": float(1.0 - seen.mean()) if err.size else float("nan"),
+        "error_mean_mm": float(err[seen].mean()) if seen.any() else float("nan"),
+        "error_p95_mm": float(np.percentile(err[seen], 95)) if seen.any() else float("nan"),
+        "error_vs_record_mm": float(lag[seen].mean()) if seen.any() else float("nan"),
+        "frame_age_ms": float(1e3 * age.mean()) if age.size else float("nan"),
+        "_errors": err[seen],
+    }
+
+
+def rcen_metrics(run_dir: Path, data_dir: Path) -> dict[str, dict[str, float]]:
+    """The run's wrench errors on a camera data set: true inputs versus camera inputs.
+
+    Returns
+    -------
+    dict
+        ``truth`` and ``camera``: ``cablefx.models.metrics.summary`` dicts.
+    """
+    import cablefx.models as models
+    from cablefx.data.load import load_dataset
+    from cablefx.estimator.estimator import read_run_config
+    from cablefx.estimator.features import build_xy
+    from cablefx.estimator.training import _LOAD_FEATURES
+    from cablefx.models.metrics import summary
+
+    cfg = read_run_config(run_dir)
+    model = models.load(Path(run_dir) / "model")
+    a = getattr(model, "a_", None)
+    out = {}
+    for kind in ("truth", "camera"):
+        ds = load_dataset(data_dir, features=_LOAD_FEATURES, measurement=kind, val_fraction=0.0)
+        X, y, _ = build_xy(
+            ds.episodes,
+            cfg["node_indices"],
+            cfg["representation"],
+            cfg["history"],
+            cfg["dt"],
+            ds.episode_meta,
+        )
+        out[kind] = summary(y, np.asarray(model.predict(X)), a=a)
+    return out
+
+
+COLUMNS = [
+    "requested speed (m/s)",
+    "clamp speed (m/s)",
+    "point speed (m/s)",
+    "frames",
+    "missing rate",
+    "error mean (mm)",
+    "error p95 (mm)",
+    "error vs record-time state (mm)",
+    "RCEN |F| error, true points (N)",
+    "RCEN |F| error, camera (N)",
+    "RCEN |T| error, true points (N·m)",
+    "RCEN |T| error, camera (N·m)",
+]
+
+
+def run(ctx: Any) -> dict[str, Any]:
+    """Simulate, measure and evaluate; write table.md/csv, camera.png and result.json.
+
+    Parameters
+    ----------
+    ctx : StageContext
+        ``ctx.config``: ``speeds`` (requested mean clamp speeds, m/s), ``seconds`` (recorded
+        per speed, s), ``camera`` (``CameraConfig`` fields but ``nodes``: the cubes go on the
+        configure stage's interior points), ``run`` (the train stage's run, default rcen).
+
+    Returns
+    -------
+    dict
+        The result.json dict; metrics per speed and the rendering cost.
+    """
+    from cablefx.data.load import load_dataset
+    from cablefx.representation import FeatureConfig
+    from cablefx.sim.camera import CameraConfig
+
+    cfg = ctx.config
+    speeds = [float(s) for s in cfg["speeds"]]
+    fc = FeatureConfig.load(ctx.feature_config)
+    nodes = [i for i in fc.node_indices if 0 < i < fc.n_nodes - 1]
+    camera = CameraConfig.from_dict({**cfg.get("camera", {}), "nodes": nodes})
+    c.set_threads(ctx)
+    dirs = simulate_speeds(ctx, speeds, float(cfg["seconds"]), camera)
+    run_dir = ctx.run_dir(cfg.get("run", "rcen"))
+
+    rows, per, all_err, cost, dropped = [], [], [], [], []
+    for s, d in zip(speeds, dirs, strict=True):
+        if (
+            not (d / "meta" / "episodes.jsonl").is_file()
+            or not (d / "meta" / "episodes.jsonl").read_text().strip()
+        ):
+            # The physics or the trajectory refused this speed: say so, never fill in a number.
+            why = (
+                (d / "meta" / "discarded.jsonl").read_text().strip()
+                if (d / "meta" / "discarded.jsonl").is_file()
+                else "no episode"
+            )
+            dropped.append(f"{s:g} m/s: {why}")
+            continue
+        ds = load_dataset(d, velocity_filter="simulator", val_fraction=0.0)
+        ep, meta = ds.episodes[0], ds.episode_meta[0]
+        p = perception_metrics(ep, nodes)
+        all_err.append(p.pop("_errors"))
+        r = rcen_metrics(run_dir, d)
+        p.update(
+            requested_speed=s,
+            clamp_speed=float(meta["mean_speed"]),
+            rcen_force_truth=r["truth"]["force_mae_N"],
+            rcen_force_camera=r["camera"]["force_mae_N"],
+            rcen_torque_truth=r["truth"]["torque_mae_Nm"],
+            rcen_torque_camera=r["camera"]["torque_mae_Nm"],
+            rcen_ratio_force_truth=r["truth"]["force_error_ratio"],
+            rcen_ratio_force_camera=r["camera"]["force_error_ratio"],
+        )
+        per.append(p)
+        cost.append(meta)
+        rows.append(
+            [
+                s,
+                p["clamp_speed"],
+                p["point_speed"],
+                p["frames"],
+                p["missing_rate"],
+                p["error_mean_mm"],
+                p["error_p95_mm"],
+                p["error_vs_record_mm"],
+                p["rcen_force_truth"],
+                p["rcen_force_camera"],
+                p["rcen_torque_truth"],
+                p["rcen_torque_camera"],
+            ]
+        )
+    if not per:
+        raise RuntimeError(f"no camera episode could be simulated: {'; '.join(dropped)}")
+    metrics = _metrics(per, all_err, cost, float(cfg["seconds"]))
+    _figure(ctx, per)
+    notes = (
+        f"{len(speeds)} episodes of {float(cfg['seconds']):g} s (after 1 s settling), one per "
+        f"requested mean clamp speed; {len(nodes)} marker cubes ({camera.cube_size * 1e3:g} mm, "
+        f"{camera.cube_mass * 1e3:g} g each, on the cable) at the configured points "
+        f"{' '.join(map(str, nodes))}; camera {camera.width}×{camera.height}, "
+        f"{camera.fovy:g}° fovy, {camera.fps:g} Hz, exposure {camera.exposure * 1e3:g} ms "
+        f"averaged over {camera.subframes} rendered sub-frames; each 20 Hz record takes the "
+        "latest finished frame. Error = measured minus true cube centre (averaged over the "
+        "exposure), detected points only; RCEN = train/"
+        f"{cfg.get('run', 'rcen')} (trained on true points without cubes) on these records, "
+        "true feature points versus camera ones (missing points filled by Eq. 4). Rendering: "
+        f"{metrics['render_ms']:.0f} ms per sub-frame, {metrics['detect_ms']:.0f} ms detection "
+        "per frame (software OpenGL, shared cores)."
+        + (f" Discarded: {'; '.join(dropped)}." if dropped else "")
+    )
+    budget = {"speeds": speeds, "seconds": cfg["seconds"], "camera": camera.to_dict()}
+    return c.result(
+        ctx, "Camera measurement against manipulation speed", COLUMNS, rows, metrics, budget, notes
+    )
+
+
+def _metrics(per: list[dict], errs: list[np.ndarray], cost: list[dict], seconds: float) -> dict:
+    e = np.concatenate(errs) if errs else np.empty(0)
+    out: dict[str, Any] = {}
+    for p in per:
+        tag = f"{p['requested_speed']:g}".replace(".", "p")
+        for key in (
+            "error_mean_mm",
+            "error_p95_mm",
+            "missing_rate",
+            "rcen_force_truth",
+            "rcen_force_camera",
+            "rcen_torque_truth",
+            "rcen_torque_camera",
+        ):
+            out[f"{key}_{tag}"] = p[key]
+    out["error_mean_mm"] = float(e.mean()) if e.size else float("nan")
+    out["error_p95_mm"] = float(np.percentile(e, 95)) if e.size else float("nan")
+    out["missing_rate"] = float(np.mean([p["missing_rate"] for p in per]))
+    renders = sum(m.get("camera_renders", 0) for m in cost)
+    frames = sum(m.get("camera_frames", 0) for m in cost)
+    out["render_ms"] = sum(m["camera_render_ms"] * m["camera_renders"] for m in cost) / max(
+        renders, 1
+    )
+    out["detect_ms"] = sum(m["camera_detect_ms"] * m["camera_frames"] for m in cost) / max(
+        frames, 1
+    )
+    out["episode_wall_s_per_sim_s"] = float(
+        np.mean([m["wall_time"] / (seconds + 1.0) for m in cost])
+    )
+    return out
+
+
+def _figure(ctx: Any, per: list[dict]) -> None:
+    plt = c.pyplot()
+    v = [p["requested_speed"] for p in per]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    ax = axes[0]
+    ax.plot(v, [p["error_mean_mm"] for p in per], "o-", label="mean")
+    ax.plot(v, [p["error_p95_mm"] for p in per], "s--", label="p95")
+    ax.plot(v, [p["error_vs_record_mm"] for p in per], "^:", label="mean vs record-time state")
+    ax.set_ylabel("position error (mm)")
+    ax.legend(fontsize=8)
+    axes[1].plot(v, [100 * p["missing_rate"] for p in per], "o-", color="tab:red")
+    axes[1].set_ylabel("missing points (%)")
+    ax = axes[2]
+    ax.plot(v, [p["rcen_force_truth"] for p in per], "o-", label="|F| err, true points")
+    ax.plot(v, [p["rcen_force_camera"] for p in per], "o--", label="|F| err, camera")
+    ax.set_ylabel("RCEN mean |F| error (N)")
+    ax2 = ax.twinx()
+    ax2.plot(v, [p["rcen_torque_truth"] for p in per], "s-", color="tab:green", label="|T| true")
+    ax2.plot(v, [p["rcen_torque_camera"] for p in per], "s--", color="tab:olive", label="|T| cam")
+    ax2.set_ylabel("RCEN mean |T| error (N·m)")
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="upper left")
+    for a in axes:
+        a.set_xscale("log")
+        a.set_xticks(v, [f"{s:g}" for s in v])
+        a.set_xlabel("requested clamp speed (m/s)")
+    fig.suptitle("Camera measurement (ArUco cubes, 30 Hz, motion blur) against speed")
+    fig.tight_layout()
+    fig.savefig(Path(ctx.out_dir) / "camera.png", dpi=100)
+    plt.close(fig)

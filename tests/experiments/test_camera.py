@@ -1,0 +1,59 @@
+"""The camera experiment's measures and its place in the reproduce graph (no rendering)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cablefx.experiments._budget import STAGE_ORDER, get_budget
+from cablefx.experiments.camera import perception_metrics
+
+
+def _episode(t_len: int = 10, n_nodes: int = 6, nodes=(2, 3)) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(0)
+    pos = rng.normal(size=(t_len, n_nodes, 3))
+    truth = pos[:, list(nodes)].copy()
+    meas = truth + np.array([0.002, 0.0, 0.0])  # 2 mm off everywhere
+    meas[3, 0] = np.nan
+    ctime = np.arange(t_len) * 0.05 + 0.04
+    ctime[0] = np.nan  # no frame yet at the first record
+    meas[0], truth[0] = np.nan, np.nan
+    return {
+        "time": np.arange(t_len) * 0.05 + 0.05,
+        "node_pos": pos,
+        "node_vel": np.ones((t_len, n_nodes, 3)),
+        "camera_time": ctime,
+        "camera_pos": meas,
+        "camera_true_pos": truth,
+    }
+
+
+def test_perception_metrics_on_known_errors():
+    p = perception_metrics(_episode(), [2, 3])
+    assert p["frames"] == 9
+    assert p["missing_rate"] == pytest.approx(1 / 18)  # one of 9 frames x 2 points
+    assert p["error_mean_mm"] == pytest.approx(2.0)
+    assert p["error_p95_mm"] == pytest.approx(2.0)
+    assert p["frame_age_ms"] == pytest.approx(10.0)
+    assert p["point_speed"] == pytest.approx(np.sqrt(3))
+    assert len(p["_errors"]) == 17
+
+
+def test_camera_stage_in_the_graph():
+    from cablefx.experiments._stages import default_stages
+
+    stages = {s.name: s for s in default_stages(get_budget("quick"))}
+    assert "camera" in STAGE_ORDER and STAGE_ORDER[-1] == "report"
+    cam = stages["camera"]
+    assert set(cam.deps) == {"simulate", "configure", "train"}
+    assert cam.config["speeds"] == [0.1, 0.25, 0.5, 1.0]
+    assert cam.config["seconds"] == get_budget("quick").camera_seconds
+    assert "nodes" not in cam.config["camera"]  # the cubes follow the configured points
+    assert "camera" in stages["report"].deps
+
+
+def test_camera_budget_is_validated():
+    from cablefx.config.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="camera_seconds"):
+        get_budget("quick").replace(camera_seconds=0)
