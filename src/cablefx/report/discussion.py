@@ -179,4 +179,35 @@ def generated_discussion(views: list[StageView]) -> str:
     else:
         why = ctrl.status if ctrl and not ctrl.ok else "no pid_error_mm/drsmc_error_mm metrics"
         lines.append(f"- Fig. 11: DRSMC below PID: not checked ({why}).")
+    lines += _camera_lines(by.get("camera"))
     return "\n".join(lines)
+
+
+def _camera_lines(cam: StageView | None) -> list[str]:
+    """The paper's camera limit (Fig. 9 discussion): blur at speed loses points and accuracy."""
+    out = [
+        _monotone(
+            cam,
+            ["requested speed"],
+            ["missing rate"],
+            "Camera: more feature points are missed at higher speed (motion blur)",
+        ),
+        _monotone(
+            cam, ["requested speed"], ["error mean"], "Camera: the position error grows with speed"
+        ),
+    ]
+    t = cam.tables[0] if cam and cam.ok and cam.tables else None
+    ct = _col(t, "RCEN |F| error, true points") if t else None
+    cc = _col(t, "RCEN |F| error, camera") if t else None
+    if t is None or ct is None or cc is None:
+        out.append("- Camera: RCEN on camera measurements vs true points: not checked.")
+        return out
+    pairs = [(_num(r[0]), _num(r[ct]), _num(r[cc])) for r in t.rows]
+    pairs = [p for p in pairs if None not in p]
+    worse = sum(c > tr for _, tr, c in pairs)
+    shown = ", ".join(f"{v:g} m/s {tr:.3g} → {c:.3g} N" for v, tr, c in pairs)
+    out.append(
+        f"- Camera: RCEN's force error is larger on camera measurements than on the true "
+        f"points at {worse} of {len(pairs)} speeds ({shown})."
+    )
+    return out
