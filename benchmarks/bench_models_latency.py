@@ -26,15 +26,18 @@ import torch
 import cablefx.models as M
 from cablefx.models.onnx_export import INPUT_NAME, onnx_session
 
-CASES: list[tuple[str, tuple[int, ...]]] = [
-    ("rigid", (3, 3)),
-    ("plsr", (54,)),
-    ("mlp", (54,)),
-    ("cnn", (6, 3, 3)),
-    ("cnn", (6, 9, 9)),
-    ("bilstm", (9, 6)),
-    ("rcen", (6, 3, 3)),
-    ("rcen", (6, 9, 9)),
+CASES: list[tuple[str, tuple[int, ...], dict]] = [
+    ("rigid", (3, 3), {}),
+    ("plsr", (54,), {}),
+    ("mlp", (54,), {}),
+    ("cnn", (6, 3, 3), {}),
+    ("cnn", (6, 9, 9), {}),
+    ("bilstm", (9, 6), {}),
+    ("rcen", (6, 3, 3), {}),
+    ("rcen", (6, 9, 9), {}),
+    # The widths the real-time budget is traded against (the default is 64).
+    ("rcen", (6, 9, 9), {"channels": 16}),
+    ("rcen", (6, 9, 9), {"channels": 32}),
 ]
 
 
@@ -50,7 +53,7 @@ def _percentiles(fn, iters: int) -> tuple[float, float]:
     return float(p50), float(p99)
 
 
-def _fitted(name: str, shape: tuple[int, ...]):
+def _fitted(name: str, shape: tuple[int, ...], extra: dict):
     rng = np.random.default_rng(0)
     n = 64
     if name == "rigid":
@@ -60,7 +63,7 @@ def _fitted(name: str, shape: tuple[int, ...]):
     else:
         X = rng.normal(size=(n, *shape))
     y = rng.normal(size=(n, 6))
-    params = {} if name in ("rigid", "plsr") else {"max_epochs": 1, "progress": False}
+    params = {} if name in ("rigid", "plsr") else {"max_epochs": 1, "progress": False, **extra}
     if name in M.available()[2:]:
         params["device"] = "cpu"
     return M.make(name, **params).fit(X, y), X[:1]
@@ -73,8 +76,9 @@ def main(argv: list[str] | None = None) -> None:
     torch.set_num_threads(1)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for name, shape in CASES:
-            model, x1 = _fitted(name, shape)
+        for name, shape, extra in CASES:
+            model, x1 = _fitted(name, shape, extra)
+            label = name + "".join(f" {k}={v}" for k, v in extra.items())
             onnx_path = M.export_onnx(model, Path(tmp) / f"{name}.onnx", x1)
             sess = onnx_session(onnx_path, threads=1)
             x32 = x1.astype(np.float32)
@@ -92,7 +96,7 @@ def main(argv: list[str] | None = None) -> None:
             else:
                 n_par = sum(int(np.size(v)) for v in model._state_tensors().values())
                 net, n_lay = (float("nan"),) * 2, 1
-            rows.append((name, shape, n_par, n_lay, pred, net, ort))
+            rows.append((label, shape, n_par, n_lay, pred, net, ort))
     print(f"torch {torch.__version__}, 1 thread, batch 1, {args.iters} calls; times in µs")
     print(
         "| model | input | params | param layers | predict p50 / p99 | net p50 / p99"
