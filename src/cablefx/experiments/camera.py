@@ -150,10 +150,10 @@ COLUMNS = [
     "error mean (mm)",
     "error p95 (mm)",
     "error vs record-time state (mm)",
-    "RCEN |F| error, true points (N)",
-    "RCEN |F| error, camera (N)",
-    "RCEN |T| error, true points (N·m)",
-    "RCEN |T| error, camera (N·m)",
+    "RCEN force error, true points (N)",
+    "RCEN force error, camera (N)",
+    "RCEN torque error, true points (N·m)",
+    "RCEN torque error, camera (N·m)",
 ]
 
 
@@ -250,10 +250,24 @@ def run(ctx: Any) -> dict[str, Any]:
         f"{metrics['render_ms']:.0f} ms per sub-frame, {metrics['detect_ms']:.0f} ms detection "
         "per frame (software OpenGL, shared cores)."
         + (f" Discarded: {'; '.join(dropped)}." if dropped else "")
+        + _capped(per)
     )
     budget = {"speeds": speeds, "seconds": cfg["seconds"], "camera": camera.to_dict()}
     return c.result(
         ctx, "Camera measurement against manipulation speed", COLUMNS, rows, metrics, budget, notes
+    )
+
+
+def _capped(per: list[dict]) -> str:
+    """A note when the trajectory generator could not reach a requested speed."""
+    slow = [p for p in per if p["clamp_speed"] < 0.8 * p["requested_speed"]]
+    if not slow:
+        return ""
+    shown = ", ".join(f"{p['requested_speed']:g} → {p['clamp_speed']:.2f}" for p in slow)
+    return (
+        f" The trajectory generator's limits held the clamp below the requested mean speed "
+        f"(requested → achieved, m/s: {shown}); rows with the same achieved speed and seed "
+        "are the same episode."
     )
 
 

@@ -197,8 +197,8 @@ def _camera_lines(cam: StageView | None) -> list[str]:
         ),
     ]
     t = cam.tables[0] if cam and cam.ok and cam.tables else None
-    ct = _col(t, "RCEN |F| error, true points") if t else None
-    cc = _col(t, "RCEN |F| error, camera") if t else None
+    ct = _col(t, "RCEN force error, true points") if t else None
+    cc = _col(t, "RCEN force error, camera") if t else None
     if t is None or ct is None or cc is None:
         out.append("- Camera: RCEN on camera measurements vs true points: not checked.")
         return out
