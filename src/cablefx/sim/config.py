@@ -47,7 +47,9 @@ class SimSettings:
         Rotor-like inertia added to every cable joint, kg·m²: it bounds the highest, physically
         irrelevant, zig-zag mode so that 1 kHz is stable.
     settle_time : float
-        Time the scene settles at the first waypoint before recording starts, s.
+        Time the scene settles at the first waypoint before recording starts, s. 1 s is
+        kept: after 0.3-0.5 s the first recorded wrenches still differ by 1-4 N (of 6-8 N)
+        from a 2 s settle, after 1 s by 0.1-1 N (docs/trajectories.md).
     """
 
     timestep: float = 0.001

@@ -8,12 +8,12 @@ region"), the clamp visits a chaotic sequence of places inside a workspace box:
 * ``chen``: dx/dt = a(y - x), dy/dt = (c - a)x - xz + cy, dz/dt = xy - bz, a = 35, b = 3, c = 28;
 * ``logistic``: three logistic maps x <- 4x(1 - x) (a discrete sequence).
 
-The orbit is normalised to about [-1, 1] per axis, scaled into the box and sampled every
-``waypoint_spacing`` of its length; the waypoints are the control points of a cubic B-spline,
-which the clamp follows without stopping. The tool axis tilts from straight down following a
-second orbit on the same spline. Analytic inverse kinematics on a 1 cm arc-length grid, then a
-speed profile along the path that honours the requested mean speed and the Cartesian and joint
-velocity/acceleration limits. See docs/trajectories.md.
+The orbit is normalised to about [-1, 1] per axis and scaled into the box; waypoints are orbit
+points at least ``waypoint_spacing`` apart that turn by at most ``MAX_TURN``. They are the
+control points of a cubic B-spline, which the clamp follows without stopping; the tool axis
+tilts from straight down following the same orbit read earlier. Closed-form inverse kinematics
+on a 1 cm arc-length grid, then a speed profile along the path that honours the requested mean
+speed and the Cartesian and joint velocity/acceleration limits. See docs/trajectories.md.
 """
 
 from __future__ import annotations
@@ -50,7 +50,8 @@ def _chen(x: float, y: float, z: float) -> tuple[float, float, float]:
     return 35.0 * (y - x), (28.0 - 35.0) * x - x * z + 28.0 * y, x * y - 3.0 * z
 
 
-_RHS = {"lorenz": _lorenz, "chen": _chen}
+_Rhs = Callable[[float, float, float], tuple[float, float, float]]
+_RHS: dict[str, _Rhs] = {"lorenz": _lorenz, "chen": _chen}
 _EXTENT = {  # centre and half-range of each attractor, per axis
     "lorenz": (np.array([0.0, 0.0, 25.0]), np.array([20.0, 27.0, 25.0])),
     "chen": (np.array([0.0, 0.0, 24.0]), np.array([25.0, 27.0, 18.0])),
@@ -59,12 +60,7 @@ ORBIT_DT = {"lorenz": 0.01, "chen": 0.004}  # fixed RK4 step, in the system's ti
 BURN_IN = 3.0  # system time units integrated before the orbit is used
 
 
-def _rk4(
-    rhs: Callable[[float, float, float], tuple[float, float, float]],
-    u: np.ndarray,
-    h: float,
-    n: int,
-) -> np.ndarray:
+def _rk4(rhs: _Rhs, u: np.ndarray, h: float, n: int) -> np.ndarray:
     """``n`` fixed RK4 steps of ``rhs`` from ``u``, states after each step, shape (n, 3).
 
     Plain Python floats: a 3-state system gains nothing from NumPy, whose per-call overhead
@@ -238,7 +234,6 @@ def clamp_path(cfg: TrajectoryConfig, length: float, rng: np.random.Generator) -
     return ClampPath(s, val[:, :3], rot, curvature)
 
 
-# ---------------------------------------------------------------- analytic inverse kinematics
 def _dh(theta: np.ndarray, d: float, a: float, alpha: float) -> np.ndarray:
     """Standard DH transforms Rz(theta) Tz(d) Tx(a) Rx(alpha), shape (K, 4, 4)."""
     ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
@@ -346,7 +341,6 @@ def path_ik(path: ClampPath, robot: RobotSpec = UR5E, q_start: np.ndarray = Q_HO
     return q
 
 
-# ---------------------------------------------------------------- timing along the path
 def _profile(cap2: np.ndarray, acc: np.ndarray, ds: float) -> np.ndarray:
     """Fastest squared speed w = v² under ``w <= cap2`` and ``|dw/ds| <= 2 acc``, from rest.
 
@@ -448,8 +442,7 @@ def joint_trajectory(
     # The profile covers speed * duration m when the limits allow: a little more path suffices.
     path = clamp_path(cfg, speed * duration + 0.5, rng)
     q_path = path_ik(path, robot, q_start)
-    ds = ARC_STEP
-    qs = CubicSpline(path.s, q_path, axis=0)
+    ds, qs = ARC_STEP, CubicSpline(path.s, q_path, axis=0)
     vj, ac = cfg.max_joint_velocity, cfg.max_clamp_acceleration
     aj = np.array([cfg.max_joint_acceleration] * 3 + [cfg.max_wrist_acceleration] * 3)
     d1 = np.maximum(np.abs(qs(path.s, 1)), 1e-9)  # rad/m
@@ -485,13 +478,12 @@ def joint_trajectory(
         lo, hi = (mid, hi) if covered(mid) < speed * duration else (lo, mid)
     v, t_path = timed(lo)
     if v[1:].min() <= 0 or t_path[-1] < duration:
-        raise SimulationError("speed profile stalls; the path is too tight for the limits")
+        raise SimulationError("the speed profile stalls or runs out of path before the end")
     s_of_t = CubicHermiteSpline(t_path, path.s, v)  # exact for constant acceleration pieces
     t = np.arange(0.0, duration + 1e-9, dt)
-    # A last uniform slow-down catches what the smoothing and the spline fit let through.
-    tau = t
     scale = 1.0
-    for _ in range(3):
+    for _ in range(6):  # a last uniform slow-down catches what the smoothing let through
+        tau = t / scale
         s, sd, sdd = s_of_t(tau), s_of_t(tau, 1) / scale, s_of_t(tau, 2) / scale**2
         qd = qs(s, 1) * sd[:, None]
         qdd = qs(s, 2) * (sd**2)[:, None] + qs(s, 1) * sdd[:, None]
@@ -499,7 +491,8 @@ def joint_trajectory(
         if excess <= 1.0:
             break
         scale *= excess * 1.001
-        tau = t / scale
+    else:
+        raise SimulationError(f"the reference stays {excess:.3f}x above the joint limits")
     q = qs(s)
     pos = _fk_batch(q[:: max(1, int(round(0.02 / dt)))], robot) @ flange_to_clamp(robot)
     dist = float(np.linalg.norm(np.diff(pos[:, :3, 3], axis=0), axis=1).sum())
