@@ -249,11 +249,20 @@ _QUICK_ESTIMATES = {
 
 #: Quick-preset hyperparameters, sized so the whole quick reproduce fits ~25 min on 2 cores:
 #: RCEN on the 9×9 EFM costs ~10× a 3×3 map per sample, so the headline uses 16 channels
-#: (conv cost ∝ channels²), batches of 512 with a doubled learning rate (fewer, cheaper steps)
-#: and patience 3 under a 50-epoch cap (measured: 25 epochs in 2.5 min, val loss still
-#: falling). The paper preset keeps the models' defaults.
+#: (conv cost ∝ channels²). With a constant rate and patience 3 it stopped at ~25 epochs while
+#: the validation loss still fell (bs 512, lr 2e-3); a cosine decay of lr 2e-3 over the whole
+#: 30-epoch cap (headline_max_epochs) at batch 256 cut the held-out mean force error from
+#: 0.485 to 0.337 N (docs/models.md, "Headline training budget"). Patience 6 is a guard only:
+#: under the decaying rate the validation loss never went > 3 epochs without a new best.
+#: The paper preset keeps the models' defaults, plus the same schedule for the headline.
 _QUICK_RUN_PARAMS: dict[str, dict[str, Any]] = {
-    "rcen": {"channels": 16, "batch_size": 512, "lr": 2e-3, "patience": 3},
+    "rcen": {
+        "channels": 16,
+        "batch_size": 256,
+        "lr": 2e-3,
+        "lr_schedule": "cosine",
+        "patience": 6,
+    },
     "cnn": {"channels": [16, 16, 32, 32, 32, 32], "batch_size": 512, "lr": 2e-3, "patience": 3},
     "mlp": {"batch_size": 512, "patience": 4},
     "bilstm": {"hidden_size": 32, "batch_size": 512, "lr": 2e-3, "patience": 3},
@@ -270,7 +279,8 @@ PRESETS: dict[str, ReproduceBudget] = {
         n_episodes=40,
         episode_duration=25.0,
         headline_runs=1,
-        headline_max_epochs=50,
+        # The cosine schedule spans the cap, so the cap sets the length of the decay.
+        headline_max_epochs=30,
         model_max_epochs=15,
         model_runs=1,
         sweep_max_epochs=8,
@@ -285,12 +295,14 @@ PRESETS: dict[str, ReproduceBudget] = {
         n_episodes=2400,
         episode_duration=25.0,
         configure_max_samples=200_000,
-        headline_max_epochs=500,
+        # Cosine decay over the cap (as the quick headline); patience = 20 % of the cap.
+        headline_max_epochs=200,
         headline_runs=5,
         model_max_epochs=500,
         model_runs=5,
         sweep_max_epochs=500,
         sweep_runs=5,
+        run_params={"rcen": {"lr_schedule": "cosine", "patience": 40}},
         estimates={k: v * 60.0 for k, v in _QUICK_ESTIMATES.items()},
     ),
 }
