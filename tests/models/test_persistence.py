@@ -157,3 +157,15 @@ def test_save_overwrites(saved, fitted, splits):
     shutil.copy(d / "config.json", d / "old.json")
     fitted["plsr"].save(d)
     assert not list(d.glob("*.tmp"))
+
+
+def test_rcen_weight_keys_are_stable_without_dropout():
+    # Runs saved before the dropout option existed name the output layer head.4; a model
+    # without dropout must keep that layout so those runs still load.
+    from cablefx.models.architectures import RCENNet
+
+    keys = [k for k in RCENNet(4, 9, 9, channels=8).state_dict() if k.startswith("head")]
+    assert keys[-2:] == ["head.4.weight", "head.4.bias"]
+    with_dropout = RCENNet(4, 9, 9, channels=8, dropout=0.2)
+    assert "head.4.p" not in with_dropout.state_dict()
+    assert any(type(m).__name__ == "Dropout" for m in with_dropout.head)

@@ -152,15 +152,17 @@ class RCENNet(nn.Module):
         super().__init__()
         self.stem = nn.Sequential(*_conv_bn(in_channels, channels, 3), nn.ELU())
         self.blocks = nn.Sequential(*[ResidualBlock(channels) for _ in range(n_blocks)])
-        self.head = nn.Sequential(
+        head: list[nn.Module] = [
             nn.Flatten(),
             nn.Linear(channels * height * width, fc, bias=False),
             nn.BatchNorm1d(fc),
             nn.ELU(),
-            # Identity at 0 (the default), so older weights load unchanged.
-            nn.Dropout(dropout) if dropout > 0 else nn.Identity(),
-            nn.Linear(fc, 6),
-        )
+        ]
+        # Only a real dropout gets a slot: without one the output layer stays ``head.4``, the
+        # key under which weights saved before dropout existed load unchanged.
+        if dropout > 0:
+            head.append(nn.Dropout(dropout))
+        self.head = nn.Sequential(*head, nn.Linear(fc, 6))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.blocks(self.stem(x)))
