@@ -6,7 +6,20 @@ Heavy submodules (MuJoCo, torch) are imported only when their names are first us
 from __future__ import annotations
 
 import importlib
+import os
+import sys
 from typing import Any
+
+# MuJoCo chooses its OpenGL backend once, when it is imported. Its default (GLFW) needs a
+# display, so on a headless Linux machine the camera could not render at all (nor in the
+# worker processes, which inherit this environment); EGL renders off-screen, on the CPU too.
+# Only a default: a MUJOCO_GL the user set, or a display, wins.
+if (
+    sys.platform.startswith("linux")
+    and not os.environ.get("DISPLAY")
+    and "mujoco" not in sys.modules
+):
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
 __version__ = "0.1.0"
 

@@ -10,6 +10,7 @@ two differ by a half turn about x: ``R_mujoco = R_opencv @ diag(1, -1, -1)``.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
@@ -17,7 +18,7 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from cablefx.config.errors import ConfigError
+from cablefx.config.errors import ConfigError, SimulationError
 from cablefx.perception.camera import CameraSpec, look_at
 from cablefx.perception.detect import detect_markers
 from cablefx.perception.markers import FACE_FRAMES, MarkerCubes, face_texture_png
@@ -155,7 +156,14 @@ class SceneCamera:
         if samples is not None:
             # Read when the OpenGL context is made: a visual-only setting, physics unchanged.
             scene.model.vis.quality.offsamples = int(samples)
-        self._renderer = mujoco.Renderer(scene.model, self.camera.height, self.camera.width)
+        try:
+            self._renderer = mujoco.Renderer(scene.model, self.camera.height, self.camera.width)
+        except mujoco.FatalError as exc:
+            raise SimulationError(
+                "cannot render the camera: no OpenGL context "
+                f"(MUJOCO_GL={os.environ.get('MUJOCO_GL', '<unset>')!s}). Without a display set "
+                "MUJOCO_GL=egl (or osmesa) before mujoco is first imported"
+            ) from exc
         if shadows is not None:
             self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
 
