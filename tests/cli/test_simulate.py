@@ -43,6 +43,10 @@ def _one_line_error(capsys, argv, *needles):
         (["--duration", "nan"], ["--duration"]),
         (["--workers", "0"], ["--workers"]),
         (["--seed", "-1"], ["--seed"]),
+        (["--speed", "0"], ["--speed", "m/s"]),
+        (["--speed", "fast"], ["--speed must be a number"]),
+        (["--speed", "0.1", "0.5", "1"], ["--speed takes one value or LOW HIGH"]),
+        (["--speed", "1.0", "0.2"], ["speed_range"]),
         (["--ray", ""], ["--ray"]),
         (["--exposure", "0.01"], ["--exposure need --camera"]),
         (["--camera", "--subframes", "0"], ["--subframes"]),
@@ -53,6 +57,20 @@ def _one_line_error(capsys, argv, *needles):
 def test_bad_arguments_give_one_line(capsys, tmp_path, args, needles):
     _one_line_error(capsys, ["simulate", "--out", str(tmp_path / "ds"), *args], *needles)
     assert not (tmp_path / "ds").exists()
+
+
+def test_speed_sets_the_trajectory_speed_range():
+    import argparse
+
+    from cablefx.cli.simulate import add_arguments, build_config
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    one = build_config(parser.parse_args(["--speed", "1.0"]))
+    assert one.trajectory.speed_range == (1.0, 1.0)
+    two = build_config(parser.parse_args(["--speed", "0.2", "0.6"]))
+    assert two.trajectory.speed_range == (0.2, 0.6)
+    assert build_config(parser.parse_args([])).trajectory.speed_range == (0.1, 1.0)
 
 
 def test_missing_out(capsys):

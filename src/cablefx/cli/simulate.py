@@ -7,6 +7,7 @@ one-line error instead of argparse's usage block.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 from typing import Any
 
@@ -28,6 +29,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", help="data set directory (created; resumed)")
     parser.add_argument("--episodes", metavar="N", help="number of episodes (preset's default)")
     parser.add_argument("--duration", metavar="S", help="seconds recorded per episode")
+    parser.add_argument(
+        "--speed",
+        nargs="+",
+        metavar="V",
+        help="manipulation speed, m/s: one value, or LOW HIGH to draw each episode's speed "
+        "log-uniformly (preset's default: 0.1 1.0)",
+    )
     parser.add_argument("--workers", metavar="W", help="parallel processes (default: all cores)")
     parser.add_argument("--seed", metavar="S", help="base seed; episode i depends on (seed, i)")
     parser.add_argument(
@@ -74,7 +82,7 @@ def _int(name: str, text: str | None, minimum: int) -> int | None:
     return value
 
 
-def _float(name: str, text: str | None) -> float | None:
+def _float(name: str, text: str | None, unit: str = "seconds") -> float | None:
     if text is None:
         return None
     try:
@@ -82,7 +90,7 @@ def _float(name: str, text: str | None) -> float | None:
     except ValueError:
         raise ConfigError(f"{name} must be a number, got {text!r}") from None
     if not value > 0 or value == float("inf"):
-        raise ConfigError(f"{name} must be a positive finite number of seconds, got {text}")
+        raise ConfigError(f"{name} must be a positive finite number of {unit}, got {text}")
     return value
 
 
@@ -101,6 +109,13 @@ def build_config(args: argparse.Namespace) -> Any:
         changes["episode_duration"] = duration
     if seed is not None:
         changes["seed"] = seed
+    speed = getattr(args, "speed", None)
+    if speed is not None:
+        if len(speed) not in (1, 2):
+            raise ConfigError(f"--speed takes one value or LOW HIGH (m/s), got {len(speed)} values")
+        lo, hi = (_float("--speed", v, "m/s") for v in (speed[0], speed[-1]))
+        # TrajectoryConfig validates the order and names the problem if LOW > HIGH.
+        changes["trajectory"] = dataclasses.replace(config.trajectory, speed_range=(lo, hi))
     return config.replace(**changes) if changes else config
 
 
