@@ -108,3 +108,23 @@ def test_count_flops_matches_hand_count():
     mlp = models.make("mlp", hidden=[8], max_epochs=1, progress=False, device="cpu")
     mlp.fit(X, y)
     assert count_flops(mlp, X[:1]) == 2 * (12 * 8 + 8 * 6)
+
+
+def test_table1_can_take_the_headline_budget():
+    from cablefx.config.errors import ConfigError
+    from cablefx.experiments._budget import get_budget
+
+    quick = get_budget("quick")
+    cfg = experiment_config("table1", quick)
+    assert quick.table1_headline_budget
+    assert cfg["max_epochs"] == quick.headline_max_epochs
+    assert cfg["max_samples"] == 0
+    assert cfg["model_params"]["rcen"] == quick.run_params["rcen"]
+    # Table 2 keeps the cheaper sweep budget.
+    t2 = experiment_config("table2", quick)
+    assert t2["max_epochs"] == quick.sweep_max_epochs
+    assert t2["max_samples"] == quick.sweep_max_samples
+    plain = ReproduceBudget(preset="x", sweep_max_epochs=3)
+    assert experiment_config("table1", plain)["max_epochs"] == 3
+    with pytest.raises(ConfigError, match="table1_headline_budget"):
+        ReproduceBudget(preset="x", table1_headline_budget="yes")

@@ -89,6 +89,12 @@ class ReproduceBudget:
     estimates : dict
         Stage -> expected wall seconds on 2 cores, for the time-left display before a stage has
         been measured once.
+    table1_headline_budget : bool
+        Train Table 1's rows with the headline RCEN's budget (its hyperparameters, epoch cap
+        and every training frame) instead of the sweep budget: at the quick sweep's 8 epochs on
+        10k frames the 9×9 EFM, whose first dense layer is 9× wider than the 3×3 FM's, is still
+        under-fitted (training loss above FM's), so the table would rank convergence speed,
+        not the encodings.
     camera_seconds : float
         Seconds recorded per requested speed by the camera experiment (rendered frames cost
         ~0.3 s each on 2 cores, 20 per simulated second).
@@ -114,6 +120,7 @@ class ReproduceBudget:
     sweep_max_samples: int = 0
     estimates: dict[str, float] = field(default_factory=dict)
     camera_seconds: float = 2.5
+    table1_headline_budget: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.preset, str) or not self.preset:
@@ -132,6 +139,11 @@ class ReproduceBudget:
             _pos_int(name, getattr(self, name))
         _pos_int("m", self.m, 2)
         _pos_int("sweep_max_samples", self.sweep_max_samples, 0)
+        if not isinstance(self.table1_headline_budget, bool):
+            raise ConfigError(
+                f"budget table1_headline_budget must be true or false, "
+                f"got {self.table1_headline_budget!r}"
+            )
         for name in ("run_params", "sweep_params"):
             v = getattr(self, name)
             if not isinstance(v, dict) or not all(isinstance(x, dict) for x in v.values()):
@@ -214,6 +226,12 @@ class ReproduceBudget:
                 f"≤ {self.sweep_max_epochs} epochs, best of {self.sweep_runs} run(s)",
             ),
             (
+                "Table 1 trainings",
+                "the headline RCEN's budget (all frames)"
+                if self.table1_headline_budget
+                else "the sweep budget",
+            ),
+            (
                 "sweep training frames",
                 "all" if not self.sweep_max_samples else f"≤ {self.sweep_max_samples:,}",
             ),
@@ -236,7 +254,7 @@ _QUICK_ESTIMATES = {
     "simulate": 210.0,
     "configure": 5.0,
     "train": 480.0,
-    "table1": 90.0,
+    "table1": 330.0,
     "table2": 300.0,
     "table3": 260.0,
     "fig8": 5.0,
@@ -288,6 +306,7 @@ PRESETS: dict[str, ReproduceBudget] = {
         run_params=_QUICK_RUN_PARAMS,
         sweep_params=_QUICK_SWEEP_PARAMS,
         sweep_max_samples=10_000,
+        table1_headline_budget=True,
         estimates=_QUICK_ESTIMATES,
     ),
     "paper": ReproduceBudget(

@@ -293,10 +293,17 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
         "max_samples": b.sweep_max_samples,
         "model_params": b.sweep_params,
     }
+    table1 = dict(sweep)
+    if b.table1_headline_budget:
+        table1.update(
+            max_epochs=b.headline_max_epochs,
+            max_samples=0,
+            model_params={"rcen": dict(b.run_params.get("rcen", {}))},
+        )
     return {
         # (representation, points): "all" = every node, "configured" = Algorithm 1's m points.
         "table1": {
-            **sweep,
+            **table1,
             "model": "rcen",
             "rows": [
                 ["of", "all"],
