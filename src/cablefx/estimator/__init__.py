@@ -6,8 +6,9 @@
 
 from __future__ import annotations
 
-from .estimator import CableEffectEstimator, EstimatorInputError, read_run_config
+from .estimator import CableEffectEstimator, EstimatorInputError
 from .features import build_xy
+from .run_config import read_run_config
 
 __all__ = [
     "CableEffectEstimator",
