@@ -13,7 +13,6 @@ folder so that the next run resumes it). Everything a stage needs arrives in a
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import shutil
 import sys
@@ -28,8 +27,17 @@ from cablefx import __version__
 from cablefx.config.errors import ConfigError
 from cablefx.experiments._budget import STAGE_ORDER, ReproduceBudget, get_budget
 from cablefx.experiments._progress import StatusLine
+from cablefx.experiments._store import (
+    STAGE_FILE,
+    _canonical,
+    _module_missing,
+    _outputs,
+    _read_json,
+    _write_json_atomic,
+    outputs_hash,
+    package_versions,
+)
 
-STAGE_FILE = "stage.json"
 RESULT_FILE = "result.json"
 PIPELINE_FILE = "pipeline.json"
 BUDGET_FILE = "budget.json"
@@ -37,19 +45,6 @@ BUDGET_FILE = "budget.json"
 #: Stage statuses. ``done`` / ``reused``: outputs valid. ``unavailable``: the code it calls is not
 #: delivered yet. ``blocked``: an upstream stage is not done. ``failed``: it raised.
 STATUSES = ("done", "reused", "unavailable", "blocked", "failed", "interrupted")
-
-PACKAGES = (
-    "cablefx",
-    "numpy",
-    "scipy",
-    "scikit-learn",
-    "torch",
-    "mujoco",
-    "pyarrow",
-    "onnxruntime",
-    "matplotlib",
-    "ray",
-)
 
 
 class StageUnavailable(Exception):
@@ -137,70 +132,6 @@ class Stage:
     run: Callable[[StageContext], dict[str, Any] | None]
     requires: tuple[str, ...] = ()
     resumable: bool = False
-
-
-def package_versions() -> dict[str, str]:
-    """Installed versions of the packages that decide the numbers (without importing them)."""
-    from importlib import metadata
-
-    out = {"python": sys.version.split()[0]}
-    for name in PACKAGES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
-
-
-def _canonical(obj: Any) -> str:
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
-
-
-def _outputs(folder: Path) -> dict[str, int]:
-    """Relative path -> size of every file of a stage folder except its stage.json."""
-    files = {}
-    for p in sorted(folder.rglob("*")):
-        if p.is_file() and not (p.parent == folder and p.name == STAGE_FILE):
-            files[p.relative_to(folder).as_posix()] = p.stat().st_size
-    return files
-
-
-def outputs_hash(folder: Path) -> str:
-    """SHA-256 over the relative paths and contents of a stage's files (stage.json excluded)."""
-    h = hashlib.sha256()
-    for rel in _outputs(folder):
-        h.update(rel.encode() + b"\0")
-        with open(folder / rel, "rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 20), b""):
-                h.update(chunk)
-        h.update(b"\0")
-    return h.hexdigest()
-
-
-def _read_json(path: Path) -> dict[str, Any] | None:
-    try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-
-
-def _write_json_atomic(path: Path, obj: Any) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n")
-    os.replace(tmp, path)
-
-
-def _module_missing(modname: str) -> str | None:
-    """Why ``modname`` cannot be used (it or a parent is missing), or None when it imports."""
-    import importlib
-
-    try:
-        importlib.import_module(modname)
-    except ModuleNotFoundError as exc:
-        if exc.name and (modname == exc.name or modname.startswith(exc.name + ".")):
-            return f"module {modname} does not exist yet"
-        raise
-    return None
 
 
 class Pipeline:
