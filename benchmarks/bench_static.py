@@ -22,22 +22,7 @@ import numpy as np  # noqa: E402
 from cablefx.config import CableSpec  # noqa: E402
 from cablefx.sim import static_wrench  # noqa: E402
 from cablefx.sim.config import get_preset  # noqa: E402
-
-
-def clamp_pose(position, x_axis, y_hint=(0.0, 1.0, 0.0)) -> np.ndarray:
-    """4×4 pose at ``position`` (m) whose +x axis (the cable's way out) is ``x_axis``."""
-    x = np.asarray(x_axis, float)
-    x /= np.linalg.norm(x)
-    h = np.asarray(y_hint, float)
-    if abs(h @ x) > 0.9:
-        h = np.array([1.0, 0.0, 0.0])
-    z = np.cross(x, h)
-    z /= np.linalg.norm(z)
-    y = np.cross(z, x)
-    t = np.eye(4)
-    t[:3, :3] = np.stack([x, y, z], axis=1)
-    t[:3, 3] = position
-    return t
+from cablefx.sim.static import clamp_frame as clamp_pose  # noqa: E402
 
 
 def poses(n_random: int, seed: int = 0) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -85,3 +85,15 @@ def test_bad_input_is_refused(pose):
 def test_unpacks_as_three(pose):
     g, f, n = static_wrench(CableSpec(), pose([0.5, 0, 1.0], DOWN), pose([0, 0, 1.0], DOWN))
     assert g.shape == (6,) and f.shape == (6,) and n.shape == (51, 3)
+
+
+def test_clamp_frame_is_a_proper_pose_along_the_cable_direction():
+    from cablefx.sim import clamp_frame
+
+    t = clamp_frame([0.1, 0.2, 0.3], [0, 0, -2])
+    np.testing.assert_allclose(t[:3, :3] @ t[:3, :3].T, np.eye(3), atol=1e-12)
+    assert np.linalg.det(t[:3, :3]) == pytest.approx(1.0)
+    np.testing.assert_allclose(t[:3, 0], [0, 0, -1])
+    np.testing.assert_allclose(t[:3, 3], [0.1, 0.2, 0.3])
+    with pytest.raises(ValueError, match="x_axis"):
+        clamp_frame([0, 0, 0], [0, 0, 0])

@@ -10,6 +10,7 @@ from typing import Any
 
 _LAZY = {
     "static_wrench": "cablefx.sim.static",
+    "clamp_frame": "cablefx.sim.static",
     "StaticSolution": "cablefx.sim.static",
     "Scene": "cablefx.sim.scene",
     "run_episode": "cablefx.sim.episode",

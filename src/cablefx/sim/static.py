@@ -50,6 +50,44 @@ class StaticSolution:
         return iter((self.gripper_wrench, self.fixture_wrench, self.nodes))
 
 
+def clamp_frame(
+    position: np.ndarray | list | tuple,
+    x_axis: np.ndarray | list | tuple,
+    y_hint: np.ndarray | list | tuple = (0.0, 1.0, 0.0),
+) -> np.ndarray:
+    """A 4×4 clamp pose for :func:`static_wrench` from where the cable leaves it.
+
+    Parameters
+    ----------
+    position : array (3,)
+        Clamp origin, world frame, m.
+    x_axis : array (3,)
+        Direction in which the cable leaves the clamp (normalised here).
+    y_hint : array (3,)
+        Direction the clamp's y axis should lean towards (made orthogonal to x); world x is
+        used when it is nearly parallel to ``x_axis``.
+
+    Returns
+    -------
+    ndarray (4, 4)
+    """
+    x = np.asarray(x_axis, float)
+    norm = np.linalg.norm(x)
+    if not np.isfinite(norm) or norm == 0:
+        raise ValueError(f"x_axis must be a finite non-zero 3-vector, got {x_axis!r}")
+    x = x / norm
+    h = np.asarray(y_hint, float)
+    if abs(h @ x) > 0.9:
+        h = np.array([1.0, 0.0, 0.0])
+    z = np.cross(x, h)
+    z /= np.linalg.norm(z)
+    y = np.cross(z, x)
+    t = np.eye(4)
+    t[:3, :3] = np.stack([x, y, z], axis=1)
+    t[:3, 3] = position
+    return t
+
+
 @lru_cache(maxsize=8)
 def _static_scene(spec: CableSpec, n_subchains: int) -> Scene:
     settings = SimSettings(
