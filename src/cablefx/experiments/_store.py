@@ -85,6 +85,8 @@ def _module_missing(modname: str) -> str | None:
         importlib.import_module(modname)
     except ModuleNotFoundError as exc:
         if exc.name and (modname == exc.name or modname.startswith(exc.name + ".")):
+            if modname.split(".")[0] != "cablefx":  # an optional dependency, e.g. cv2
+                return f"module {modname} is not installed (see the extras in pyproject.toml)"
             return f"module {modname} does not exist yet"
         raise
     return None
