@@ -57,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--feature-config",
         metavar="FILE",
         help="with --camera: put the cubes on this feature_config.json's interior points "
-        "(default: the quick configuration's 5 9 14 18 23 29 36 43)",
+        "(default: the quick configuration's 4 8 12 15 19 23 30 40)",
     )
     parser.add_argument(
         "--exposure", metavar="S", help="with --camera: exposure time, s (default 0.01)"

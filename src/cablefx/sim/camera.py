@@ -190,10 +190,10 @@ class SceneCamera:
 
 
 # ------------------------------------------------------------------ recording during episodes
-#: Interior nodes of the quick data set's Algorithm-1 points (0 5 9 14 18 23 29 36 43 50): the
+#: Interior nodes of the quick data set's Algorithm-1 points (0 4 8 12 15 19 23 30 40 50): the
 #: default cube positions when no feature configuration is given. The end nodes sit in the
 #: gripper and fixture clamps, whose poses are known, so they carry no cube.
-DEFAULT_CAMERA_NODES = (5, 9, 14, 18, 23, 29, 36, 43)
+DEFAULT_CAMERA_NODES = (4, 8, 12, 15, 19, 23, 30, 40)
 
 
 def _num(name: str, v: Any, lo: float, hi: float = math.inf, lo_open: bool = True) -> None:
