@@ -1,9 +1,12 @@
 """Real-time factor per core of the full scene (UR5e + 50-segment cable, 1 kHz).
 
-Compares, in the same run, the split cable (``n_subchains`` kinematic trees joined by welds, the
-default) with the naive model: one serial chain closed at both ends (``n_subchains=1``).
+Compares, in the same run, the default model (``n_subchains`` kinematic trees joined by welds,
+a twist hinge at every ``twist_stride``-th node), the same split with a twist hinge at every
+node (``--stride 1``), and the naive model: one serial chain closed at both ends, twist at every
+node. This host's speed drifts by tens of per cent within minutes, so the variants are timed in
+interleaved rounds and the medians are compared (the ratios are the robust figures).
 
-    python benchmarks/bench_sim.py [--seconds 5] [--subchains 1 5 10]
+    python benchmarks/bench_sim.py [--seconds 2] [--rounds 5]
 """
 
 from __future__ import annotations
@@ -24,9 +27,8 @@ from cablefx.sim.scene import Scene  # noqa: E402
 from cablefx.sim.trajectory import joint_trajectory  # noqa: E402
 
 
-def measure(n_subchains: int, seconds: float, traj) -> tuple[float, float]:
-    """(real-time factor, microseconds per step) following the reference ``traj``."""
-    settings = SimSettings(n_subchains=n_subchains)
+def settled(settings: SimSettings, traj) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """The scene at the first reference pose after 0.5 s of settling."""
     scene = Scene(CableSpec(), settings, UR5E)
     m, d = scene.model, scene.data
     scene.set_robot_state(traj.q[0])
@@ -35,36 +37,64 @@ def measure(n_subchains: int, seconds: float, traj) -> tuple[float, float]:
     scene.shape_cable()
     d.ctrl[:6] = traj.q[0]
     scene.step(500)
-    n = int(seconds / settings.timestep)
+    return m, d
+
+
+def time_steps(m: mujoco.MjModel, d0: mujoco.MjData, n: int, traj) -> float:
+    """Microseconds per step following ``traj`` for ``n`` steps from a copy of ``d0``."""
+    d = mujoco.MjData(m)
+    mujoco.mj_copyData(d, m, d0)
     t0 = time.perf_counter()
     for k in range(n):
         d.ctrl[:6] = traj.q[k]
         d.ctrl[6:] = traj.qd[k]
         mujoco.mj_step(m, d)
     wall = time.perf_counter() - t0
-    scene.check_stable()
-    return n * settings.timestep / wall, wall / n * 1e6
+    if not np.all(np.isfinite(d.qpos)):
+        raise SystemExit("physics went unstable in the benchmark")
+    return wall / n * 1e6
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per variant")
-    ap.add_argument("--subchains", type=int, nargs="+", default=[1, 5, 10])
+    ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per round")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved timing rounds")
+    ap.add_argument("--subchains", type=int, default=SimSettings.n_subchains)
+    ap.add_argument("--stride", type=int, default=SimSettings.twist_stride, help="twist stride")
     args = ap.parse_args()
     cfg = get_preset("quick")
     traj = joint_trajectory(cfg.trajectory, args.seconds + 1, 0.3, np.random.default_rng(0))
-    print(f"mujoco {mujoco.__version__}, 1 kHz, 50 segments, one core, {args.seconds:g} s each")
-    results = {}
-    for k in args.subchains:
-        rtf, us = measure(k, args.seconds, traj)
-        results[k] = rtf
-        label = "naive single chain" if k == 1 else f"{k} sub-chains"
-        print(f"{label:>20}: {us:7.1f} us/step  real-time factor {rtf:5.2f}x")
-    if 1 in results:
-        best = max(results, key=results.get)
+    variants = {
+        f"{args.subchains} sub-chains, twist every {args.stride}": SimSettings(
+            n_subchains=args.subchains, twist_stride=args.stride
+        ),
+        f"{args.subchains} sub-chains, twist every 1": SimSettings(
+            n_subchains=args.subchains, twist_stride=1
+        ),
+        "naive single chain": SimSettings(n_subchains=1, twist_stride=1),
+    }
+    scenes = {k: settled(v, traj) for k, v in variants.items()}
+    n = int(args.seconds / SimSettings().timestep)
+    print(
+        f"mujoco {mujoco.__version__}, 1 kHz, 50 segments, one core, "
+        f"{args.rounds} interleaved rounds of {args.seconds:g} s"
+    )
+    times: dict[str, list[float]] = {k: [] for k in variants}
+    for _ in range(args.rounds):
+        for k, (m, d) in scenes.items():
+            times[k].append(time_steps(m, d, n, traj))
+    first = next(iter(variants))
+    for k, (m, _) in scenes.items():
+        us = float(np.median(times[k]))
+        rtf = 1e3 / us
         print(
-            f"speed-up of {best} sub-chains over the naive chain: {results[best] / results[1]:.2f}x"
+            f"{k:>32s}: nv {m.nv:3d}  median {us:7.1f} us/step (min {min(times[k]):6.1f})  "
+            f"real-time factor {rtf:5.2f}x"
         )
+    base = np.array(times[first])
+    for k in list(variants)[1:]:
+        ratio = np.median(np.array(times[k]) / base)
+        print(f"speed-up of the default over {k}: {ratio:.2f}x (median of per-round ratios)")
     t0 = time.perf_counter()
     joint_trajectory(cfg.trajectory, 25.0, 0.3, np.random.default_rng(1))
     print(f"trajectory generation for a 25 s episode: {time.perf_counter() - t0:.2f} s")

@@ -15,11 +15,12 @@ CUBES = MarkerCubes(nodes=(5, 9, 14, 18, 23, 29, 36, 43))
 CAMERA = CameraSpec.from_fovy(1280, 960, 45.0, look_at([0.2, -0.75, 0.1], [0.2, 0.0, 0.0]))
 
 
-@pytest.fixture(scope="module")
-def settled():
+def _settled_scene(twist_stride: int):
     spec = CableSpec()
     # The static solver's relaxation (heavy armature, 8 ms steps, kinetic damping).
-    settings = SimSettings(cable_armature=8e-5 * spec.n_segments, n_subchains=5)
+    settings = SimSettings(
+        cable_armature=8e-5 * spec.n_segments, n_subchains=5, twist_stride=twist_stride
+    )
     scene = Scene(spec, settings, None, markers=CUBES, camera=CAMERA)
     m, d = scene.model, scene.data
     m.opt.timestep = 0.008
@@ -37,9 +38,35 @@ def settled():
         ke_prev = ke
     mujoco.mj_forward(m, d)
     assert np.max(np.abs(d.qvel)) < 1e-3
-    cam = SceneCamera(scene)
-    yield scene, cam, scene.node_positions()[list(CUBES.nodes)]
+    return scene, SceneCamera(scene), scene.node_positions()[list(CUBES.nodes)]
+
+
+@pytest.fixture(scope="module")
+def settled():
+    # The twist discretisation sets each cube's roll about the cable, hence which faces this
+    # camera sees head-on. This scene (a twist hinge at every node) is the one the accuracy
+    # figures were established on; the default stride's scene is the known failure below.
+    scene, cam, truth = _settled_scene(twist_stride=1)
+    yield scene, cam, truth
     cam.close()
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known limit: a near-frontal 30 px marker's tilt is ill-conditioned; in this scene "
+    "cube 7 shows one face at 18 deg whose corners are 0.2 px off, the PnP normal 34 deg off "
+    "and the cube centre 9 mm off (docs/perception.md, 'Known limits')",
+)
+def test_default_twist_scene_measures_every_visible_marker_within_2_mm():
+    scene, cam, truth = _settled_scene(twist_stride=SimSettings.twist_stride)
+    try:
+        frame = measure(cam.render())
+    finally:
+        cam.close()
+    err_mm = 1000 * np.linalg.norm(frame.positions - truth, axis=1)
+    seen = ~frame.missing
+    assert seen.sum() >= 6
+    assert np.all(err_mm[seen] < 2.0), err_mm
 
 
 def measure(img):

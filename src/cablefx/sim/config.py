@@ -43,6 +43,13 @@ class SimSettings:
     n_subchains : int
         The cable is split into this many kinematic sub-chains joined by weld constraints;
         short chains keep the mass-matrix factorisation cheap (see docs/cable_model.md).
+    twist_stride : int
+        A twist hinge sits at every ``twist_stride``-th cable node (and at both clamps), holding
+        the torsional compliance of the nodes around it; the other nodes bend only. The twisting
+        moment of an isotropic cable is uniform along it, so this leaves the wrench unchanged to
+        discretisation order while removing 4 of every 5 twist degrees of freedom (25 % less
+        time per step at the default 5; 1 = a twist hinge at every node, as data sets made before
+        this setting existed). See docs/cable_model.md.
     cable_armature : float
         Rotor-like inertia added to every cable joint, kg·m²: it bounds the highest, physically
         irrelevant, zig-zag mode so that 1 kHz is stable.
@@ -55,6 +62,7 @@ class SimSettings:
     timestep: float = 0.001
     record_hz: float = 20.0
     n_subchains: int = 10
+    twist_stride: int = 5
     integrator: str = "implicitfast"
     solver: str = "Newton"
     solver_iterations: int = 20
@@ -77,6 +85,12 @@ class SimSettings:
             )
         if not isinstance(self.n_subchains, int) or self.n_subchains < 1:
             raise ConfigError(f"n_subchains must be an integer >= 1, got {self.n_subchains!r}")
+        if (
+            isinstance(self.twist_stride, bool)
+            or not isinstance(self.twist_stride, int)
+            or self.twist_stride < 1
+        ):
+            raise ConfigError(f"twist_stride must be an integer >= 1, got {self.twist_stride!r}")
         if self.integrator not in INTEGRATORS:
             raise ConfigError(f"unknown integrator {self.integrator!r}; valid: {list(INTEGRATORS)}")
         if self.solver not in SOLVERS:
@@ -222,9 +236,11 @@ class SimConfig:
     def from_dict(cls, d: dict[str, Any]) -> SimConfig:
         """Inverse of :meth:`to_dict`."""
         d = dict(d)
+        # Data sets written before twist_stride existed had a twist hinge at every node.
+        sim = {"twist_stride": 1, **d.pop("sim", {})}
         parts = {
             "cable": CableSpec.from_dict(d.pop("cable", {})),
-            "sim": _from_dict(SimSettings, d.pop("sim", {})),
+            "sim": _from_dict(SimSettings, sim),
             "trajectory": _from_dict(TrajectoryConfig, d.pop("trajectory", {})),
             "fixture": _from_dict(FixtureConfig, d.pop("fixture", {})),
         }

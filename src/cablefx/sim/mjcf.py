@@ -1,7 +1,9 @@
 """MJCF text for the UR5e, its gripper, the segmented cable and the ground fixture.
 
-The cable is a serial chain of ``n_segments`` capsules joined by three hinges each (twist about
-the segment's x axis, bending about y and z), with stiffness ``EI/l`` and ``GJ/l``. A single
+The cable is a serial chain of ``n_segments`` capsules joined by two bending hinges each (about
+the segment's y and z axes, stiffness ``EI/l``); every ``twist_stride``-th node also carries a
+twist hinge about x that takes the torsional compliance of its neighbours (stride 1: ``GJ/l`` at
+every node). A single
 50-segment chain closed at both ends makes MuJoCo factorise a dense ~150x150 mass matrix every
 step, so the chain is cut into ``n_subchains`` kinematic trees: the first hangs from the gripper
 clamp, the others float (free joint) and each junction is a weld between the last link of one
@@ -50,16 +52,42 @@ def segment_bounds(n_segments: int, n_subchains: int) -> list[tuple[int, int]]:
     return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
 
 
-def _cable_joints(tag: str, cable: CableSpec, armature: float, boundary: bool = False) -> str:
+def twist_joint_stiffness(cable: CableSpec, stride: int) -> dict[int, float]:
+    """Torsional stiffness (N·m/rad) of each node that carries a twist hinge.
+
+    Nodes 0, ``stride``, 2·``stride``, ... and the last carry one. Each node stands for the
+    cable stretch around it (a segment; half a segment at a clamp) and hands its torsional
+    compliance to the nearest twist node, so the compliances add up to L/GJ for any stride. For an
+    isotropic cable the twisting moment is uniform along its length (Kirchhoff: dM3/ds = 0), so
+    lumping the twist changes no static wrench, only the (artificial, armature-dominated) twist
+    dynamics; see docs/cable_model.md.
+    """
+    n, length = cable.n_segments, cable.segment_length
+    nodes = sorted(set(range(0, n + 1, stride)) | {n})
+    compliance = dict.fromkeys(nodes, 0.0)
+    for i in range(n + 1):
+        stretch = length / 2 if i in (0, n) else length
+        nearest = min(nodes, key=lambda j: (abs(j - i), j))
+        compliance[nearest] += stretch / cable.twist_stiffness
+    return {j: 1.0 / c for j, c in compliance.items()}
+
+
+def _cable_joints(
+    tag: str, cable: CableSpec, armature: float, twist: float | None, boundary: bool = False
+) -> str:
     # A joint stands for the curvature over the segment-long stretch centred on its node; at a
     # clamp that stretch is only half a segment (the other half is inside the clamp), so the
     # boundary joints are twice as stiff. This makes the discretisation converge at second order.
-    scale = 2.0 if boundary else 1.0
-    kb, kt = scale * cable.joint_bend_stiffness(), scale * cable.joint_twist_stiffness()
-    db, dt = cable.damping * kb, cable.damping * kt
-    out = (
-        f'<joint name="tx{tag}" axis="1 0 0" stiffness="{kt:.8g}" damping="{dt:.8g}" '
-        f'armature="{armature:.8g}"/>'
+    # ``twist`` is the node's torsional stiffness, or None where the twist is lumped elsewhere.
+    kb = (2.0 if boundary else 1.0) * cable.joint_bend_stiffness()
+    db = cable.damping * kb
+    out = ""
+    if twist is not None:
+        out += (
+            f'<joint name="tx{tag}" axis="1 0 0" stiffness="{twist:.8g}" '
+            f'damping="{cable.damping * twist:.8g}" armature="{armature:.8g}"/>'
+        )
+    out += (
         f'<joint name="by{tag}" axis="0 1 0" stiffness="{kb:.8g}" damping="{db:.8g}" '
         f'armature="{armature:.8g}"/>'
         f'<joint name="bz{tag}" axis="0 0 1" stiffness="{kb:.8g}" damping="{db:.8g}" '
@@ -106,6 +134,7 @@ def cable_xml(
     n, length, m = cable.n_segments, cable.segment_length, cable.segment_mass
     arm = settings.cable_armature
     bounds = segment_bounds(n, settings.n_subchains)
+    twist = twist_joint_stiffness(cable, settings.twist_stride)
     trees, welds = [], []
     extras = node_extras or {}
     for c, (a, b) in enumerate(bounds):
@@ -122,7 +151,7 @@ def cable_xml(
                 quat = f' quat="{root_quat}"' if i == 0 else ""
                 opening += (
                     f'<body name="seg{i}" pos="{pos}"{quat}>'
-                    + _cable_joints(str(i), cable, arm, boundary=i == 0)
+                    + _cable_joints(str(i), cable, arm, twist.get(i), boundary=i == 0)
                     + _segment_geom(cable, m)
                 )
                 if i == 0:
@@ -132,7 +161,7 @@ def cable_xml(
         if c < len(bounds) - 1:
             opening += (
                 f'<body name="ghost{b}" pos="{length:.10g} 0 0">'
-                + _cable_joints(f"g{b}", cable, arm)
+                + _cable_joints(f"g{b}", cable, arm, twist.get(b))
                 + _segment_geom(cable, m / 2)
                 + "</body>"
             )
@@ -144,7 +173,7 @@ def cable_xml(
             # The stub is the cable's end inside the fixture clamp: the last joint bends against it.
             opening += (
                 f'<body name="stub" pos="{length:.10g} 0 0">'
-                + _cable_joints("end", cable, arm, boundary=True)
+                + _cable_joints("end", cable, arm, twist.get(n), boundary=True)
                 + '<inertial pos="0 0 0" mass="1e-3" diaginertia="1e-7 1e-7 1e-7"/>'
                 + '<site name="fixture_clamp" size="0.004"/></body>'
             )

@@ -229,15 +229,34 @@ class Scene:
         self.data.qpos[self._robot_qadr] = q
         self.data.qvel[self._robot_dadr] = 0.0 if qd is None else qd
 
-    def _set_hinges(self, tag: str, rel: np.ndarray) -> None:
+    def _set_hinges(self, tag: str, rel: np.ndarray) -> np.ndarray:
+        """Set node ``tag``'s hinges to the relative rotation ``rel`` (3, 3) as far as they can;
+        returns the rotation they realise. A node without a twist hinge realises ``rel``'s
+        tangent (x axis) exactly and passes the twist on to the next twist node."""
         m, d = self.model, self.data
-        angles = Rotation.from_matrix(rel).as_euler("XYZ")
-        for name, a in zip(("tx", "by", "bz"), angles, strict=True):
+
+        def qadr(name: str) -> int:
             j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name + tag)
-            d.qpos[m.jnt_qposadr[j]] = a
-        j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "ax" + tag)
-        if j >= 0:
-            d.qpos[m.jnt_qposadr[j]] = 0.0
+            return -1 if j < 0 else int(m.jnt_qposadr[j])
+
+        tx, by, bz = qadr("tx"), qadr("by"), qadr("bz")
+        if tx >= 0:
+            angles = Rotation.from_matrix(rel).as_euler("XYZ")
+            realised = rel
+        else:
+            # rel = Ry(b) Rz(c) Rx(twist): the tangent rel[:, 0] fixes b and c.
+            u = rel[:, 0]
+            c = float(np.arcsin(np.clip(u[1], -1.0, 1.0)))
+            b = float(np.arctan2(-u[2], u[0]))
+            angles = (0.0, b, c)
+            realised = Rotation.from_euler("YZ", [b, c]).as_matrix()
+        for adr, a in zip((tx, by, bz), angles, strict=True):
+            if adr >= 0:
+                d.qpos[adr] = a
+        ax = qadr("ax")
+        if ax >= 0:
+            d.qpos[ax] = 0.0
+        return realised
 
     def shape_cable(self) -> None:
         """Put the cable in a smooth shape between the current clamp and fixture poses, at rest.
@@ -257,12 +276,12 @@ class Scene:
             if i in roots:
                 j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"root{i}")
                 adr = m.jnt_qposadr[j]
+                frame = prev @ self._set_hinges(f"g{i}", prev.T @ rots[i])
                 d.qpos[adr : adr + 3] = nodes[i]
-                d.qpos[adr + 3 : adr + 7] = _quat_wxyz(rots[i])
-                self._set_hinges(f"g{i}", prev.T @ rots[i])
+                d.qpos[adr + 3 : adr + 7] = _quat_wxyz(frame)
             else:
-                self._set_hinges(str(i), prev.T @ rots[i])
-            prev = rots[i]
+                frame = prev @ self._set_hinges(str(i), prev.T @ rots[i])
+            prev = frame
         self._set_hinges("end", prev.T @ stub)
         cable_dofs = np.ones(m.nv, dtype=bool)
         if self.robot is not None:

@@ -89,9 +89,11 @@ def clamp_frame(
 
 
 @lru_cache(maxsize=8)
-def _static_scene(spec: CableSpec, n_subchains: int) -> Scene:
+def _static_scene(spec: CableSpec, n_subchains: int, twist_stride: int) -> Scene:
     settings = SimSettings(
-        cable_armature=STATIC_ARMATURE_PER_SEGMENT * spec.n_segments, n_subchains=n_subchains
+        cable_armature=STATIC_ARMATURE_PER_SEGMENT * spec.n_segments,
+        n_subchains=n_subchains,
+        twist_stride=twist_stride,
     )
     scene = Scene(spec, settings, robot=None)
     scene.model.opt.timestep = STATIC_DT
@@ -107,6 +109,7 @@ def static_wrench(
     max_steps: int = 20000,
     strict: bool = True,
     n_subchains: int = 5,
+    twist_stride: int = SimSettings.twist_stride,
 ) -> StaticSolution:
     """Settle the cable between two clamps and return the clamp wrenches and its shape.
 
@@ -124,6 +127,8 @@ def static_wrench(
         ``converged=False``).
     n_subchains : int
         Kinematic sub-chains of the cable model.
+    twist_stride : int
+        Nodes between two twist hinges (:class:`~cablefx.sim.config.SimSettings`).
 
     Returns
     -------
@@ -137,7 +142,7 @@ def static_wrench(
     """
     fixture_pose = check_pose("fixture_pose", fixture_pose)
     gripper_pose = check_pose("gripper_pose", gripper_pose)
-    scene = _static_scene(replace(spec), n_subchains)
+    scene = _static_scene(replace(spec), n_subchains, twist_stride)
     m, d = scene.model, scene.data
     mujoco.mj_resetData(m, d)
     scene.set_clamp_pose(gripper_pose)
