@@ -16,9 +16,10 @@ from cablefx.config.errors import ConfigError
 HELP = "Simulate the UR5e handling the cable and write a data set (resumable)."
 
 # Wall seconds per simulated second per core, used for the up-front cost estimate: measured on
-# the quick preset on a 2-core machine with both cores busy (0.38 s, about 2.6x real time per
-# core, trajectories, settling and recording included). The run's summary prints the measured value.
-ASSUMED_SECONDS_PER_SIM_SECOND = 0.38
+# the quick preset on a 2-core machine with both cores busy (0.34 s with the lumped twist, about
+# 3x real time per core, trajectories, settling and recording included; 0.38 s before). The
+# run's summary prints the measured value.
+ASSUMED_SECONDS_PER_SIM_SECOND = 0.34
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

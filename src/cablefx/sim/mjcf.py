@@ -59,8 +59,9 @@ def twist_joint_stiffness(cable: CableSpec, stride: int) -> dict[int, float]:
     cable stretch around it (a segment; half a segment at a clamp) and hands its torsional
     compliance to the nearest twist node, so the compliances add up to L/GJ for any stride. For an
     isotropic cable the twisting moment is uniform along its length (Kirchhoff: dM3/ds = 0), so
-    lumping the twist changes no static wrench, only the (artificial, armature-dominated) twist
-    dynamics; see docs/cable_model.md.
+    lumping the twist changes the static wrench only at second order in the joint angles
+    (≤ 0.3 % measured) and otherwise the (artificial, armature-dominated) twist dynamics; see
+    docs/cable_model.md.
     """
     n, length = cable.n_segments, cable.segment_length
     nodes = sorted(set(range(0, n + 1, stride)) | {n})
