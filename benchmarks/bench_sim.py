@@ -3,8 +3,10 @@
 Compares, in the same run, the default model (``n_subchains`` kinematic trees joined by welds,
 a twist hinge at every ``twist_stride``-th node), the same split with a twist hinge at every
 node (``--stride 1``), and the naive model: one serial chain closed at both ends, twist at every
-node. This host's speed drifts by tens of per cent within minutes, so the variants are timed in
-interleaved rounds and the medians are compared (the ratios are the robust figures).
+node. All variants evaluate the wrench sensors at the 20 Hz record rate and run without
+island discovery, as data generation does. This host's speed drifts by tens of per cent within
+minutes, so the variants are timed in interleaved rounds and the medians are compared (the
+ratios are the robust figures).
 
     python benchmarks/bench_sim.py [--seconds 2] [--rounds 5]
 """
@@ -40,16 +42,24 @@ def settled(settings: SimSettings, traj) -> tuple[mujoco.MjModel, mujoco.MjData]
     return m, d
 
 
-def time_steps(m: mujoco.MjModel, d0: mujoco.MjData, n: int, traj) -> float:
-    """Microseconds per step following ``traj`` for ``n`` steps from a copy of ``d0``."""
+def time_steps(m: mujoco.MjModel, d0: mujoco.MjData, n: int, traj, every: int = 50) -> float:
+    """Microseconds per step following ``traj`` for ``n`` steps from a copy of ``d0``.
+
+    As in data generation, the force/torque sensors are evaluated only on the step before each
+    20 Hz record (``every`` steps); ``every=1`` evaluates them on every step.
+    """
     d = mujoco.MjData(m)
     mujoco.mj_copyData(d, m, d0)
+    on = int(m.opt.disableflags)
+    off = on | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
     t0 = time.perf_counter()
     for k in range(n):
+        m.opt.disableflags = on if (k + 1) % every == 0 else off
         d.ctrl[:6] = traj.q[k]
         d.ctrl[6:] = traj.qd[k]
         mujoco.mj_step(m, d)
     wall = time.perf_counter() - t0
+    m.opt.disableflags = on
     if not np.all(np.isfinite(d.qpos)):
         raise SystemExit("physics went unstable in the benchmark")
     return wall / n * 1e6

@@ -29,6 +29,22 @@ def test_episode_follows_the_schema_and_is_deterministic(short):
     assert a.meta["n_frames"] == 20 and a.meta["index"] == 3
 
 
+def test_sensors_only_before_records_record_the_same_data(short, monkeypatch):
+    import mujoco
+
+    import cablefx.sim.episode as episode
+
+    gated = run_episode(short, 3)
+    monkeypatch.setattr(episode, "SENSORS_EVERY_STEP", True)
+    every = run_episode(short, 3)
+    for k in gated.arrays:
+        np.testing.assert_array_equal(gated.arrays[k], every.arrays[k])
+    # and the cached model is left with its sensors on
+    scene = episode._scene(short.cable, short.sim)
+    assert not scene.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR
+    assert scene.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND
+
+
 def test_recorded_wrench_is_plausible(short):
     r = run_episode(short, 0).arrays
     f = np.linalg.norm(r["wrench"][:, :3], axis=1)

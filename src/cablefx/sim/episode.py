@@ -21,6 +21,11 @@ from cablefx.sim.scene import Scene
 from cablefx.sim.schema import CAMERA_FEATURES, FEATURES, EpisodeResult, frame_shape
 from cablefx.sim.trajectory import joint_trajectory
 
+#: Evaluate the sensors on every physics step instead of only before each record (slower; the
+#: recorded data are the same, which tests/sim/test_episode.py checks by switching this on).
+SENSORS_EVERY_STEP = False
+_NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+
 
 @lru_cache(maxsize=2)
 def _scene(cable, settings, camera=None) -> Scene:  # compiled once per process and configuration
@@ -101,9 +106,17 @@ def run_episode(config: SimConfig, index: int, camera=None) -> EpisodeResult:
     scene.set_fixture_pose(fixture)
     scene.shape_cable()
     d.ctrl[:6], d.ctrl[6:] = traj.q[0], 0.0
+    # The force/torque sensors (and the post-constraint pass they need) are evaluated only on
+    # the step before each record: the recorded values are bit-identical, 4 % less per step.
+    sensors_on = int(m.opt.disableflags)
+    sensors_off = sensors_on if SENSORS_EVERY_STEP else sensors_on | _NO_SENSORS
     n_settle = int(round(sim.settle_time / sim.timestep))
     if n_settle:
-        scene.step(n_settle)
+        m.opt.disableflags = sensors_off
+        try:
+            scene.step(n_settle)
+        finally:
+            m.opt.disableflags = sensors_on
     d.time = 0.0
 
     every = sim.steps_per_record
@@ -122,7 +135,10 @@ def run_episode(config: SimConfig, index: int, camera=None) -> EpisodeResult:
     try:
         for f in range(n_frames):
             base = f * every
+            m.opt.disableflags = sensors_off
             for k in range(every):
+                if k == every - 1:
+                    m.opt.disableflags = sensors_on
                 d.ctrl[:6] = traj.q[base + k]
                 d.ctrl[6:] = traj.qd[base + k]
                 mujoco.mj_step(m, d)
@@ -133,6 +149,7 @@ def run_episode(config: SimConfig, index: int, camera=None) -> EpisodeResult:
             if cam is not None:
                 cam.record(out, f)
     finally:
+        m.opt.disableflags = sensors_on
         if cam is not None:
             cam.close()
     if not all(np.all(np.isfinite(out[k])) for k in FEATURES):

@@ -340,10 +340,13 @@ def scene_xml(
             '<torque name="wrist_torque" site="wrist_ft"/>'
         )
         actuators = f"<actuator>{_actuators(robot, actuation)}</actuator>"
+    # Island discovery is off: the welds join cable and robot into one island anyway, so it only
+    # costs time (3 % per step, results bit-identical; docs/cable_model.md).
     return f"""<mujoco model="cablefx">
 <compiler angle="radian" autolimits="true"/>
 <option timestep="{settings.timestep:.8g}" integrator="{settings.integrator}"
-        solver="{settings.solver}" iterations="{settings.solver_iterations}" gravity="0 0 -9.81"/>
+        solver="{settings.solver}" iterations="{settings.solver_iterations}" gravity="0 0 -9.81">
+<flag island="disable"/></option>
 <default><geom contype="0" conaffinity="0" group="1"/><joint type="hinge"/></default>
 {assets}{visual}<worldbody>{cam}
 <light pos="0 0 3" dir="0 0 -1"/>
