@@ -248,21 +248,22 @@ class ReproduceBudget:
 
 
 _QUICK_ESTIMATES = {
-    # Wall seconds on 2 cores. simulate is measured (~3.5 min); the others are budgets that the
-    # stage owners target (issue 4: headline RCEN < 10 min; issue 5: benchmark < 5 min), shrunk
-    # by the quick budgets above. The display replaces them by measured times after one run.
-    "simulate": 210.0,
-    "configure": 5.0,
-    "train": 480.0,
-    "table1": 330.0,
-    "table2": 300.0,
-    "table3": 260.0,
-    "fig8": 5.0,
-    "fig9": 5.0,
-    "timing": 15.0,
-    "control": 180.0,
-    "camera": 150.0,
-    "report": 5.0,
+    # Wall seconds on 2 cores: the mean of the final quick reproduces of sessions 2 and 3
+    # (simulate: session 3's standalone runs after the speed-ups, 120-153 s). This host's speed
+    # drifted by up to 2x between them (train: 224 and 469 s). The display replaces these by
+    # the measured times after one run.
+    "simulate": 160.0,
+    "configure": 2.0,
+    "train": 350.0,
+    "table1": 325.0,
+    "table2": 180.0,
+    "table3": 250.0,
+    "fig8": 2.0,
+    "fig9": 2.0,
+    "timing": 10.0,
+    "control": 205.0,
+    "camera": 40.0,
+    "report": 2.0,
 }
 
 #: Quick-preset hyperparameters, sized so the whole quick reproduce fits ~25 min on 2 cores:
