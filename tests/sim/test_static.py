@@ -97,3 +97,20 @@ def test_clamp_frame_is_a_proper_pose_along_the_cable_direction():
     np.testing.assert_allclose(t[:3, 3], [0.1, 0.2, 0.3])
     with pytest.raises(ValueError, match="x_axis"):
         clamp_frame([0, 0, 0], [0, 0, 0])
+
+
+def test_a_stiff_cable_that_goes_unstable_is_relaxed_again_at_shorter_steps(pose):
+    # Ten times the default EI and GJ, 0.8 m long, pushed together above a floor fixture: it
+    # blows up at 8 ms steps; the solver starts over at 4 ms and converges.
+    from cablefx.sim.static import STATIC_DT
+
+    lam = 0.8 / 1.1
+    spec = CableSpec(bend_stiffness=3.0, twist_stiffness=2.0).scaled(lam)
+    fix = pose([0.3, 0.1, 0.3], UP)
+    grip = pose(fix[:3, 3] + lam * (np.array([0.0, 0.0, 1.0]) - fix[:3, 3]), DOWN)
+    sol = static_wrench(spec, fix, grip, max_steps=8000)
+    assert sol.converged and sol.timestep < STATIC_DT
+    total = sol.gripper_wrench[2] + sol.fixture_wrench[2]
+    assert total == pytest.approx(-spec.mass * G, rel=0.005)
+    # the default cable needs no retry
+    assert static_wrench(CableSpec(), fix, pose([0, 0, 1.0], DOWN)).timestep == STATIC_DT

@@ -20,6 +20,9 @@ from cablefx.sim.config import SimSettings
 from cablefx.sim.scene import Scene, check_pose
 
 STATIC_DT = 0.008  # s
+# A stiff cable (EI ten times the default, short) can go unstable at 8 ms; the solver then starts
+# over at half the step, at most this many times (statics do not depend on the step).
+STATIC_RETRIES = 2
 STATIC_ARMATURE_PER_SEGMENT = 8e-5  # kg·m² per segment count: top mode ~ 230 rad/s, w·dt < 2
 
 
@@ -37,7 +40,10 @@ class StaticSolution:
         Node positions, m.
     converged : bool
     steps : int
-        Relaxation steps taken.
+        Relaxation steps taken (in the last attempt).
+    timestep : float
+        Relaxation step of the attempt that returned, s: ``STATIC_DT``, or a half or a quarter of
+        it when a stiff cable went unstable at the longer steps.
     """
 
     gripper_wrench: np.ndarray
@@ -45,6 +51,7 @@ class StaticSolution:
     nodes: np.ndarray
     converged: bool
     steps: int
+    timestep: float = STATIC_DT
 
     def __iter__(self):
         return iter((self.gripper_wrench, self.fixture_wrench, self.nodes))
@@ -121,7 +128,8 @@ def static_wrench(
     tol : float
         Convergence threshold on the change of the gripper wrench over 20 steps, N / N·m.
     max_steps : int
-        Give up after this many 8 ms relaxation steps.
+        Give up after this many relaxation steps (8 ms each; a cable that goes unstable is
+        relaxed again from the start at 4, then 2 ms).
     strict : bool
         Raise :class:`SimulationError` when it does not converge (else return with
         ``converged=False``).
@@ -143,7 +151,33 @@ def static_wrench(
     fixture_pose = check_pose("fixture_pose", fixture_pose)
     gripper_pose = check_pose("gripper_pose", gripper_pose)
     scene = _static_scene(replace(spec), n_subchains, twist_stride)
+    for attempt in range(STATIC_RETRIES + 1):
+        dt = STATIC_DT / 2**attempt
+        try:
+            return _relax(scene, fixture_pose, gripper_pose, dt, tol, max_steps, strict)
+        except SimulationError as exc:
+            if "unstable" not in str(exc):  # not converging is reported, not retried
+                raise
+            if attempt == STATIC_RETRIES:
+                raise SimulationError(
+                    f"static solve went unstable even at {dt * 1000:g} ms steps ({exc})"
+                ) from exc
+    raise AssertionError("unreachable")
+
+
+def _relax(
+    scene: Scene,
+    fixture_pose: np.ndarray,
+    gripper_pose: np.ndarray,
+    dt: float,
+    tol: float,
+    max_steps: int,
+    strict: bool,
+) -> StaticSolution:
+    """One dynamic-relaxation attempt at step ``dt`` (raises SimulationError if unstable)."""
     m, d = scene.model, scene.data
+    m.opt.timestep = dt
+    m.eq_solref[:, 0] = 2 * dt
     mujoco.mj_resetData(m, d)
     scene.set_clamp_pose(gripper_pose)
     scene.set_fixture_pose(fixture_pose)
@@ -173,5 +207,5 @@ def static_wrench(
             f"(last wrench change {np.max(np.abs(scene.cable_wrench() - prev)):.2e})"
         )
     return StaticSolution(
-        scene.cable_wrench(), scene.fixture_wrench(), scene.node_positions(), converged, step
+        scene.cable_wrench(), scene.fixture_wrench(), scene.node_positions(), converged, step, dt
     )
