@@ -48,7 +48,7 @@ class SimSettings:
         the torsional compliance of the nodes around it; the other nodes bend only. The twisting
         moment of an isotropic cable is uniform along it, so this leaves the static wrench
         unchanged to second order (≤ 0.3 % measured) while removing 4 of every 5 twist degrees
-        of freedom (1.23-1.31x faster per step at the default 5; 1 = a twist hinge at every
+        of freedom (1.23-1.33x faster per step at the default 5; 1 = a twist hinge at every
         node, as data sets made before this setting existed). See docs/cable_model.md.
     cable_armature : float
         Rotor-like inertia added to every cable joint, kg·m²: it bounds the highest, physically

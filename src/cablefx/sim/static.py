@@ -154,15 +154,18 @@ def static_wrench(
     for attempt in range(STATIC_RETRIES + 1):
         dt = STATIC_DT / 2**attempt
         try:
-            return _relax(scene, fixture_pose, gripper_pose, dt, tol, max_steps, strict)
-        except SimulationError as exc:
-            if "unstable" not in str(exc):  # not converging is reported, not retried
-                raise
+            sol, change = _relax(scene, fixture_pose, gripper_pose, dt, tol, max_steps)
+            break
+        except SimulationError as exc:  # _relax raises only when the physics blows up
             if attempt == STATIC_RETRIES:
                 raise SimulationError(
                     f"static solve went unstable even at {dt * 1000:g} ms steps ({exc})"
                 ) from exc
-    raise AssertionError("unreachable")
+    if not sol.converged and strict:
+        raise SimulationError(
+            f"static solve did not converge in {max_steps} steps (last wrench change {change:.2e})"
+        )
+    return sol
 
 
 def _relax(
@@ -172,9 +175,11 @@ def _relax(
     dt: float,
     tol: float,
     max_steps: int,
-    strict: bool,
-) -> StaticSolution:
-    """One dynamic-relaxation attempt at step ``dt`` (raises SimulationError if unstable)."""
+) -> tuple[StaticSolution, float]:
+    """One dynamic-relaxation attempt at step ``dt``: the solution and the last wrench change.
+
+    Raises SimulationError only when the physics goes unstable.
+    """
     m, d = scene.model, scene.data
     m.opt.timestep = dt
     m.eq_solref[:, 0] = 2 * dt
@@ -201,11 +206,6 @@ def _relax(
                 break
             prev = w
     mujoco.mj_forward(m, d)
-    if not converged and strict:
-        raise SimulationError(
-            f"static solve did not converge in {max_steps} steps "
-            f"(last wrench change {np.max(np.abs(scene.cable_wrench() - prev)):.2e})"
-        )
-    return StaticSolution(
-        scene.cable_wrench(), scene.fixture_wrench(), scene.node_positions(), converged, step, dt
-    )
+    w = scene.cable_wrench()
+    sol = StaticSolution(w, scene.fixture_wrench(), scene.node_positions(), converged, step, dt)
+    return sol, float(np.max(np.abs(w - prev)))
