@@ -33,9 +33,22 @@ def test_update_readme_from_a_results_tree(tmp_path):
     readme.write_text(f"# x\n\n{BEGIN}\nold\n{END}\n\ntail\n")
     block = update_readme(results, readme)
     text = readme.read_text()
-    assert text.endswith("tail\n") and "old" not in text and block in text
+    assert text.endswith("tail\n") and "\nold\n" not in text and block in text
     snap = json.loads((tmp_path / "docs" / "results_snapshot.json").read_text())
     assert snap["preset"] == "test" and snap["stages"]["table1"]["metrics"] == {"efm_test": 16.0}
-    assert "| table1 | done | efm_test | 16 |" in block
-    assert "| control | unavailable |" in block
+    assert "| claim | paper | ours | unit | verdict |" in block
+    assert "efm_test" not in block  # raw metric keys stay out of the README
+    assert "the control stage is unavailable" in block  # a missing stage is named, not hidden
     assert readme_block(text) == render_block(snap)
+
+
+def test_committed_block_is_a_short_claims_table_with_units_and_verdicts():
+    block = readme_block((ROOT / "README.md").read_text())
+    rows = [ln for ln in block.splitlines() if ln.startswith("| ") and "---" not in ln][1:]
+    assert 8 <= len(rows) <= 15
+    verdicts = {"met", "not met", "not comparable", "not measured"}
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert len(cells) == 5 and all(cells), row
+        assert cells[4].strip("*") in verdicts, row
+    assert "0.04696" not in block  # fractions are shown as percentages

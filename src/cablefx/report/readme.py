@@ -1,9 +1,11 @@
 """The README's measured-results block, generated from a reproduce run (never typed by hand).
 
 :func:`update_readme` reads ``results/*/result.json`` into a small snapshot
-(``docs/results_snapshot.json``, committed) and rewrites the block between
-``<!-- results:begin -->`` and ``<!-- results:end -->`` from it. A test checks that the README's
-block equals :func:`render_block` of the committed snapshot.
+(``docs/results_snapshot.json``, committed: every scalar metric of every stage) and rewrites the
+block between ``<!-- results:begin -->`` and ``<!-- results:end -->`` from it: the paper's
+claims table of :mod:`cablefx.report.claims` (the same as the report's summary) and one line
+per deviation. A test checks that the README's block equals :func:`render_block` of the
+committed snapshot.
 """
 
 from __future__ import annotations
@@ -14,11 +16,10 @@ import re
 from pathlib import Path
 from typing import Any
 
-from cablefx.report.paper import PAPER_METRICS
+from cablefx.report.claims import MET, evaluate
 
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 SNAPSHOT = Path("docs") / "results_snapshot.json"
-MAX_METRICS = 8  # per stage, so the README stays a summary
 
 
 def _scalar(v: Any) -> bool:
@@ -53,9 +54,27 @@ def snapshot(results_dir: str | Path) -> dict[str, Any]:
         if rec.get("status") == "done" and res_path.is_file():
             metrics = json.loads(res_path.read_text()).get("metrics") or {}
             flat = {k: v for k, v in metrics.items() if _scalar(v)}
-            entry["metrics"] = {k: float(f"{flat[k]:.4g}") for k in list(flat)[:MAX_METRICS]}
+            # every metric: the claims read keys anywhere in a stage (4 digits are plenty)
+            entry["metrics"] = {k: float(f"{v:.4g}") for k, v in flat.items()}
         stages[name] = entry
     return {"preset": budget.get("preset"), "stages": stages}
+
+
+def claims_markdown(stages: dict[str, Any]) -> list[str]:
+    """The claims table and the deviation lines as Markdown lines (README and report.md)."""
+    rows = evaluate(stages)
+    lines = ["| claim | paper | ours | unit | verdict |", "|---|---|---|---|---|"]
+    lines += [
+        f"| {r.claim} | {r.paper} | {r.ours} | {r.unit} | **{r.verdict}** |".replace("\n", " ")
+        for r in rows
+    ]
+    devs = [r for r in rows if r.verdict != MET or r.deviation]
+    if devs:
+        lines += ["", "Deviations:", ""]
+        for r in devs:
+            why = f" Why: {r.why}." if r.why else ""
+            lines.append(f"- {r.claim}: {r.verdict}; {r.deviation or 'see the report'}.{why}")
+    return lines
 
 
 def render_block(snap: dict[str, Any]) -> str:
@@ -69,21 +88,14 @@ def render_block(snap: dict[str, Any]) -> str:
         ]
     else:
         lines += [
-            f"Measured by `cablefx reproduce --preset {snap.get('preset')}` (generated from "
-            "`docs/results_snapshot.json` by `cablefx.report.readme.update_readme`; full "
-            "tables in `results/report.html`).",
+            f"The paper's claims against `cablefx reproduce --preset {snap.get('preset')}` "
+            "(generated from `docs/results_snapshot.json` by "
+            "`cablefx.report.readme.update_readme`; every table in `results/report.html`). "
+            "Verdicts are computed from the numbers: *not comparable* where the paper reports no "
+            "number of the same quantity.",
             "",
-            "| stage | status | metric | ours | paper |",
-            "|---|---|---|---|---|",
+            *claims_markdown(stages),
         ]
-        for name, e in stages.items():
-            metrics = e.get("metrics") or {}
-            if not metrics:
-                note = e.get("reason", "")
-                lines.append(f"| {name} | {e.get('status')} | {note} | – | – |")
-            for k, v in metrics.items():
-                paper = PAPER_METRICS.get((name, k), "")
-                lines.append(f"| {name} | {e.get('status')} | {k} | {v:g} | {paper} |")
     lines.append(END)
     return "\n".join(lines)
 
