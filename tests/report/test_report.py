@@ -30,7 +30,7 @@ def test_html_is_self_contained_and_images_embedded(results):
     assert "http://" not in html and "https://" not in html
     assert "<link" not in html and "<script" not in html
     srcs = re.findall(r"<img [^>]*src='([^']+)'", html)
-    assert len(srcs) >= 2  # table1's own PNG and the generated bar chart of table3
+    assert len(srcs) >= 2  # table1's own PNG and the generated result chart of table3
     for src in srcs:
         assert src.startswith("data:image/png;base64,")
         assert base64.b64decode(src.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
@@ -39,7 +39,7 @@ def test_html_is_self_contained_and_images_embedded(results):
 def test_every_table_has_rows(results):
     html = (results / "report.html").read_text()
     tables = re.findall(r"<table.*?</table>", html, flags=re.S)
-    assert len(tables) >= 8
+    assert len(tables) >= 6  # claims, table1, table3, stages, budget, versions
     for t in tables:
         assert "<tbody><tr>" in t, t[:200]
     md = (results / "report.md").read_text()
@@ -47,22 +47,29 @@ def test_every_table_has_rows(results):
         assert parse_md_table(block).rows
 
 
-def test_paper_values_beside_ours_and_budgets(results):
+def test_paper_value_and_ratio_in_the_same_row(results):
     md = (results / "report.md").read_text()
     t1 = md.split("## Table 1")[1].split("\n## ")[0]
-    assert (
-        "**Ours**" in t1 and "Paper, Table 1" in t1 and "16.1384" in t1 and "EFM configured" in t1
-    )
-    assert "## Budgets" in md and "epochs" in md
-    assert "0.503" in md and "34 ms" in md and "0.3 mm" in md and "72.74" in md
+    head = next(ln for ln in t1.splitlines() if ln.startswith("| representation"))
+    assert "paper test loss (Eq. 3) (–)" in head and "ours / paper (×)" in head
+    efm = next(ln for ln in t1.splitlines() if ln.startswith("| EFM configured"))
+    # ours 16.0 beside the paper's 16.1384 (shown to 3 digits) and their ratio 16 / 16.1384
+    assert "| 16.0 | 16.1 | 0.991 |" in efm, efm
+    assert "0.503" in md and "34 ms" in md and "0.3 mm" in md
 
 
-def test_status_versions_seeds_and_wall_times(results):
+def test_summary_first_provenance_and_budgets_last(results):
     md = (results / "report.md").read_text()
-    stages = md.split("## Stages")[1].split("\n## ")[0]
-    assert re.search(r"\| control \| unavailable \|", stages)
-    assert re.search(r"\| table1 \| done \| \d+\.\d \| 0 \|", stages)
-    assert "| numpy |" in md and "| python |" in md
+    heads = re.findall(r"^## (.+)$", md, flags=re.M)
+    assert heads[0].startswith("Summary") and heads[1] == "What did not reproduce, and why"
+    assert heads[-1] == "Provenance and budgets"
+    prov = md.split("## Provenance and budgets")[1]
+    assert re.search(r"\| control \| unavailable \|", prov)
+    assert re.search(r"\| table1 \| done \| \d", prov)
+    assert "| numpy |" in prov and "| python |" in prov and "epochs" in prov
+    summary = md.split("## What did not reproduce")[0]
+    assert "| claim | paper (as printed) | ours (see unit) | unit | verdict |" in summary
+    assert "Table 3: RCEN's force error below PLSR1's" in summary
 
 
 def test_generated_discussion_checks_orderings(results):

@@ -16,7 +16,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from cablefx.report.fmt import fmt_value
+from cablefx.report.fmt import fmt_value, pct
 
 MET, NOT_MET, NOT_COMPARABLE, NOT_MEASURED = "met", "not met", "not comparable", "not measured"
 
@@ -108,7 +108,7 @@ class ClaimRow:
 
 
 def _pct(x: float) -> str:
-    return fmt_value(x, "%")
+    return pct(x)
 
 
 def _le(ours: float, paper: float) -> str:
@@ -198,20 +198,19 @@ def _pair(
 
     def check(get: Results) -> Outcome:
         f, t = get(stage, keys[0]), get(stage, keys[1])
-        ours = f"{fmt_value(f, unit[0])} / {fmt_value(t, unit[1])}"
-        shown = [u if u == "%" else None for u in unit]
+        ours = f"{_with_unit(f, unit[0])} / {_with_unit(t, unit[1])}"
         bad = [
-            f"{lab} {fmt_value(v, su)}{'' if su else ' ' + u} above the paper's "
-            f"{fmt_value(p, su)}{'' if su else ' ' + u}"
-            for lab, v, p, u, su in (
-                ("force", f, paper[0], unit[0], shown[0]),
-                ("torque", t, paper[1], unit[1], shown[1]),
-            )
+            f"{lab} {_with_unit(v, u)} above the paper's {_with_unit(p, u)}"
+            for lab, v, p, u in (("force", f, paper[0], unit[0]), ("torque", t, paper[1], unit[1]))
             if v > p
         ]
         return Outcome(ours, MET if not bad else NOT_MET, "; ".join(bad))
 
     return check
+
+
+def _with_unit(v: float, unit: str) -> str:
+    return pct(v) if unit == "%" else f"{fmt_value(v)} {unit}"
 
 
 def _accuracy(get: Results) -> Outcome:

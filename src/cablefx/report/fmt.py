@@ -126,7 +126,8 @@ def fmt_value(x: Any, unit: str | None = None, missing: str = MISSING) -> str:
     x : number, str or None
         The stored value (a fraction when ``unit == "%"``).
     unit : str, optional
-        The column's unit: ``"%"`` multiplies by 100; ``"count"`` shows an integer.
+        The column's unit: ``"%"`` multiplies by 100 (the header carries the ``%``);
+        ``"count"`` shows an integer.
     missing : str
         Shown for None or nan (never ``"nan"``).
 
@@ -135,6 +136,8 @@ def fmt_value(x: Any, unit: str | None = None, missing: str = MISSING) -> str:
     str
         Never empty.
     """
+    if isinstance(x, bool):
+        return "yes" if x else "no"
     v = to_number(x)
     if v is None:
         s = "" if x is None else str(x).strip()
@@ -144,12 +147,18 @@ def fmt_value(x: Any, unit: str | None = None, missing: str = MISSING) -> str:
     if math.isinf(v):
         return "∞" if v > 0 else "−∞"
     if unit == PERCENT_UNIT:
-        return f"{_sig(100 * v)} %" if abs(v) >= FLOOR else "< 1e-7 %"
+        return _sig(100 * v) if v == 0 or abs(v) >= FLOOR else "< 1e-7"
     if unit in ("count", "index") or (isinstance(x, int) and not isinstance(x, bool)):
         return f"{v:.0f}" if v.is_integer() else _sig(v)
     if v != 0 and abs(v) < FLOOR:
         return "< 1e-9"
     return _sig(v)
+
+
+def pct(x: Any) -> str:
+    """A fraction as inline text with its sign: ``0.0470 -> "4.70 %"``."""
+    s = fmt_value(x, PERCENT_UNIT)
+    return s if s == MISSING else f"{s} %"
 
 
 def _sig(v: float) -> str:

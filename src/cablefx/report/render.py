@@ -1,7 +1,9 @@
 """Render ``report.md`` and a self-contained ``report.html`` from a results tree.
 
-The HTML embeds every image as a base64 data URI and carries a small inline stylesheet: it makes
-no external request, so it can be mailed or archived as one file.
+Reading order: the paper's claims (the README's table), what did not reproduce and why, one
+section per stage (ours with the paper's value and the ratio in the same row), the discussion,
+and provenance and budgets last. The HTML is one column, embeds every image as a base64 data
+URI and carries its stylesheet inline: no external request, one file to mail or archive.
 """
 
 from __future__ import annotations
@@ -11,13 +13,18 @@ import html
 import json
 import re
 import time
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from cablefx.report.collect import StageView, Table, collect
+from cablefx.report.charts import result_chart
+from cablefx.report.claims import MET, evaluate
+from cablefx.report.collect import StageView, collect
 from cablefx.report.discussion import generated_discussion
+from cablefx.report.fmt import fmt_value
 from cablefx.report.paper import PAPER
+from cablefx.report.tables import JOINS, Shown, shown_table
 
 TITLES = {
     "simulate": "Simulated data set",
@@ -33,48 +40,89 @@ TITLES = {
     "camera": "Camera measurement against manipulation speed (ArUco cubes, 30 Hz)",
 }
 
-CSS = """
-body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
-h1{border-bottom:2px solid #345}h2{border-bottom:1px solid #ccc;margin-top:2em}
-table{border-collapse:collapse;margin:.5em 0;font-size:.9em}
-td,th{border:1px solid #bbb;padding:.25em .6em;text-align:right}
-th{background:#eef2f6}td:first-child,th:first-child{text-align:left}
-.pair{display:flex;gap:2em;flex-wrap:wrap}.pair>div{flex:1;min-width:300px}
-.paper{background:#fafaf2;border-left:3px solid #cc9;padding:0 .8em}
-.status{font-weight:bold;padding:.1em .4em;border-radius:3px}
-.done,.reused{background:#dfd}.unavailable,.blocked,.missing{background:#eee;color:#555}
-.failed,.interrupted{background:#fdd}
-img{max-width:100%;border:1px solid #ddd;margin:.3em 0}
-pre{background:#f6f6f6;padding:.5em;overflow-x:auto;font-size:.8em}
-"""
+
+@dataclass
+class Doc:
+    """The report being written, in both formats at once."""
+
+    md: list[str] = field(default_factory=list)
+    h: list[str] = field(default_factory=list)
+    in_section: bool = False
+
+    def heading(self, text: str, anchor: str = "", level: int = 2) -> None:
+        """A section heading (a ``<section>`` starts at every level-2 heading)."""
+        self.md += [f"{'#' * level} {text}", ""]
+        if level == 2:
+            if self.in_section:
+                self.h.append("</section>")
+            self.h.append(f"<section id='{html.escape(anchor or _slug(text))}'>")
+            self.in_section = True
+        self.h.append(f"<h{level}>{html.escape(text)}</h{level}>")
+
+    def para(self, md: str, h: str | None = None) -> None:
+        """A paragraph; ``h`` is its HTML when it differs from the escaped Markdown."""
+        self.md += [md, ""]
+        self.h.append(h if h is not None else f"<p>{_inline_md(md)}</p>")
+
+    def table(self, t: Shown) -> None:
+        """A table in both formats, with its caption and notes."""
+        self.md += [md_table(t), ""]
+        self.h.append(html_table(t))
+        for n in t.notes:
+            self.para(n, f"<p class='note'>{html.escape(n)}</p>")
+
+    def html(self) -> str:
+        """The body's HTML (sections closed)."""
+        return "\n".join([*self.h, "</section>"] if self.in_section else self.h)
 
 
-def _cell(x: Any) -> str:
-    if isinstance(x, float):
-        return f"{x:.4g}"
-    return "" if x is None else str(x)
+def _slug(text: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
 
 
-def md_table(t: Table) -> str:
-    """A Markdown pipe table."""
-    head = "| " + " | ".join(map(str, t.columns)) + " |"
-    sep = "|" + "|".join("---" for _ in t.columns) + "|"
-    body = ["| " + " | ".join(_cell(c).replace("|", "\\|") for c in r) + " |" for r in t.rows]
-    return "\n".join([head, sep, *body])
+def md_table(t: Shown) -> str:
+    """A Markdown pipe table; the unit in each header in parentheses."""
+    head = [lab if unit == "text" else f"{lab} ({unit})" for lab, unit in t.columns]
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    lines += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in t.rows]
+    return "\n".join(([f"*{t.caption}*", ""] if t.caption else []) + lines)
 
 
-def html_table(t: Table, cls: str = "") -> str:
-    """An HTML table with a header row."""
+def html_table(t: Shown, cls: str = "") -> str:
+    """An HTML table in a box that scrolls on its own when the window is too narrow."""
     e = html.escape
-    head = "".join(f"<th>{e(str(c))}</th>" for c in t.columns)
-    body = "".join("<tr>" + "".join(f"<td>{e(_cell(c))}</td>" for c in r) + "</tr>" for r in t.rows)
+    head = "".join(
+        f"<th class='text'>{e(lab)}</th>"
+        if unit == "text"
+        else f"<th>{e(lab)}<span class='unit'>{e(unit)}</span></th>"
+        for lab, unit in t.columns
+    )
+    kinds = ["text" if unit == "text" else "" for _, unit in t.columns]
+    body = "".join(
+        "<tr>"
+        + "".join(
+            f"<td class='{k}{_verdict_class(c)}'>{e(c)}</td>" for k, c in zip(kinds, r, strict=True)
+        )
+        + "</tr>"
+        for r in t.rows
+    )
     cap = f"<caption>{e(t.caption)}</caption>" if t.caption else ""
-    return f'<table class="{cls}">{cap}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+    return (
+        f"<div class='tbl'><table class='{cls}'>{cap}<thead><tr>{head}</tr></thead>"
+        f"<tbody>{body}</tbody></table></div>"
+    )
+
+
+def _verdict_class(cell: str) -> str:
+    if cell in ("met", "not met", "not comparable", "not measured"):
+        return " " + cell.replace(" ", "")
+    return ""
 
 
 def _inline_md(text: str) -> str:
     s = html.escape(text)
     s = re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", s)
+    s = re.sub(r"(?<![\w*])\*(?!\s)(.+?)(?<!\s)\*(?![\w*])", r"<em>\1</em>", s)
     return re.sub(r"`(.+?)`", r"<code>\1</code>", s)
 
 
@@ -94,8 +142,7 @@ def md_to_html(text: str) -> str:
         s = ln.strip()
         if s.startswith("#"):
             flush()
-            continue
-        if s.startswith("- "):
+        elif s.startswith("- "):
             if para:
                 flush()
             items.append(s[2:])
@@ -107,90 +154,158 @@ def md_to_html(text: str) -> str:
     return "\n".join(out)
 
 
-def _paper_table(name: str) -> Table | None:
-    p = PAPER.get(name)
-    # Cells as text: the paper's numbers are quoted exactly as printed, never re-rounded.
-    return (
-        Table(p["columns"], [[str(c) for c in r] for r in p["rows"]], p["caption"]) if p else None
-    )
-
-
-def _auto_figure(view: StageView, fig_dir: Path) -> Path | None:
-    """A bar chart of a table's numeric columns, for a stage that made no figure itself."""
-    if view.images or not view.tables or view.name in ("simulate", "configure"):
-        return None
-    t = view.tables[0]
-    num_cols = [
-        i
-        for i in range(1, len(t.columns))
-        if t.rows and all(isinstance(_f(r[i] if i < len(r) else None), float) for r in t.rows)
-    ][:3]
-    if not num_cols or len(t.rows) > 40:
-        return None
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    fig, ax = plt.subplots(figsize=(6.4, 3.2), dpi=100)
-    x = np.arange(len(t.rows))
-    w = 0.8 / len(num_cols)
-    for k, i in enumerate(num_cols):
-        ax.bar(x + k * w, [_f(r[i]) for r in t.rows], w, label=str(t.columns[i]))
-    ax.set_xticks(x + 0.4 - w / 2, [str(r[0]) for r in t.rows], rotation=20, fontsize=8)
-    ax.set_title(TITLES.get(view.name, view.name) + " (ours)", fontsize=10)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig_dir.mkdir(parents=True, exist_ok=True)
-    path = fig_dir / f"{view.name}.png"
-    fig.savefig(path)
-    plt.close(fig)
-    return path
-
-
-def _f(x: Any) -> float | None:
-    try:
-        return float(x) if x is not None and not isinstance(x, bool) else None
-    except (TypeError, ValueError):
-        return None
-
-
 def _data_uri(path: Path) -> str:
     return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
 
 
-def _template() -> str:
+def _template(name: str, fallback: str) -> str:
     try:
-        return resources.files("cablefx.report").joinpath("templates/discussion.md").read_text()
+        return resources.files("cablefx.report").joinpath(f"templates/{name}").read_text()
     except (FileNotFoundError, OSError):  # a wheel built without the package data
-        return "(The hand-written discussion, templates/discussion.md, is not installed.)"
+        return fallback
 
 
-def _status_rows(views: list[StageView]) -> Table:
+def _stages_metrics(views: list[StageView]) -> dict[str, dict[str, Any]]:
+    """The claims' input, built from the results tree as the README's snapshot is."""
+    return {
+        v.name: {"status": v.status, "metrics": (v.result or {}).get("metrics") or {}}
+        for v in views
+    }
+
+
+def _summary(doc: Doc, views: list[StageView]) -> None:
+    rows = evaluate(_stages_metrics(views))
+    doc.heading("Summary: the paper's claims", "summary")
+    doc.para(
+        "Verdicts are computed from the numbers below; *not comparable* where the paper reports "
+        "no number of the same quantity, *not measured* where the stage or metric is missing."
+    )
+    cols = [("claim", "text"), ("paper", "as printed"), ("ours", "see unit"), ("unit", "text")]
+    doc.table(
+        Shown(
+            [*cols, ("verdict", "text")],
+            [[r.claim, r.paper, r.ours, r.unit, r.verdict] for r in rows],
+        )
+    )
+    doc.heading("What did not reproduce, and why", "deviations")
+    devs = [r for r in rows if r.verdict != MET or r.deviation]
+    if not devs:
+        doc.para("Every claim is met.")
+    items = [
+        f"**{r.claim}** ({r.verdict}): {r.deviation or 'see its section'}."
+        + (f" Why: {r.why}." if r.why else "")
+        for r in devs
+    ]
+    doc.md += [f"- {i}" for i in items] + [""]
+    doc.h.append("<ul>" + "".join(f"<li>{_inline_md(i)}</li>" for i in items) + "</ul>")
+
+
+def _hold_s(view: StageView) -> float | None:
+    b = (view.result or {}).get("budget") or {}
+    v = b.get("hold_s", b.get("hold"))
+    if isinstance(v, (int, float)):
+        return float(v)
+    if view.name != "control":
+        return None
+    try:  # the benchmark's default task (what the control stage runs)
+        from cablefx.experiments.positioning import PositioningTask
+
+        return float(PositioningTask().hold)
+    except Exception:  # noqa: BLE001 - MuJoCo missing: the text then says "not settled"
+        return None
+
+
+def _stage(doc: Doc, v: StageView, root: Path, out: Path, out_name: str) -> None:
+    title = TITLES.get(v.name, v.name)
+    doc.heading(title, v.name)
+    reason = f" — {v.record.get('reason')}" if v.record.get("reason") else ""
+    doc.para(
+        f"Status: **{v.status}**{reason}",
+        f"<p>Status: <span class='status {html.escape(v.status)}'>{html.escape(v.status)}</span>"
+        f"{html.escape(reason)}</p>",
+    )
+    if not v.ok:
+        doc.para(f"No result: the stage is {v.status}.")
+        return
+    for t in v.tables:
+        doc.table(shown_table(v, t, _hold_s(v)))
+    if not v.tables:
+        doc.para("(the stage left no table)")
+    paper = PAPER.get(v.name)
+    if paper and v.name not in JOINS:  # no row-by-row match: the paper's own table follows
+        doc.table(
+            Shown(
+                [(str(paper["columns"][0]), "text")]
+                + [(str(c), "as printed") for c in paper["columns"][1:]],
+                [[fmt_value(c) if not isinstance(c, str) else c for c in r] for r in paper["rows"]],
+                paper["caption"],
+            )
+        )
+    extra = result_chart(v, title, out / "figures")
+    for img in v.images + ([extra] if extra else []):
+        rel = img.relative_to(out).as_posix() if img.is_relative_to(out) else None
+        doc.md += [f"![{v.name}]({f'{out_name}/{rel}' if rel else img.relative_to(root)})", ""]
+        doc.h.append(
+            f"<figure><img alt='{html.escape(v.name)}: {html.escape(img.name)}' "
+            f"src='{_data_uri(img)}'></figure>"
+        )
+    notes = (v.result or {}).get("notes")
+    if notes:
+        doc.para(str(notes), f"<p class='note'>{html.escape(str(notes))}</p>")
+
+
+def _provenance(doc: Doc, views: list[StageView], budget: Any) -> None:
+    doc.heading("Provenance and budgets", "provenance")
     rows = []
     for v in views:
         r = v.record
-        wall = r.get("wall_seconds")
         rows.append(
             [
                 v.name,
                 v.status,
-                f"{wall:.1f}" if isinstance(wall, (int, float)) else "",
-                r.get("seed", ""),
-                r.get("finished_at", ""),
-                r.get("reason", "") or "",
+                fmt_value(r.get("wall_seconds")),
+                fmt_value(r.get("seed"), "count", "not recorded"),
+                str(r.get("finished_at") or "not finished"),
+                str(r.get("reason") or "–"),
             ]
         )
-    return Table(["stage", "status", "wall time (s)", "seed", "finished", "note"], rows)
-
-
-def _versions(views: list[StageView]) -> Table:
+    cols = [("stage", "text"), ("status", "text"), ("wall time", "s"), ("seed", "count")]
+    doc.table(Shown([*cols, ("finished", "text"), ("note", "text")], rows))
+    if budget is not None:
+        doc.table(
+            Shown([("budget", "text"), ("value", "as stated")], [list(r) for r in budget.rows()])
+        )
     seen: dict[str, set[str]] = {}
     for v in views:
         for k, ver in (v.record.get("versions") or {}).items():
             seen.setdefault(k, set()).add(str(ver))
-    return Table(["package", "version(s)"], [[k, ", ".join(sorted(s))] for k, s in seen.items()])
+    vers = [[k, ", ".join(sorted(s))] for k, s in seen.items()] or [["none", "not recorded"]]
+    doc.table(Shown([("package", "text"), ("version(s)", "release")], vers))
+    for v in views:
+        if v.record.get("config") is not None:
+            cfg = json.dumps(v.record["config"], indent=1, sort_keys=True, default=str)
+            summary = f"{v.name} config (hash {str(v.record.get('hash', ''))[:12]})"
+            doc.md += [
+                f"<details><summary>{summary}</summary>",
+                "",
+                "```json",
+                cfg,
+                "```",
+                "</details>",
+                "",
+            ]
+            doc.h.append(
+                f"<details><summary>{html.escape(summary)}</summary><pre>{html.escape(cfg)}"
+                "</pre></details>"
+            )
+
+
+def _load_budget(root: Path, budget: Any) -> Any:
+    if budget is None and (root / "budget.json").is_file():
+        from cablefx.experiments.pipeline import ReproduceBudget
+
+        budget = ReproduceBudget.from_dict(json.loads((root / "budget.json").read_text()))
+    return budget
 
 
 def build_report(
@@ -223,132 +338,44 @@ def build_report(
     root, out = Path(results_dir), Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     views = collect(root, records)
-    if budget is None and (root / "budget.json").is_file():
-        from cablefx.experiments._budget import ReproduceBudget
-
-        budget = ReproduceBudget.from_dict(json.loads((root / "budget.json").read_text()))
-    preset = getattr(budget, "preset", "?")
-    budget_t = Table(["budget", "value"], [list(r) for r in budget.rows()]) if budget else None
-    stamp = time.strftime("%Y-%m-%d %H:%M")
-    md = [
-        f"# cablefx reproduction report (preset `{preset}`)",
-        "",
-        f"Generated {stamp}. Paper values are quoted as the paper's, beside ours; a stage "
-        "marked *unavailable* or *blocked* has **no result** (nothing is filled in).",
-        "",
-        "## Stages",
-        "",
-        md_table(_status_rows(views)),
-        "",
-    ]
-    h = [
-        f"<h1>cablefx reproduction report (preset <code>{html.escape(str(preset))}</code>)"
-        f"</h1><p>Generated {stamp}. Paper values are quoted as the paper's, beside ours; a "
-        "stage marked <em>unavailable</em> or <em>blocked</em> has <strong>no result</strong>."
-        "</p><h2>Stages</h2>",
-        html_table(_status_rows(views), "stages"),
-    ]
-    if budget_t:
-        md += ["## Budgets", "", md_table(budget_t), ""]
-        h += ["<h2>Budgets</h2>", html_table(budget_t, "budget")]
+    budget = _load_budget(root, budget)
+    preset = str(getattr(budget, "preset", "?"))
+    doc = Doc()
+    doc.md += [f"# cablefx reproduction report (preset `{preset}`)", ""]
+    doc.h.append(
+        f"<h1>cablefx reproduction report (preset <code>{html.escape(preset)}</code>)</h1>"
+    )
+    doc.para(
+        f"Generated {time.strftime('%Y-%m-%d %H:%M')}. A stage marked *unavailable* or "
+        "*blocked* has **no result** (nothing is filled in)."
+    )
+    _summary(doc, views)
     for v in views:
-        title = TITLES.get(v.name, v.name)
-        md += [
-            f"## {title}",
-            "",
-            f"Status: **{v.status}**"
-            + (f" — {v.record.get('reason')}" if v.record.get("reason") else ""),
-            "",
-        ]
-        h += [
-            f"<h2 id='{v.name}'>{html.escape(title)}</h2>",
-            f"<p>Status: <span class='status {html.escape(v.status)}'>"
-            f"{html.escape(v.status)}</span> {html.escape(str(v.record.get('reason') or ''))}"
-            "</p>",
-        ]
-        ours_md, ours_h = [], []
-        if v.ok:
-            extra = _auto_figure(v, out / "figures")
-            images = v.images + ([extra] if extra else [])
-            for t in v.tables:
-                ours_md += [md_table(t), ""]
-                ours_h.append(html_table(t, "ours"))
-            if not v.tables:
-                ours_md.append("(the stage left no table)")
-                ours_h.append("<p>(the stage left no table)</p>")
-            for img in images:
-                rel = img.relative_to(out).as_posix() if img.is_relative_to(out) else None
-                link = f"{out_name}/{rel}" if rel else img.relative_to(root).as_posix()
-                ours_md += [f"![{v.name}]({link})", ""]
-                ours_h.append(f"<img alt='{html.escape(img.name)}' src='{_data_uri(img)}'>")
-            notes = (v.result or {}).get("notes")
-            if notes:
-                ours_md += [str(notes), ""]
-                ours_h.append(f"<p>{html.escape(str(notes))}</p>")
-        else:
-            ours_md.append(f"No result: the stage is {v.status}.")
-            ours_h.append(f"<p><em>No result: the stage is {html.escape(v.status)}.</em></p>")
-        paper = _paper_table(v.name)
-        md += ["**Ours**", "", *ours_md, ""]
-        if paper:
-            md += [f"**{paper.caption}**", "", md_table(paper), ""]
-        h.append(
-            "<div class='pair'><div><h3>Ours</h3>"
-            + "".join(ours_h)
-            + "</div>"
-            + (
-                f"<div class='paper'><h3>Paper</h3><p>{html.escape(paper.caption)}</p>"
-                + html_table(Table(paper.columns, paper.rows), "paper")
-                + "</div>"
-                if paper
-                else ""
-            )
-            + "</div>"
-        )
+        _stage(doc, v, root, out, out_name)
+    doc.heading("Discussion", "discussion")
     gen = generated_discussion(views)
-    hand = re.sub(r"<!--.*?-->", "", _template(), flags=re.S)  # the slot's instructions
-    md += [
-        "## Discussion",
-        "",
-        "### What the numbers say (generated)",
-        "",
-        gen,
-        "",
-        "### Notes",
-        "",
-        hand.strip(),
-        "",
-    ]
-    h += [
-        "<h2>Discussion</h2><h3>What the numbers say (generated)</h3>",
-        md_to_html(gen),
-        "<h3>Notes</h3>",
-        md_to_html(hand),
-    ]
-    md += ["## Provenance", "", md_table(_versions(views)), ""]
-    h += ["<h2>Provenance</h2>", html_table(_versions(views), "versions")]
-    for v in views:
-        if v.record.get("config") is not None:
-            cfg = json.dumps(v.record["config"], indent=1, sort_keys=True, default=str)
-            md += [
-                f"<details><summary>{v.name} config (hash "
-                f"{str(v.record.get('hash', ''))[:12]})</summary>",
-                "",
-                "```json",
-                cfg,
-                "```",
-                "</details>",
-                "",
-            ]
-            h.append(
-                f"<details><summary>{html.escape(v.name)} config</summary><pre>"
-                f"{html.escape(cfg)}</pre></details>"
-            )
+    hand = re.sub(r"<!--.*?-->", "", _template("discussion.md", ""), flags=re.S).strip()
+    doc.heading("What the numbers say (generated)", level=3)
+    doc.md += [gen, ""]
+    doc.h.append(md_to_html(gen))
+    doc.heading("Notes", level=3)
+    doc.md += [hand or "(templates/discussion.md is not installed)", ""]
+    doc.h.append(md_to_html(hand or "(templates/discussion.md is not installed)"))
+    _provenance(doc, views, budget)
+    css = _template("report.css", "body{font-family:sans-serif;max-width:1000px;margin:auto}")
     md_path, html_path = out / "report.md", out / "report.html"
-    md_path.write_text("\n".join(md) + "\n")
-    html_path.write_text(
+    _write_atomic(md_path, "\n".join(doc.md) + "\n")
+    _write_atomic(
+        html_path,
         "<!doctype html><html lang='en'><head><meta charset='utf-8'>"
-        f"<title>cablefx report ({html.escape(str(preset))})</title><style>{CSS}</style></head>"
-        "<body>" + "\n".join(h) + "</body></html>\n"
+        "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+        f"<title>cablefx report ({html.escape(preset)})</title><style>{css}</style></head>"
+        "<body><main>" + doc.html() + "</main></body></html>\n",
     )
     return [md_path, html_path]
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
