@@ -41,8 +41,9 @@ def test_perception_metrics_on_known_errors():
 
 def test_camera_stage_in_the_graph():
     from cablefx.experiments._stages import default_stages
+    from cablefx.report.stage import report_stage
 
-    stages = {s.name: s for s in default_stages(get_budget("quick"))}
+    stages = {s.name: s for s in default_stages(get_budget("quick"), (report_stage,))}
     assert "camera" in STAGE_ORDER and STAGE_ORDER[-1] == "report"
     cam = stages["camera"]
     assert set(cam.deps) == {"simulate", "configure", "train"}

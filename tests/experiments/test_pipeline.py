@@ -188,8 +188,10 @@ def test_budget_validation_and_json_roundtrip(tmp_path):
 def test_default_graph_is_well_formed():
     from cablefx.experiments._budget import STAGE_ORDER
     from cablefx.experiments._stages import default_stages
+    from cablefx.report.stage import report_stage
 
-    stages = default_stages(get_budget("quick"))
+    assert "report" not in [s.name for s in default_stages(get_budget("quick"))]
+    stages = default_stages(get_budget("quick"), (report_stage,))
     assert [s.name for s in stages] == list(STAGE_ORDER)
     pipe = Pipeline(stages, "/nonexistent", get_budget("quick"), stream=None)
     assert pipe.descendants(["train"]) >= {"table3", "fig8", "control", "report"}

@@ -8,9 +8,8 @@ import zlib
 from pathlib import Path
 from typing import Any
 
-from cablefx.experiments._budget import ReproduceBudget
-from cablefx.experiments._stages import run_report
-from cablefx.experiments.pipeline import Stage, StageContext
+from cablefx.experiments.pipeline import ReproduceBudget, Stage, StageContext
+from cablefx.report.stage import run_report
 
 
 def tiny_png(width: int = 4, height: int = 3) -> bytes:

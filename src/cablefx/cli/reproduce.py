@@ -78,7 +78,7 @@ def summarize(records: dict, out: str) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``cablefx reproduce``."""
-    from cablefx.experiments.pipeline import reproduce
+    from cablefx.report import reproduce  # the experiments' pipeline plus the report stage
 
     if args.ray is not None and not args.ray.strip():
         raise ConfigError("--ray ADDRESS must not be empty (omit it to start a local instance)")

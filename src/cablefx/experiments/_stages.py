@@ -17,6 +17,7 @@ from __future__ import annotations
 import importlib
 import inspect
 import json
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,9 @@ import numpy as np
 
 from cablefx.experiments._budget import ReproduceBudget
 from cablefx.experiments.pipeline import RESULT_FILE, Stage, StageContext, StageUnavailable
+
+#: Builds a stage that follows the graph so far: ``factory(stages, budget) -> Stage``.
+StageFactory = Callable[[list[Stage], ReproduceBudget], Stage]
 
 EXPERIMENTS = ("table1", "table2", "table3", "fig8", "fig9", "timing")
 TRAINING = "cablefx.estimator.training"
@@ -272,18 +276,6 @@ def run_control(ctx: StageContext) -> dict[str, Any] | None:
     }
 
 
-def run_report(ctx: StageContext) -> dict[str, Any]:
-    """Build report.md and report.html (also copied to the results root by the pipeline)."""
-    from cablefx.report import build_report
-
-    paths = build_report(ctx.results_dir, ctx.out_dir, records=ctx.records, budget=ctx.budget)
-    for p in paths:  # the root copies are what users open; written atomically
-        tmp = ctx.results_dir / f".{p.name}.tmp"
-        tmp.write_bytes(p.read_bytes())
-        tmp.replace(ctx.results_dir / p.name)
-    return {"experiment": "report", "files": [p.name for p in paths]}
-
-
 def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
     """The config dict each experiment gets as ``ctx.config`` (part of its input hash)."""
     sweep = {
@@ -349,9 +341,10 @@ def camera_settings() -> dict[str, Any]:
     return d
 
 
-def default_stages(b: ReproduceBudget) -> list[Stage]:
-    """The reproduce graph: simulate → configure → train → experiments → control → camera →
-    report."""
+def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> list[Stage]:
+    """The reproduce graph: simulate → configure → train → experiments → control → camera,
+    then each of ``finish`` (e.g. ``cablefx.report.stage.report_stage``: the report lives above
+    the experiments and adds itself, so this package never imports it)."""
     data = {"sim": sim_config_dict(b)}
     stages = [
         Stage("simulate", (), data, run_simulate, ("cablefx.data.generate",), resumable=True),
@@ -412,15 +405,8 @@ def default_stages(b: ReproduceBudget) -> list[Stage]:
             ("cablefx.experiments.camera", "cv2"),
         )
     )
-    stages.append(
-        Stage(
-            "report",
-            tuple(s.name for s in stages),
-            {"budget": b.to_dict()},
-            run_report,
-            ("cablefx.report",),
-        )
-    )
+    for make_stage in finish:
+        stages.append(make_stage(list(stages), b))
     return stages
 
 

@@ -459,15 +459,18 @@ def reproduce(
     ray_address: str | None = None,
     budget: ReproduceBudget | None = None,
     stream: Any = sys.stderr,
+    finish: Iterable[Callable[[list[Stage], ReproduceBudget], Stage]] = (),
 ) -> dict[str, dict[str, Any]]:
     """Run the paper's pipeline (see :func:`cablefx.experiments._stages.default_stages`).
 
-    Returns the per-stage records of this run; the report is ``results_dir/report.html``.
+    ``finish`` adds stages after the experiments (``cablefx.report.reproduce`` adds the
+    report this way). Returns the per-stage records of this run.
     """
     from cablefx.experiments._stages import default_stages
 
     budget = budget or get_budget(preset)
-    pipe = Pipeline(default_stages(budget), results_dir, budget, workers, ray_address, stream)
+    stages = default_stages(budget, tuple(finish))
+    pipe = Pipeline(stages, results_dir, budget, workers, ray_address, stream)
     return pipe.run(force=force, only=only, targets=targets)
 
 

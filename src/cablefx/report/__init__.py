@@ -13,6 +13,8 @@ _LAZY = {
     "StageView": "cablefx.report.collect",
     "Table": "cablefx.report.collect",
     "build_report": "cablefx.report.render",
+    "report_stage": "cablefx.report.stage",
+    "reproduce": "cablefx.report.stage",
     "update_readme": "cablefx.report.readme",
 }
 
