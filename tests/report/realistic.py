@@ -353,8 +353,34 @@ PNG = {
 }
 
 
-def realistic_results(root: Path) -> Path:
-    """Lay out the tree under ``root`` (returned); the report is not built."""
+def _chart(path: Path, name: str, t: dict[str, Any]) -> None:
+    """A matplotlib line of the table's first numeric result column (for screenshots)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    numeric = [
+        i
+        for i in range(1, len(t["columns"]))
+        if all(isinstance(r[i], (int, float)) and not isinstance(r[i], bool) for r in t["rows"])
+    ]
+    prefer = [i for i in numeric if "test" in t["columns"][i] or "error" in t["columns"][i]]
+    col = (prefer or numeric)[0]
+    fig, ax = plt.subplots(figsize=(6.4, 3.0), dpi=100)
+    ax.plot([r[col] for r in t["rows"]], "o-")
+    ax.set_title(f"{name}: {t['columns'][col]} (stand-in figure)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def realistic_results(root: Path, charts: bool = False) -> Path:
+    """Lay out the tree under ``root`` (returned); the report is not built.
+
+    ``charts`` draws each stage's PNG with matplotlib (for screenshots) instead of a flat
+    640 × 320 px image (fast, for tests).
+    """
     snap = json.loads(SNAPSHOT.read_text())
     tables = {**_tables(), **_more()}
     root.mkdir(parents=True, exist_ok=True)
@@ -372,7 +398,10 @@ def realistic_results(root: Path) -> Path:
             **t,
         }
         if name in PNG:
-            (d / PNG[name]).write_bytes(tiny_png(640, 320))
+            if charts:
+                _chart(d / PNG[name], name, t)
+            else:
+                (d / PNG[name]).write_bytes(tiny_png(640, 320))
             res["figures"] = [PNG[name]]
         (d / "result.json").write_text(json.dumps(res, indent=1))
         with open(d / "table.csv", "w", newline="") as fh:

@@ -31,7 +31,7 @@ _EXACT: dict[str, tuple[str, str]] = {
     "noise": ("noise σ", "mm"),
     "snr_db": ("SNR", "dB"),
     "points": ("points", "count"),
-    "m": ("m (points)", "count"),
+    "m": ("m", "points"),
     "epochs": ("epochs", "count"),
     "max_epochs": ("max epochs", "count"),
     "n_runs": ("runs", "count"),

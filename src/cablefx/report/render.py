@@ -216,7 +216,8 @@ def _hold_s(view: StageView) -> float | None:
 
 
 def _stage(doc: Doc, v: StageView, root: Path, out: Path, out_name: str) -> None:
-    title = TITLES.get(v.name, v.name)
+    # a stage the report does not know (a new experiment) is titled by its own result.json
+    title = TITLES.get(v.name) or str((v.result or {}).get("title") or v.name)
     doc.heading(title, v.name)
     reason = f" — {v.record.get('reason')}" if v.record.get("reason") else ""
     doc.para(

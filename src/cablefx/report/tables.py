@@ -117,11 +117,31 @@ def shown_table(view: StageView, t: Table, hold_s: float | None = None) -> Shown
             out.append(fmt_value(x, None if u == "text" else u, missing))
         rows.append(out)
     shown = Shown([(column_label(c), u) for c, u in zip(cols, units, strict=True)], rows)
+    _fold_constant_text(shown)
     if view.name in JOINS and view.name in PAPER:
         _join_paper(shown, t, JOINS[view.name], PAPER[view.name])
     if "paper_us" in cols and "p50" in cols:
         _ratio_column(shown, t, cols.index("p50"), cols.index("paper_us"))
     return shown
+
+
+def _fold_constant_text(shown: Shown) -> None:
+    """A text column with one value in every row becomes a note (narrower tables fit 800 px).
+
+    Columns are removed from the display only; the row label (column 0) always stays.
+    """
+    if len(shown.rows) < 2:
+        return
+    drop = [
+        i
+        for i in range(1, len(shown.columns))
+        if shown.columns[i][1] == "text" and len({r[i] for r in shown.rows}) == 1
+    ]
+    for i in drop:
+        shown.notes.append(f"{shown.columns[i][0]}: {shown.rows[0][i]} in every row.")
+    keep = [i for i in range(len(shown.columns)) if i not in drop]
+    shown.columns = [shown.columns[i] for i in keep]
+    shown.rows = [[r[i] for i in keep] for r in shown.rows]
 
 
 def _shown_key_value(t: Table) -> Shown:
@@ -158,7 +178,7 @@ def _join_paper(shown: Shown, t: Table, join: PaperJoin, paper: dict[str, Any]) 
         return
     oi, pi = cols.index(join.ours_col), paper["columns"].index(join.paper_col)
     by_key = {join.paper_key(r): to_number(r[pi]) for r in paper["rows"]}
-    label, unit = shown.columns[oi]
+    label, unit = column_label(cols[oi]), column_unit(cols[oi]) or "–"  # shown may be folded
     shown.columns += [(f"paper {label}", unit), ("ours / paper", "×")]
     for r, out in zip(t.rows, shown.rows, strict=True):
         p = by_key.get(join.ours_key(r, cols))
