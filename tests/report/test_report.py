@@ -53,8 +53,8 @@ def test_paper_value_and_ratio_in_the_same_row(results):
     head = next(ln for ln in t1.splitlines() if ln.startswith("| representation"))
     assert "paper test loss (Eq. 3) (–)" in head and "ours / paper (×)" in head
     efm = next(ln for ln in t1.splitlines() if ln.startswith("| EFM configured"))
-    # ours 16.0 beside the paper's 16.1384 (shown to 3 digits) and their ratio 16 / 16.1384
-    assert "| 16.0 | 16.1 | 0.991 |" in efm, efm
+    # ours 16.0 beside the paper's 16.1384 (as printed) and their ratio 16 / 16.1384
+    assert "| 16.0 | 16.1384 | 0.991 |" in efm, efm
     assert "0.503" in md and "34 ms" in md and "0.3 mm" in md
 
 
@@ -101,3 +101,32 @@ def test_collect_reads_table_csv_and_md(tmp_path):
     text = md.read_text()
     assert "test loss grows with the measurement noise: **holds**" in text
     assert "error grows with manipulation speed: **holds**" in text
+
+
+def test_realistic_report_reads_cleanly(tmp_path):
+    """The stand-in quick results: no nan, tiny errors as "< 1e-9", PID's settling in words,
+    result charts instead of the configuration chart, an unknown stage shown generically."""
+    import json
+
+    from realistic import realistic_results
+
+    root = realistic_results(tmp_path / "results")
+    new = root / "generalization"  # a stage this report has never heard of
+    new.mkdir()
+    (new / "stage.json").write_text(json.dumps({"status": "done"}))
+    (new / "result.json").write_text(
+        json.dumps(
+            {
+                "title": "Generalization to other cables",
+                "columns": ["cable", "length_m", "force_mae_N"],
+                "rows": [["A", 1.1, 0.44], ["B", 2.2, float("nan")]],
+            }
+        )
+    )
+    md, html = build_report(root, root / "report")
+    text = md.read_text()
+    assert not re.search(r"\bnan\b", text, flags=re.I) and "1.595e-12" not in text
+    assert "< 1e-9" in text and "not settled within 5 s" in text
+    assert (root / "report" / "figures" / "train.png").is_file()  # force/torque per model
+    gen = text.split("## Generalization to other cables")[1].split("\n## ")[0]
+    assert "force MAE (N)" in gen and "length (m)" in gen and "not measured" in gen

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from cablefx.report.collect import StageView, Table
+from cablefx.report.fmt import fmt_value as _f
 
 
 def _norm(text: Any) -> str:
@@ -63,7 +64,7 @@ def _ordered(
         miss = [lab for lab, v in zip(labels, vals, strict=True) if v is None]
         return f"- {what}: not checked (rows {miss} not found)."
     holds = all(a <= b for a, b in zip(vals, vals[1:], strict=False))
-    shown = " ≤ ".join(f"{lab} {v:.4g}" for lab, v in zip(labels, vals, strict=True))
+    shown = " ≤ ".join(f"{lab} {_f(v)}" for lab, v in zip(labels, vals, strict=True))
     return f"- {what}: **{'holds' if holds else 'does not hold'}** (ours: {shown})."
 
 
@@ -87,7 +88,7 @@ def _monotone(
     holds = pts[-1][1] > pts[0][1]
     return (
         f"- {what}: **{'holds' if holds else 'does not hold'}** "
-        f"({pts[0][1]:.4g} at {pts[0][0]:g} → {pts[-1][1]:.4g} at {pts[-1][0]:g}; "
+        f"({_f(pts[0][1])} at {pts[0][0]:g} → {_f(pts[-1][1])} at {pts[-1][0]:g}; "
         f"{rises} of {len(pts) - 1} steps rise)."
     )
 
@@ -104,7 +105,7 @@ def _best(view: StageView | None, label: str, col_names: Sequence[str], what: st
         return f"- {what}: not checked (no numeric rows)."
     name, v = min(vals, key=lambda kv: kv[1])
     holds = _norm(name).startswith(_norm(label))
-    return f"- {what}: **{'holds' if holds else 'does not hold'}** (lowest: {name} {v:.4g})."
+    return f"- {what}: **{'holds' if holds else 'does not hold'}** (lowest: {name} {_f(v)})."
 
 
 def _beats(
@@ -124,7 +125,7 @@ def _beats(
     ok = [b for b, v in found if v < ref]
     return (
         f"- {what}: **{'holds' if len(ok) == len(found) else 'does not hold'}** "
-        f"({len(ok)} of {len(found)} learned models below {worse} {ref:.4g})."
+        f"({len(ok)} of {len(found)} learned models below {worse} {_f(ref)})."
     )
 
 
@@ -174,7 +175,7 @@ def generated_discussion(views: list[StageView]) -> str:
         lines.append(
             f"- Fig. 11: DRSMC with the cable model below PID: "
             f"**{'holds' if drsmc < pid else 'does not hold'}** "
-            f"(PID {pid:.4g} mm, DRSMC {drsmc:.4g} mm; paper 0.3 mm vs < 0.01 mm)."
+            f"(PID {_f(pid)} mm, DRSMC {_f(drsmc)} mm; paper 0.3 mm vs < 0.01 mm)."
         )
     else:
         why = ctrl.status if ctrl and not ctrl.ok else "no pid_error_mm/drsmc_error_mm metrics"
@@ -205,7 +206,7 @@ def _camera_lines(cam: StageView | None) -> list[str]:
     pairs = [(_num(r[0]), _num(r[ct]), _num(r[cc])) for r in t.rows]
     pairs = [p for p in pairs if None not in p]
     worse = sum(c > tr for _, tr, c in pairs)
-    shown = ", ".join(f"{v:g} m/s {tr:.3g} → {c:.3g} N" for v, tr, c in pairs)
+    shown = ", ".join(f"{v:g} m/s {_f(tr)} → {_f(c)} N" for v, tr, c in pairs)
     out.append(
         f"- Camera: RCEN's force error is larger on camera measurements than on the true "
         f"points at {worse} of {len(pairs)} speeds ({shown})."

@@ -58,6 +58,7 @@ _EXACT: dict[str, tuple[str, str]] = {
 
 # Suffix / substring rules, tried in order, for names not listed above.
 _RULES: tuple[tuple[str, str], ...] = (
+    (r"^n_|^n |samples|frames|episodes$", "count"),
     (r"_?mm$", "mm"),
     (r"(^|_)mm(_|$)", "mm"),
     (r"_us$|_us_|µs", "µs"),
@@ -67,6 +68,7 @@ _RULES: tuple[tuple[str, str], ...] = (
     (r"_nm$|torque", "N·m"),
     (r"_n$|force", "N"),
     (r"speed", "m/s"),
+    (r"_m$|length", "m"),
     (r"loss", "–"),
 )
 
@@ -96,7 +98,7 @@ def column_label(name: str) -> str:
         return _EXACT[key][0]
     if re.search(r"\([^()]*\)\s*$", key):
         return re.sub(r"\s*\([^()]*\)\s*$", "", key)
-    s = re.sub(r"_(mm|us|ms|s|N|Nm|m_s)$", "", key)
+    s = re.sub(r"_(mm|us|ms|s|N|Nm|m_s|m)$", "", key)
     s = s.replace("_", " ").replace(" mae", " MAE").replace("onnx", "ONNX")
     return s.replace("rcen", "RCEN").replace("p50", "p50").strip()
 
@@ -148,7 +150,7 @@ def fmt_value(x: Any, unit: str | None = None, missing: str = MISSING) -> str:
         return "∞" if v > 0 else "−∞"
     if unit == PERCENT_UNIT:
         return _sig(100 * v) if v == 0 or abs(v) >= FLOOR else "< 1e-7"
-    if unit in ("count", "index") or (isinstance(x, int) and not isinstance(x, bool)):
+    if unit in ("count", "index", "points") or (isinstance(x, int) and not isinstance(x, bool)):
         return f"{v:.0f}" if v.is_integer() else _sig(v)
     if v != 0 and abs(v) < FLOOR:
         return "< 1e-9"

@@ -88,14 +88,14 @@ PAPER: dict[str, dict[str, Any]] = {
     },
 }
 
-#: Scalar paper values that a measured metric of the same name is set beside (README block).
-PAPER_METRICS: dict[tuple[str, str], str] = {
-    ("fig8", "mean_force_error"): "0.503 N",
-    ("fig8", "mean_torque_error"): "0.087 N·m",
-    ("fig8", "max_force_error"): "1.272 N",
-    ("fig8", "max_torque_error"): "0.284 N·m",
-    ("fig8", "error_ratio_force"): "5.2 %",
-    ("fig8", "error_ratio_torque"): "9.1 %",
-    ("control", "pid_error_mm"): "0.3 mm",
-    ("control", "drsmc_error_mm"): "< 0.01 mm",
+#: Scalar paper values set beside a measured metric of the same name, in the metric's own
+#: unit (fractions for ratios, which the report prints as percentages).
+PAPER_SCALARS: dict[tuple[str, str], float] = {
+    ("fig8", "mean_force_error"): 0.503,
+    ("fig8", "mean_torque_error"): 0.087,
+    ("fig8", "max_force_error"): 1.272,
+    ("fig8", "max_torque_error"): 0.284,
+    ("fig8", "error_ratio_force"): 0.052,
+    ("fig8", "error_ratio_torque"): 0.091,
+    ("control", "pid_error_mm"): 0.3,
 }

@@ -238,7 +238,7 @@ def _stage(doc: Doc, v: StageView, root: Path, out: Path, out_name: str) -> None
             Shown(
                 [(str(paper["columns"][0]), "text")]
                 + [(str(c), "as printed") for c in paper["columns"][1:]],
-                [[fmt_value(c) if not isinstance(c, str) else c for c in r] for r in paper["rows"]],
+                [[str(c) for c in r] for r in paper["rows"]],  # quoted as printed
                 paper["caption"],
             )
         )

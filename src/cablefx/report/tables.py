@@ -15,7 +15,7 @@ from typing import Any
 
 from cablefx.report.collect import StageView, Table
 from cablefx.report.fmt import MISSING, column_label, column_unit, fmt_value, to_number
-from cablefx.report.paper import PAPER
+from cablefx.report.paper import PAPER, PAPER_SCALARS
 
 NO_PAPER = "not reported"
 NO_RATIO = "n/a"
@@ -101,7 +101,7 @@ def shown_table(view: StageView, t: Table, hold_s: float | None = None) -> Shown
     if not t.rows:
         return Shown([("", "text")], [["(no rows)"]], t.caption)
     if _key_value(t):
-        return _shown_key_value(t)
+        return _shown_key_value(view.name, t)
     units = _col_units(t)
     cols = [str(c) for c in t.columns]
     rows = []
@@ -144,9 +144,9 @@ def _fold_constant_text(shown: Shown) -> None:
     shown.rows = [[r[i] for i in keep] for r in shown.rows]
 
 
-def _shown_key_value(t: Table) -> Shown:
+def _shown_key_value(stage: str, t: Table) -> Shown:
     """One unit per row (the quantity's), ours and the paper's side by side, with the ratio."""
-    has_paper = len(t.columns) == 3
+    has_paper = len(t.columns) == 3 or any((stage, str(r[0])) in PAPER_SCALARS for r in t.rows)
     columns = [(column_label(t.columns[0]), "text"), ("unit", "text"), ("ours", "see unit")]
     if has_paper:
         columns += [("paper", "see unit"), ("ours / paper", "×")]
@@ -154,15 +154,23 @@ def _shown_key_value(t: Table) -> Shown:
     for r in t.rows:
         name = str(r[0])
         unit = column_unit(name) or "–"
-        fu = unit if unit in ("%", "count") else None
+        fu = unit if unit in ("%", "count", "points") else None
         row = [column_label(name), unit, fmt_value(r[1] if len(r) > 1 else None, fu)]
         if has_paper:
             p = to_number(r[2]) if len(r) > 2 else None
+            p = PAPER_SCALARS.get((stage, name)) if p is None else p
             o = to_number(r[1])
-            row.append(fmt_value(p, fu, NO_PAPER))
+            row.append(_paper_text(p, unit))
             row.append(_ratio(o, p))
         rows.append(row)
     return Shown(columns, rows)
+
+
+def _paper_text(p: float | None, unit: str) -> str:
+    """The paper's number as printed (never re-rounded); a fraction as its percentage."""
+    if p is None or not math.isfinite(p):
+        return NO_PAPER
+    return f"{100 * p:.4g}" if unit == "%" else f"{p:g}"
 
 
 def _ratio(ours: float | None, paper: float | None) -> str:
@@ -182,7 +190,7 @@ def _join_paper(shown: Shown, t: Table, join: PaperJoin, paper: dict[str, Any]) 
     shown.columns += [(f"paper {label}", unit), ("ours / paper", "×")]
     for r, out in zip(t.rows, shown.rows, strict=True):
         p = by_key.get(join.ours_key(r, cols))
-        out += [fmt_value(p, None, NO_PAPER), _ratio(to_number(r[oi]), p)]
+        out += [_paper_text(p, unit), _ratio(to_number(r[oi]), p)]
     shown.notes.append(
         "Paper values are the paper's own (Simscape or real-robot data): absolute losses are not "
         "comparable, the ordering is."
