@@ -286,8 +286,8 @@ CLAIMS: list[ClaimSpec] = [
         "EFM best",
         "Eq. 3 loss",
         _table1,
-        "the quick preset trains each Table 1 row for 5 epochs, 1 run: a gap of a few percent "
-        "is not resolved against run-to-run spread, see Budgets",
+        "one seed; our EFM is variant (a), the FM tiled 3×3, which adds no information and "
+        "whose 9× wider first dense layer is slower to fit (docs/representations.md)",
     ),
     ClaimSpec(
         "Table 2: test loss grows with measurement noise", "monotonic", "Eq. 3 loss", _table2
