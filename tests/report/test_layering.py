@@ -49,3 +49,16 @@ def test_the_check_sees_both_import_forms(tmp_path):
         "importlib.import_module('cablefx.report.render')\n"
     )
     assert {"cablefx.report", "cablefx.report.render"} <= set(_imports(f))
+
+
+def test_report_reproduce_adds_the_report_stage(monkeypatch):
+    import cablefx.report.stage as st
+    from cablefx.experiments.pipeline import get_budget
+
+    seen = {}
+    monkeypatch.setattr(st, "_reproduce_experiments", lambda d, **kw: seen.update(kw) or {})
+    st.reproduce("results", preset="quick", only=["report"])
+    assert seen["preset"] == "quick" and seen["only"] == ["report"]
+    (factory,) = seen["finish"]
+    stage = factory([], get_budget("quick"))
+    assert stage.name == "report" and stage.run is st.run_report

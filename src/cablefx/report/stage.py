@@ -8,8 +8,6 @@ stage to the experiments' graph (``experiments.pipeline.reproduce(..., finish=..
 from __future__ import annotations
 
 import os
-import sys
-from collections.abc import Iterable
 from typing import Any
 
 from cablefx.experiments.pipeline import ReproduceBudget, Stage, StageContext
@@ -49,34 +47,21 @@ def report_stage(stages: list[Stage], budget: ReproduceBudget) -> Stage:
     )
 
 
-def reproduce(
-    results_dir: str | os.PathLike[str],
-    preset: str = "quick",
-    force: Iterable[str] = (),
-    only: Iterable[str] = (),
-    targets: Iterable[str] = (),
-    workers: int | None = None,
-    ray_address: str | None = None,
-    budget: ReproduceBudget | None = None,
-    stream: Any = sys.stderr,
-) -> dict[str, dict[str, Any]]:
-    """The paper's whole pipeline with the report at the end: see
-    :func:`cablefx.experiments.pipeline.reproduce` for the parameters.
+def reproduce(results_dir: str | os.PathLike[str], **options: Any) -> dict[str, dict[str, Any]]:
+    """The paper's whole pipeline with the report at the end.
+
+    Parameters
+    ----------
+    results_dir : path
+    **options
+        As for :func:`cablefx.experiments.pipeline.reproduce` (``preset``, ``force``, ``only``,
+        ``targets``, ``workers``, ``ray_address``, ``budget``, ``stream``); a wrong name is a
+        ``TypeError`` there, never ignored.
 
     Returns
     -------
     dict
         Per-stage records of this run; the report is ``results_dir/report.html``.
     """
-    return _reproduce_experiments(
-        results_dir,
-        preset,
-        force,
-        only,
-        targets,
-        workers,
-        ray_address,
-        budget,
-        stream,
-        finish=(report_stage,),
-    )
+    finish = (*options.pop("finish", ()), report_stage)
+    return _reproduce_experiments(results_dir, finish=finish, **options)
