@@ -200,7 +200,7 @@ def _pair(
         f, t = get(stage, keys[0]), get(stage, keys[1])
         ours = f"{_with_unit(f, unit[0])} / {_with_unit(t, unit[1])}"
         bad = [
-            f"{lab} {_with_unit(v, u)} above the paper's {_with_unit(p, u)}"
+            f"{lab} {_with_unit(v, u)} above the paper's {_paper_value(p, u)}"
             for lab, v, p, u in (("force", f, paper[0], unit[0]), ("torque", t, paper[1], unit[1]))
             if v > p
         ]
@@ -211,6 +211,11 @@ def _pair(
 
 def _with_unit(v: float, unit: str) -> str:
     return pct(v) if unit == "%" else f"{fmt_value(v)} {unit}"
+
+
+def _paper_value(p: float, unit: str) -> str:
+    """The paper's number as printed (never re-rounded)."""
+    return f"{100 * p:g} %" if unit == "%" else f"{p:g} {unit}"
 
 
 def _accuracy(get: Results) -> Outcome:
@@ -329,7 +334,7 @@ CLAIMS: list[ClaimSpec] = [
         "mm",
         _feedforward,
         "at a hold the ESO rejects a constant residual exactly, so an estimate's error only "
-        "adds to it; the feedforward's value is in the transients in docs/drsmc.md, section 4",
+        "adds to it; the feedforward's value is in the transients; see docs/drsmc.md, section 4",
     ),
     ClaimSpec(
         "RCEN on camera-measured points at speed",
