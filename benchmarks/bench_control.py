@@ -25,7 +25,7 @@ def profile_tick(n: int = 2000) -> None:
     """Median cost (µs) of controller update and of mj_step on the cable scene, per tick."""
     bench = PositioningBench(cable=True)
     m, d, ref = bench.scene.model, bench.scene.data, bench.ref
-    qa, da = bench.scene._robot_qadr, bench.scene._robot_dadr
+    qa, da = bench.scene.robot_qpos_index, bench.scene.robot_dof_index
     for name in ("pid", "drsmc-nomodel"):
         ctrl = make(name)
         t_ctrl, t_step = [], []

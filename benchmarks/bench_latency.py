@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(1)
     from cablefx.estimator.training import is_complete_run
-    from cablefx.experiments._latency import bench_run, peak_gflops
+    from cablefx.experiments.latency import bench_run, peak_gflops
 
     scratch = tempfile.TemporaryDirectory(prefix="cablefx-bench-runs-")
     runs = []

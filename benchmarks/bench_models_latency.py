@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> None:
                 net = _percentiles(bare, args.iters)
                 n_par, n_lay = model.n_parameters_, model.n_parameter_layers_
             else:
-                n_par = sum(int(np.size(v)) for v in model._state_tensors().values())
+                n_par = model.n_parameters_
                 net, n_lay = (float("nan"),) * 2, 1
             rows.append((label, shape, n_par, n_lay, pred, net, ort))
     print(f"torch {torch.__version__}, 1 thread, batch 1, {args.iters} calls; times in µs")

@@ -24,7 +24,7 @@ import numpy as np  # noqa: E402
 
 from cablefx.config import UR5E, CableSpec  # noqa: E402
 from cablefx.sim.config import SimSettings, get_preset  # noqa: E402
-from cablefx.sim.episode import _fixture_pose  # noqa: E402
+from cablefx.sim.episode import untwisted_fixture_pose  # noqa: E402
 from cablefx.sim.scene import Scene  # noqa: E402
 from cablefx.sim.trajectory import joint_trajectory  # noqa: E402
 
@@ -35,7 +35,7 @@ def settled(settings: SimSettings, traj) -> tuple[mujoco.MjModel, mujoco.MjData]
     m, d = scene.model, scene.data
     scene.set_robot_state(traj.q[0])
     mujoco.mj_kinematics(m, d)
-    scene.set_fixture_pose(_fixture_pose(scene, np.array([0.4, 0.05, -0.3]), 0.0))
+    scene.set_fixture_pose(untwisted_fixture_pose(scene, np.array([0.4, 0.05, -0.3]), 0.0))
     scene.shape_cable()
     d.ctrl[:6] = traj.q[0]
     scene.step(500)

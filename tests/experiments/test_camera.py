@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cablefx.experiments._budget import STAGE_ORDER, get_budget
+from cablefx.experiments.budget import STAGE_ORDER, get_budget
 from cablefx.experiments.camera import perception_metrics
 
 

@@ -15,8 +15,8 @@ import pytest
 from cablefx.config.cable import CableSpec
 from cablefx.data.fake import FakeEpisode
 from cablefx.data.generate import generate
-from cablefx.experiments._budget import ReproduceBudget
 from cablefx.experiments._stages import experiment_config, run_configure, run_train
+from cablefx.experiments.budget import ReproduceBudget
 from cablefx.experiments.pipeline import StageContext
 from cablefx.sim.config import SimConfig
 
@@ -101,7 +101,7 @@ def test_count_flops_matches_hand_count():
     import numpy as np
 
     import cablefx.models as models
-    from cablefx.experiments._latency import count_flops
+    from cablefx.experiments.latency import count_flops
 
     X = np.random.default_rng(0).standard_normal((64, 12))
     y = np.random.default_rng(1).standard_normal((64, 6))
@@ -112,7 +112,7 @@ def test_count_flops_matches_hand_count():
 
 def test_table1_can_take_the_headline_budget():
     from cablefx.config.errors import ConfigError
-    from cablefx.experiments._budget import get_budget
+    from cablefx.experiments.budget import get_budget
 
     quick = get_budget("quick")
     cfg = experiment_config("table1", quick)

@@ -12,7 +12,7 @@ sys.path.insert(0, str(Path(__file__).parents[1] / "report"))
 from standins import Calls, budget, standin_stages  # noqa: E402
 
 from cablefx.config.errors import ConfigError  # noqa: E402
-from cablefx.experiments._budget import PRESETS, ReproduceBudget, get_budget  # noqa: E402
+from cablefx.experiments.budget import PRESETS, ReproduceBudget, get_budget  # noqa: E402
 from cablefx.experiments.pipeline import Pipeline, Stage  # noqa: E402
 
 ALL = ["simulate", "configure", "train", "table1", "table3"]  # the stand-ins that run
@@ -186,8 +186,8 @@ def test_budget_validation_and_json_roundtrip(tmp_path):
 
 
 def test_default_graph_is_well_formed():
-    from cablefx.experiments._budget import STAGE_ORDER
     from cablefx.experiments._stages import default_stages
+    from cablefx.experiments.budget import STAGE_ORDER
 
     stages = default_stages(get_budget("quick"))
     assert [s.name for s in stages] == list(STAGE_ORDER)

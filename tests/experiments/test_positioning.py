@@ -58,7 +58,7 @@ def test_torque_limits_respected_in_the_mujoco_loop(cable_bench):
 def test_non_finite_state_is_refused(free_bench):
     saved = free_bench._qpos.copy()
     try:
-        free_bench._qpos[free_bench.scene._robot_qadr[2]] = np.nan
+        free_bench._qpos[free_bench.scene.robot_qpos_index[2]] = np.nan
         with pytest.raises(SimulationError, match="non-finite"):
             free_bench.run("pid")
     finally:

@@ -8,8 +8,8 @@ import zlib
 from pathlib import Path
 from typing import Any
 
-from cablefx.experiments._budget import ReproduceBudget
 from cablefx.experiments._stages import run_report
+from cablefx.experiments.budget import ReproduceBudget
 from cablefx.experiments.pipeline import Stage, StageContext
 
 

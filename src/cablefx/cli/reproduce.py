@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from cablefx.config.errors import ConfigError
-from cablefx.experiments._budget import STAGE_ORDER
+from cablefx.experiments.budget import STAGE_ORDER
 
 HELP = "Reproduce the paper: simulate, configure, train, experiments, control, report (cached)."
 

@@ -60,7 +60,13 @@ def run_inline(episode_fn: EpisodeFn, config: Any, todo: Iterable[int]) -> Itera
         yield simulate_one(episode_fn, config, index)
 
 
-def _mp_context() -> multiprocessing.context.BaseContext:
+def mp_context() -> multiprocessing.context.BaseContext:
+    """The start method every cablefx process pool uses: forkserver, else spawn; never fork.
+
+    Returns
+    -------
+    multiprocessing.context.BaseContext
+    """
     # Never fork: the parent may hold threads (tqdm, Ray, MuJoCo's GL) that fork would copy in a
     # broken state. forkserver is cheaper than spawn where it exists (POSIX).
     methods = multiprocessing.get_all_start_methods()
@@ -73,7 +79,7 @@ def run_process_pool(
     """Run episodes over ``workers`` local processes."""
     pending: set[Future] = set()
     queue = iter(todo)
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=_mp_context())
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp_context())
     try:
         exhausted = False
         while True:

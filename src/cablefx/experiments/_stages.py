@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from cablefx.experiments._budget import ReproduceBudget
+from cablefx.experiments.budget import ReproduceBudget
 from cablefx.experiments.pipeline import RESULT_FILE, Stage, StageContext, StageUnavailable
 
 EXPERIMENTS = ("table1", "table2", "table3", "fig8", "fig9", "timing")

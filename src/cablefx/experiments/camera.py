@@ -47,7 +47,7 @@ def simulate_speeds(ctx: Any, speeds: list[float], seconds: float, camera: Any) 
     """
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    from cablefx.data.executors import _mp_context
+    from cablefx.data.executors import mp_context
     from cablefx.experiments._stages import sim_config
 
     base = sim_config(ctx.budget)
@@ -64,7 +64,7 @@ def simulate_speeds(ctx: Any, speeds: list[float], seconds: float, camera: Any) 
             _generate_one(*job)
         return dirs
     # Never fork (MuJoCo's GL context, torch threads): the executors' start method.
-    with ProcessPoolExecutor(workers, mp_context=_mp_context()) as pool:
+    with ProcessPoolExecutor(workers, mp_context=mp_context()) as pool:
         futures = [pool.submit(_generate_one, *job) for job in jobs]
         for k, fut in enumerate(as_completed(futures)):
             fut.result()

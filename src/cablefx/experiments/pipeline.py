@@ -25,7 +25,6 @@ from typing import Any
 
 from cablefx import __version__
 from cablefx.config.errors import ConfigError
-from cablefx.experiments._budget import STAGE_ORDER, ReproduceBudget, get_budget
 from cablefx.experiments._progress import StatusLine
 from cablefx.experiments._store import (
     STAGE_FILE,
@@ -37,6 +36,7 @@ from cablefx.experiments._store import (
     outputs_hash,
     package_versions,
 )
+from cablefx.experiments.budget import STAGE_ORDER, ReproduceBudget, get_budget
 
 RESULT_FILE = "result.json"
 PIPELINE_FILE = "pipeline.json"

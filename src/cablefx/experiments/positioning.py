@@ -24,7 +24,7 @@ from cablefx.control import make, positioning_metrics
 from cablefx.control.metrics import clamp_positions
 from cablefx.robot.kinematics import ik_position
 from cablefx.sim.config import SimSettings
-from cablefx.sim.episode import _fixture_pose
+from cablefx.sim.episode import untwisted_fixture_pose
 from cablefx.sim.scene import Scene
 from cablefx.sim.trajectory import DOWN, Q_HOME
 
@@ -248,7 +248,7 @@ class PositioningBench:
         s.set_robot_state(self.ref.q_start)
         mujoco.mj_forward(m, d)
         if self.cable:
-            s.set_fixture_pose(_fixture_pose(s, np.asarray(self.task.fixture), 0.0))
+            s.set_fixture_pose(untwisted_fixture_pose(s, np.asarray(self.task.fixture), 0.0))
             s.shape_cable()
             # The arm is held rigidly (state reset every step) while the cable comes to rest,
             # so every controller starts from the same settled cable.
@@ -282,8 +282,8 @@ class PositioningBench:
         mujoco.mj_resetData(m, d)
         d.qpos[:], d.qvel[:] = self._qpos, self._qvel
         d.mocap_pos[:], d.mocap_quat[:] = self._mocap
-        qadr, dadr = s._robot_qadr, s._robot_dadr
-        clamp = s._clamp_body
+        qadr, dadr = s.robot_qpos_index, s.robot_dof_index
+        clamp = s.clamp_body_id
         ref = self.ref
         n = len(ref.t)
         pos, tau_log, q_log = np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 6))
@@ -308,7 +308,7 @@ class PositioningBench:
                 held = s.cable_wrench()
                 state["cable_wrench"], state["wrench_time"] = held, tk
             elif wants == "estimate" and k % self.every == 0:
-                pts = camera.measure(d.xpos[s._node_bodies])
+                pts = camera.measure(d.xpos[s.node_body_ids])
                 if record_measurements:
                     meas.append((tk, pts.copy()))
                 try:

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from cablefx.experiments import _common as c
-from cablefx.experiments._latency import bench_run, peak_gflops
+from cablefx.experiments.latency import bench_run, peak_gflops
 
 PAPER_US = {
     "rigid": None,

@@ -33,7 +33,16 @@ def _expect(tensors: dict, name: str, shape: tuple[int, ...]) -> np.ndarray:
     return arr
 
 
-class RigidPayloadModel(CableEffectModel):
+class _AffineModel(CableEffectModel):
+    """What the two linear models share: their size is what their saved state holds."""
+
+    @property
+    def n_parameters_(self) -> int:
+        """Values in the fitted state (the saved tensors); AttributeError before ``fit``."""
+        return int(sum(np.size(v) for v in self._state_tensors().values()))
+
+
+class RigidPayloadModel(_AffineModel):
     """The cable treated as a rigid payload: effective mass m and centre of gravity c.
 
     ``X`` is the clamp's orientation R in the world frame, shape (N, 3, 3) or flattened
@@ -142,7 +151,7 @@ class RigidPayloadModel(CableEffectModel):
         self._set_moment(_expect(tensors, "first_moment", (3,)))
 
 
-class PLSRModel(CableEffectModel):
+class PLSRModel(_AffineModel):
     """Partial least squares regression (scikit-learn), the preliminary study's model.
 
     Any input shape (N, ...) is flattened to (N, D). PLSR0 in the paper is this model on

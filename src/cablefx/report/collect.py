@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from cablefx.experiments._budget import STAGE_ORDER
+from cablefx.experiments.budget import STAGE_ORDER
 
 
 @dataclass

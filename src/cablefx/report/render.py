@@ -224,7 +224,7 @@ def build_report(
     out.mkdir(parents=True, exist_ok=True)
     views = collect(root, records)
     if budget is None and (root / "budget.json").is_file():
-        from cablefx.experiments._budget import ReproduceBudget
+        from cablefx.experiments.budget import ReproduceBudget
 
         budget = ReproduceBudget.from_dict(json.loads((root / "budget.json").read_text()))
     preset = getattr(budget, "preset", "?")

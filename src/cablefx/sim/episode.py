@@ -54,8 +54,23 @@ class CameraEpisode:
         return run_episode(config, index, camera=self.camera)
 
 
-def _fixture_pose(scene: Scene, position: np.ndarray, twist: float) -> np.ndarray:
-    """Fixture clamp pose with +x up and the roll that leaves the initial cable untwisted."""
+def untwisted_fixture_pose(scene: Scene, position: np.ndarray, twist: float) -> np.ndarray:
+    """Fixture clamp pose with +x up and the roll that leaves the initial cable untwisted.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene, with the gripper clamp already placed (its pose fixes the cable's start).
+    position : ndarray, shape (3,)
+        Fixture clamp position, world frame, m.
+    twist : float
+        Extra roll about the cable's end tangent, rad (0: untwisted).
+
+    Returns
+    -------
+    ndarray, shape (4, 4)
+        World pose of the fixture clamp.
+    """
     pose = np.eye(4)
     pose[:3, :3] = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
     pose[:3, 3] = position
@@ -102,7 +117,7 @@ def run_episode(config: SimConfig, index: int, camera=None) -> EpisodeResult:
     mujoco.mj_resetData(m, d)
     scene.set_robot_state(traj.q[0])
     mujoco.mj_kinematics(m, d)
-    fixture = _fixture_pose(scene, fixture_pos, twist)
+    fixture = untwisted_fixture_pose(scene, fixture_pos, twist)
     scene.set_fixture_pose(fixture)
     scene.shape_cable()
     d.ctrl[:6], d.ctrl[6:] = traj.q[0], 0.0

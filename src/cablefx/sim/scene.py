@@ -16,6 +16,7 @@ from cablefx.config.robot import RobotSpec
 from cablefx.sim.config import SimSettings
 from cablefx.sim.initial_shape import initial_frames
 from cablefx.sim.mjcf import scene_xml, segment_bounds
+from cablefx.sim.named import NamedData
 
 
 def _quat_wxyz(r: np.ndarray) -> np.ndarray:
@@ -62,6 +63,14 @@ class Scene:
         Marker cubes on interior nodes (their mass is added to the cable's).
     camera : cablefx.perception.CameraSpec, optional
         A fixed camera named "camera" (render with :class:`cablefx.sim.camera.SceneCamera`).
+
+    Attributes
+    ----------
+    model, data : mujoco.MjModel, mujoco.MjData
+    named : NamedData
+        MuJoCo arrays by element name: ``named.qpos["j1"]``, ``named.xpos["clamp"]``,
+        ``named.sensordata["cable_force"]`` (see ``cablefx.sim.named`` and
+        docs/cable_model.md).
     """
 
     def __init__(
@@ -122,11 +131,47 @@ class Scene:
             )
         self._rootid = m.body_rootid[self._node_bodies]
         self._bounds = segment_bounds(n, settings.n_subchains)
+        self.named = NamedData(m, self.data)
+        # Handed out by the index properties below: read-only, so no caller can corrupt them.
+        self._node_bodies.flags.writeable = False
+        if robot is not None:
+            self._robot_qadr.flags.writeable = False
+            self._robot_dadr.flags.writeable = False
+
+    # ------------------------------------------------------------------ indices
+    # For hot loops that index ``data`` themselves (the split mj_step1/mj_step2 of the
+    # controllers): read-only arrays, so a caller cannot corrupt the scene's bookkeeping.
+    @property
+    def robot_qpos_index(self) -> np.ndarray:
+        """Indices (6,) of the robot joints j1..j6 in ``data.qpos``."""
+        self._need_robot()
+        return self._robot_qadr
+
+    @property
+    def robot_dof_index(self) -> np.ndarray:
+        """Indices (6,) of the robot joints j1..j6 in ``data.qvel`` (and every dof array)."""
+        self._need_robot()
+        return self._robot_dadr
+
+    @property
+    def clamp_body_id(self) -> int:
+        """Body id of the gripper's cable clamp (row of ``data.xpos``, ``data.xmat``)."""
+        return int(self._clamp_body)
+
+    @property
+    def node_body_ids(self) -> np.ndarray:
+        """Body ids (n_segments + 1,) of the cable nodes, gripper end first (rows of ``xpos``)."""
+        self._need_cable()
+        return self._node_bodies
 
     # ------------------------------------------------------------------ accessors
     def _need_cable(self) -> None:
         if not self.with_cable:
             raise ConfigError("this scene was built without the cable")
+
+    def _need_robot(self) -> None:
+        if self.robot is None:
+            raise ConfigError("the cable-only scene has no robot joints")
 
     def node_positions(self) -> np.ndarray:
         """Cable node positions (n_segments + 1, 3), world frame, m."""
