@@ -8,14 +8,16 @@ Each function takes a :class:`~cablefx.experiments.pipeline.StageContext` and wr
 - ``cablefx.estimator.training.train(data_dir, out_dir, model=, representation=, m=, ...)``
 - ``cablefx.estimator.evaluate.evaluate(run_dir, data_dir, noise_mm=0, missing=0) -> dict``
 - ``cablefx.experiments.<name>.run(ctx) -> dict`` for table1 table2 table3 fig8 fig9 timing,
-  and ``cablefx.experiments.positioning.run(ctx) -> dict`` for the control benchmark (Fig. 11),
-  ``cablefx.experiments.camera.run(ctx) -> dict`` for the camera measurement (issue 7).
+  and ``cablefx.experiments.camera.run(ctx) -> dict`` for the camera measurement (issue 7);
+- ``cablefx.experiments.control_report.run_benchmark`` / ``write_all`` for the control
+  benchmark (Fig. 11).
+
+Arguments are passed as they are: a call that does not fit the function fails loudly.
 """
 
 from __future__ import annotations
 
 import importlib
-import inspect
 import json
 from pathlib import Path
 from typing import Any
@@ -23,24 +25,59 @@ from typing import Any
 import numpy as np
 
 from cablefx.experiments.budget import ReproduceBudget
-from cablefx.experiments.pipeline import RESULT_FILE, Stage, StageContext, StageUnavailable
+from cablefx.experiments.pipeline import RESULT_FILE, Stage, StageContext
 
 EXPERIMENTS = ("table1", "table2", "table3", "fig8", "fig9", "timing")
 TRAINING = "cablefx.estimator.training"
 
 
-def _supported_kwargs(fn: Any, **kwargs: Any) -> dict[str, Any]:
-    """The keyword arguments that ``fn`` names explicitly (its ``**params`` are model
-    hyperparameters, so an unknown pipeline option must never fall into them)."""
-    params = inspect.signature(fn).parameters
-    return {k: v for k, v in kwargs.items() if k in params and v is not None}
+def _train(
+    ctx: StageContext,
+    name: str,
+    out_dir: Path,
+    *,
+    model: str,
+    representation: str,
+    m: int,
+    noise_mm: float,
+    headline: bool,
+    feature_config: Path | None,
+) -> tuple[Path, dict[str, Any]]:
+    """One ``estimator.training.train`` call with the budget of run ``name``.
 
+    Every keyword is passed as is: a renamed or removed ``train`` parameter fails here with a
+    TypeError, or with train's own ConfigError when it falls into the model's hyperparameters
+    (``make`` refuses unknown ones), never silently.
 
-def _get(modname: str, attr: str) -> Any:
-    mod = importlib.import_module(modname)
-    if not hasattr(mod, attr):
-        raise StageUnavailable(f"{modname} exists but has no {attr}() yet")
-    return getattr(mod, attr)
+    Returns
+    -------
+    (Path, dict)
+        The run directory and the pipeline's own keyword arguments (for the result table).
+    """
+    from cablefx.config.errors import ConfigError
+    from cablefx.estimator.training import train
+
+    b = ctx.budget
+    kwargs: dict[str, Any] = dict(
+        model=model,
+        representation=representation,
+        m=m,
+        noise_mm=noise_mm,
+        n_runs=b.headline_runs if headline else b.model_runs,
+        seed=ctx.seed,
+        max_epochs=b.headline_max_epochs if headline else b.model_max_epochs,
+        feature_config=feature_config,
+        threads=ctx.workers,
+        progress=False,
+    )
+    # Model hyperparameters go to train's **model_params (they are the model's own names).
+    params = b.run_params.get(name, {})
+    clash = sorted(set(params) & set(kwargs))
+    if clash:
+        raise ConfigError(
+            f"run_params[{name!r}] sets {', '.join(clash)}, which the budget sets already"
+        )
+    return Path(train(ctx.data_dir, out_dir, **kwargs, **params)), kwargs
 
 
 def _write_result(ctx: StageContext, result: dict[str, Any]) -> dict[str, Any]:
@@ -138,35 +175,26 @@ def run_configure(ctx: StageContext) -> dict[str, Any]:
 # -- train ------------------------------------------------------------------------------------
 def run_train(ctx: StageContext) -> dict[str, Any]:
     """Train every model of Table 3 into ``train/<run>/``; the headline RCEN to early stopping."""
-    train = _get(TRAINING, "train")
-    try:
-        evaluate = _get("cablefx.estimator.evaluate", "evaluate")
-    except (ModuleNotFoundError, StageUnavailable):
-        evaluate = None
+    from cablefx.estimator.evaluate import evaluate
+
     b = ctx.budget
     rows, metrics = [], {}
     for k, (name, (model, rep, m)) in enumerate(b.runs.items()):
         ctx.progress(k / len(b.runs), name)
-        headline = name == "rcen"
         fc = ctx.inputs["configure"] / (
             "feature_config.json" if m == b.m else f"feature_config_m{m}.json"
         )
-        kwargs = _supported_kwargs(
-            train,
+        run_path, kwargs = _train(
+            ctx,
+            name,
+            ctx.out_dir / name,
             model=model,
             representation=rep,
             m=m,
             noise_mm=0.0,
-            n_runs=b.headline_runs if headline else b.model_runs,
-            seed=ctx.seed,
-            max_epochs=b.headline_max_epochs if headline else b.model_max_epochs,
+            headline=name == "rcen",
             feature_config=fc if fc.exists() and model != "rigid" else None,
-            threads=ctx.workers,
-            progress=False,
         )
-        # Model hyperparameters go to train's **model_params (they are the model's own names).
-        params = {k: v for k, v in b.run_params.get(name, {}).items() if k not in kwargs}
-        run_path = Path(train(ctx.data_dir, ctx.out_dir / name, **kwargs, **params))
         row: dict[str, Any] = {
             "run": name,
             "model": model,
@@ -179,19 +207,18 @@ def run_train(ctx: StageContext) -> dict[str, Any]:
         if isinstance(timing.get("wall_s"), (int, float)):
             row["train_wall_s"] = timing["wall_s"]
             metrics[f"{name}_train_wall_s"] = timing["wall_s"]
-        if evaluate is not None:
-            ev = evaluate(run_path, ctx.data_dir, **_supported_kwargs(evaluate, latency_calls=0))
-            overall = ev.get("overall", ev)
-            for key in (
-                "loss",
-                "force_mae_N",
-                "torque_mae_Nm",
-                "force_error_ratio",
-                "torque_error_ratio",
-            ):
-                if isinstance(overall.get(key), (int, float)):
-                    row[key] = overall[key]
-                    metrics[f"{name}_{key}"] = overall[key]
+        ev = evaluate(run_path, ctx.data_dir, latency_calls=0)
+        overall = ev.get("overall", ev)
+        for key in (
+            "loss",
+            "force_mae_N",
+            "torque_mae_Nm",
+            "force_error_ratio",
+            "torque_error_ratio",
+        ):
+            if isinstance(overall.get(key), (int, float)):
+                row[key] = overall[key]
+                metrics[f"{name}_{key}"] = overall[key]
         rows.append(row)
     columns = list(dict.fromkeys(k for r in rows for k in r))
     return _write_result(
@@ -211,43 +238,34 @@ def experiment_runner(modname: str) -> Any:
     """A stage function that calls ``<modname>.run(ctx)``."""
 
     def run(ctx: StageContext) -> dict[str, Any] | None:
-        return _get(modname, "run")(ctx)
+        return importlib.import_module(modname).run(ctx)
 
     run.__name__ = f"run_{modname.rsplit('.', 1)[-1]}"
     return run
 
 
 def run_control(ctx: StageContext) -> dict[str, Any] | None:
-    """The positioning benchmark (Fig. 11): ``positioning.run(ctx)`` when the module offers it,
-    else ``control_report.run_benchmark`` + ``write_all`` with the headline RCEN as estimator."""
-    positioning = importlib.import_module("cablefx.experiments.positioning")
-    if hasattr(positioning, "run"):
-        return positioning.run(ctx)
-    report = importlib.import_module("cablefx.experiments.control_report")
+    """The positioning benchmark (Fig. 11): ``control_report.run_benchmark`` + ``write_all``
+    with the headline RCEN (or, with ``noise_mm`` > 0, one trained for that noise) as estimator."""
     from cablefx.estimator import CableEffectEstimator
+    from cablefx.experiments import control_report as report
 
     run_dir = ctx.run_dir(ctx.config["run"])
     noise = float(ctx.config.get("noise_mm", 0.0))
     if noise > 0:
         # The controller's camera is noisy (σ = noise_mm): like the paper, use a cable model
         # trained for those measurement conditions (same network and budget as the headline).
-        train = _get(TRAINING, "train")
-        b = ctx.budget
-        kwargs = _supported_kwargs(
-            train,
+        run_dir, _ = _train(
+            ctx,
+            "rcen",
+            ctx.out_dir / f"rcen_{noise:g}mm",
             model="rcen",
             representation="efm",
-            m=b.m,
+            m=ctx.budget.m,
             noise_mm=noise,
-            n_runs=b.headline_runs,
-            seed=ctx.seed,
-            max_epochs=b.headline_max_epochs,
+            headline=True,
             feature_config=ctx.inputs["configure"] / "feature_config.json",
-            threads=ctx.workers,
-            progress=False,
         )
-        params = {k: v for k, v in b.run_params.get("rcen", {}).items() if k not in kwargs}
-        run_dir = Path(train(ctx.data_dir, ctx.out_dir / f"rcen_{noise:g}mm", **kwargs, **params))
     estimator = CableEffectEstimator.load(run_dir)
     wanted = ctx.config["controllers"]
     controllers = report.CONTROLLERS if wanted == "all" else tuple(wanted)

@@ -47,10 +47,6 @@ BUDGET_FILE = "budget.json"
 STATUSES = ("done", "reused", "unavailable", "blocked", "failed", "interrupted")
 
 
-class StageUnavailable(Exception):
-    """Raised by a stage whose implementation (another part of cablefx) does not exist yet."""
-
-
 @dataclass
 class StageContext:
     """What a running stage gets.
@@ -119,7 +115,7 @@ class Stage:
         JSON-serialisable settings; part of the input hash.
     run : callable
         ``run(ctx) -> dict or None``; a returned dict is written as ``result.json`` unless the
-        stage wrote one itself. May raise :class:`StageUnavailable`.
+        stage wrote one itself.
     requires : tuple of str
         Modules the stage calls; one that does not exist marks the stage ``unavailable``.
     resumable : bool
@@ -377,9 +373,6 @@ class Pipeline:
         t0 = time.perf_counter()
         try:
             result = stage.run(self._context(stage, tmp, status))
-        except StageUnavailable as exc:
-            shutil.rmtree(tmp, ignore_errors=True)
-            return self._unavailable(stage, hash_, str(exc))
         except KeyboardInterrupt:
             if not stage.resumable:
                 shutil.rmtree(tmp, ignore_errors=True)
@@ -477,7 +470,6 @@ __all__ = [
     "ReproduceBudget",
     "Stage",
     "StageContext",
-    "StageUnavailable",
     "get_budget",
     "outputs_hash",
     "package_versions",
