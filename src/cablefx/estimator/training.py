@@ -141,7 +141,7 @@ def _model_params(model: str, params: dict[str, Any], fixed: dict[str, Any]) -> 
 def train(
     data_dir: str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
-    model: str = "rcen",
+    model: Any = "rcen",
     representation: str = "efm",
     m: int | str = 10,
     feature_config: Any = None,
@@ -168,8 +168,10 @@ def train(
     out_dir : path
         Run directory to create (atomically). A complete run there is returned untouched unless
         ``force``; any other existing path is refused.
-    model : str
-        Registered model name (``rigid``, ``plsr``, ``mlp``, ``cnn``, ``bilstm``, ``rcen``).
+    model : str or CableEffectModel
+        Registered model name (``rigid``, ``plsr``, ``mlp``, ``cnn``, ``bilstm``, ``rcen``, or
+        a user's, see ``models.register_model``), or an unfitted instance of a registered class:
+        its hyperparameters are used, ``**model_params`` override them.
     representation : str
         ``of``, ``rf``, ``rf_seq``, ``fm``, ``efm``, ``efm_seq``; ``model="rigid"`` always uses
         the clamp rotation (``"rigid"``), whatever is given.
@@ -216,6 +218,8 @@ def train(
     from cablefx.data.load import load_dataset
     from cablefx.models.metrics import summary
 
+    if isinstance(model, models.CableEffectModel):  # an instance: its class's name, its params
+        model, model_params = model.name, {**model.get_params(), **model_params}
     out = Path(out_dir)
     if out.exists() and not force:
         if is_complete_run(out):

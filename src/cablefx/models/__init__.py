@@ -3,6 +3,7 @@
 >>> from cablefx import models
 >>> m = models.make("rcen", max_epochs=50).fit(X, y, X_val, y_val)   # doctest: +SKIP
 >>> m.save("run/model"); m2 = models.load("run/model")               # doctest: +SKIP
+>>> models.register_model("mine", MyModel)   # a user model: docs/models.md  # doctest: +SKIP
 
 Importing this package is cheap: torch is imported only when a network is made or loaded,
 scikit-learn only when a model is.
@@ -15,7 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from . import metrics
-from .registry import available, make, model_class
+from .registry import available, make, model_class, register_model, unregister_model
 
 if TYPE_CHECKING:
     from .base import CableEffectModel
@@ -31,6 +32,12 @@ _LAZY = {
     "BiLSTMModel": "cablefx.models.neural",
     "RCENModel": "cablefx.models.neural",
     "TrainConfig": "cablefx.models.trainer",
+    "TrainingConfig": "cablefx.models.configuration",
+    "MLPConfig": "cablefx.models.configuration",
+    "CNNConfig": "cablefx.models.configuration",
+    "BiLSTMConfig": "cablefx.models.configuration",
+    "RCENConfig": "cablefx.models.configuration",
+    "check_model": "cablefx.models.checks",
 }
 
 
@@ -69,5 +76,7 @@ __all__ = [
     "make",
     "metrics",
     "model_class",
+    "register_model",
+    "unregister_model",
     *_LAZY,
 ]

@@ -96,10 +96,21 @@ class CableEffectModel(RegressorMixin, BaseEstimator):
 
     Subclasses set ``name`` (the registry key), take all hyperparameters as keyword
     arguments of ``__init__`` and implement ``_fit``, ``_predict``, ``_check_input_shape``
-    and the persistence hooks ``_state_meta``, ``_state_tensors``, ``_load_state``.
+    and the persistence hooks ``_state_meta``, ``_state_tensors``, ``_load_state``. The
+    contract they must meet is ``cablefx.models.checks.check_model`` (docs/models.md, "How to
+    add a model").
+
+    Attributes
+    ----------
+    name : str
+        Registry key (class attribute).
+    saved_state_keys : frozenset of str
+        The top-level ``config.json`` keys that ``_state_meta`` adds (class attribute);
+        loading refuses any other key.
     """
 
     name: ClassVar[str] = ""
+    saved_state_keys: ClassVar[frozenset[str]] = frozenset()
 
     def fit(
         self,

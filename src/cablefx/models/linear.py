@@ -177,6 +177,7 @@ class PLSRModel(_AffineModel):
     """
 
     name = "plsr"
+    saved_state_keys = frozenset({"n_components_"})
 
     def __init__(
         self, n_components: int = 10, scale: bool = True, max_iter: int = 500, tol: float = 1e-6

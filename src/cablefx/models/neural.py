@@ -10,8 +10,9 @@ trainer. The architectures themselves are in ``architectures``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any
+import inspect
+from collections.abc import Callable
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
@@ -29,8 +30,9 @@ from .architectures import (
     count_parameter_layers,
 )
 from .base import CableEffectModel, ModelFormatError
+from .configuration import BiLSTMConfig, CNNConfig, MLPConfig, RCENConfig, TrainingConfig
 from .metrics import wrench_scale_factor
-from .trainer import TrainConfig, resolve_device, train
+from .trainer import resolve_device, train
 
 PREDICT_CHUNK = 8192
 
@@ -83,21 +85,41 @@ def _array(meta: dict, name: str, shape: tuple[int, ...], positive: bool = False
     return arr
 
 
+def _hyperparameter_init(architecture: type) -> Callable[..., None]:
+    """An ``__init__`` whose keywords are the fields of ``architecture`` then (keyword-only)
+    of ``TrainingConfig``: scikit-learn reads the parameters from this signature, so each
+    network declares its hyperparameters once, in its dataclass, instead of in a copied
+    signature. The values are validated (ConfigError) and stored as given, as sklearn wants."""
+    P = inspect.Parameter
+    sig = inspect.Signature(
+        [P("self", P.POSITIONAL_OR_KEYWORD)]
+        + [P(n, P.POSITIONAL_OR_KEYWORD, default=d) for n, d in _defaults(architecture)]
+        + [P(n, P.KEYWORD_ONLY, default=d) for n, d in _defaults(TrainingConfig)]
+    )
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        bound = sig.bind(self, *args, **kwargs)
+        bound.apply_defaults()
+        values = {k: v for k, v in bound.arguments.items() if k != "self"}
+        architecture(**{n: values[n] for n in architecture.names()})
+        TrainingConfig(**{n: values[n] for n in TrainingConfig.names()})
+        for name, value in values.items():
+            setattr(self, name, value)
+
+    __init__.__signature__ = sig  # type: ignore[attr-defined]
+    return __init__
+
+
+def _defaults(config: type) -> list[tuple[str, Any]]:
+    return [(n, getattr(config, n)) for n in config.names()]
+
+
 class TorchModel(CableEffectModel):
     """Common base of the networks; not registered itself.
 
-    Training parameters (all models)
-    --------------------------------
-    max_epochs, batch_size, lr, weight_decay, patience, n_runs, seed, k, device, progress
-        See ``trainer.TrainConfig``.
-    standardize : {"feature", "channel"}
-        Input standardization: per input element (default), or per channel of a feature
-        map (one mean and σ per channel over all its cells, which keeps the relative
-        scale of the cells; maps only).
-    val_fraction : float
-        Share of the training set held out (randomly, with ``seed``) for early stopping
-        when ``fit`` gets no ``X_val``. Random rows of a time series are correlated with
-        their neighbours: pass held-out episodes as ``X_val`` for an honest stop.
+    A subclass sets ``config_class`` (its architecture dataclass); its hyperparameters are
+    then the fields of that dataclass and of ``configuration.TrainingConfig``, taken as
+    keywords (architecture ones also positionally).
 
     Attributes
     ----------
@@ -117,27 +139,21 @@ class TorchModel(CableEffectModel):
         Trainable parameters.
     """
 
-    _TRAIN_PARAMS = (
-        "max_epochs",
-        "batch_size",
-        "lr",
-        "weight_decay",
-        "optimizer",
-        "lr_schedule",
-        "warmup",
-        "min_lr_ratio",
-        "plateau_patience",
-        "patience",
-        "n_runs",
-        "seed",
-        "k",
-        "device",
-        "progress",
-    )
+    config_class: ClassVar[type | None] = None
+    saved_state_keys: ClassVar[frozenset[str]] = frozenset({"a", "k", "normalization", "training"})
 
-    def _set_train_params(self, **kw: Any) -> None:
-        for name, value in kw.items():
-            setattr(self, name, value)
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if cls.__dict__.get("config_class") is not None:
+            cls.__init__ = _hyperparameter_init(cls.config_class)  # type: ignore[method-assign]
+
+    def architecture_config(self):
+        """The architecture hyperparameters as their validated dataclass (``config_class``)."""
+        return self.config_class(**{n: getattr(self, n) for n in self.config_class.names()})
+
+    def training_config(self) -> TrainingConfig:
+        """The training hyperparameters as a validated ``TrainingConfig``."""
+        return TrainingConfig(**{n: getattr(self, n) for n in TrainingConfig.names()})
 
     # Subclasses: the core network for one sample shape.
     def _build_core(self, input_shape: tuple[int, ...]) -> nn.Module:
@@ -154,11 +170,11 @@ class TorchModel(CableEffectModel):
         )
 
     def _fit(self, X, y, X_val, y_val, sample_weight) -> None:
-        cfg = TrainConfig(**{n: getattr(self, n) for n in self._TRAIN_PARAMS})
+        # Validated again here: set_params may have changed them since __init__.
+        arch, training = self.architecture_config(), self.training_config()
+        cfg = training.trainer_config()
         if X_val is None:
-            if not 0 < self.val_fraction < 1:
-                raise ConfigError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
-            n_val = int(round(self.val_fraction * X.shape[0]))
+            n_val = int(round(training.val_fraction * X.shape[0]))
             if n_val < 1 or X.shape[0] - n_val < 2:
                 raise DataError(f"{X.shape[0]} samples are too few to hold out a validation set")
             perm = np.random.default_rng(self.seed).permutation(X.shape[0])
@@ -169,13 +185,10 @@ class TorchModel(CableEffectModel):
         self.a_ = wrench_scale_factor(y)
         scale = np.array([1.0, 1.0, 1.0, self.a_, self.a_, self.a_])
         ys, yvs = y * scale, y_val * scale
-        standardize = getattr(self, "standardize", "feature")
-        if standardize == "channel" and X.ndim == 4:
+        if getattr(arch, "standardize", "feature") == "channel" and X.ndim == 4:
             self.x_mean_, self.x_std_ = _channel_stats(X)
-        elif standardize in ("feature", "channel"):
-            self.x_mean_, self.x_std_ = X.mean(axis=0), _floored_std(X)
         else:
-            raise ConfigError(f"standardize must be 'feature' or 'channel', got {standardize!r}")
+            self.x_mean_, self.x_std_ = X.mean(axis=0), _floored_std(X)
         self.y_mean_, self.y_std_ = ys.mean(axis=0), _floored_std(ys)
         shape = tuple(X.shape[1:])
         result = train(lambda: self._build_net(shape), X, ys, X_val, yvs, cfg, sample_weight)
@@ -282,36 +295,12 @@ class MLPModel(TorchModel):
     """Multilayer perceptron, ``len(hidden) + 1`` layers (default 6); flat input (N, D).
 
     Any (N, ...) input is flattened. Hidden layers use ELU (and batch norm if asked).
+    Hyperparameters: ``configuration.MLPConfig`` and ``configuration.TrainingConfig``.
     """
 
     name = "mlp"
 
-    def __init__(
-        self,
-        hidden: Sequence[int] = (256, 256, 256, 128, 64),
-        batch_norm: bool = False,
-        *,
-        max_epochs: int = 200,
-        batch_size: int = 256,
-        lr: float = 1e-3,
-        weight_decay: float = 0.0,
-        optimizer: str = "adam",
-        lr_schedule: str = "constant",
-        warmup: float = 0.1,
-        min_lr_ratio: float = 0.01,
-        plateau_patience: int = 3,
-        patience: int = 20,
-        n_runs: int = 1,
-        seed: int = 0,
-        k: float = 1.0,
-        val_fraction: float = 0.2,
-        device: str = "auto",
-        progress: bool = True,
-    ) -> None:
-        self.hidden = hidden
-        self.batch_norm = batch_norm
-        self._set_train_params(**{n: v for n, v in locals().items() if n in self._TRAIN_PARAMS})
-        self.val_fraction = val_fraction
+    config_class = MLPConfig
 
     def _check_input_shape(self, X: np.ndarray, fitting: bool) -> np.ndarray:
         return X
@@ -321,38 +310,14 @@ class MLPModel(TorchModel):
 
 
 class CNNModel(TorchModel):
-    """Plain CNN with ``len(channels)`` conv layers (default 6); input (N, C, H, W)."""
+    """Plain CNN with ``len(channels)`` conv layers (default 6); input (N, C, H, W).
+
+    Hyperparameters: ``configuration.CNNConfig`` and ``configuration.TrainingConfig``.
+    """
 
     name = "cnn"
 
-    def __init__(
-        self,
-        channels: Sequence[int] = (32, 32, 64, 64, 64, 64),
-        kernel_size: int = 3,
-        *,
-        max_epochs: int = 200,
-        batch_size: int = 256,
-        lr: float = 1e-3,
-        weight_decay: float = 0.0,
-        optimizer: str = "adam",
-        lr_schedule: str = "constant",
-        warmup: float = 0.1,
-        min_lr_ratio: float = 0.01,
-        plateau_patience: int = 3,
-        patience: int = 20,
-        n_runs: int = 1,
-        seed: int = 0,
-        k: float = 1.0,
-        standardize: str = "feature",
-        val_fraction: float = 0.2,
-        device: str = "auto",
-        progress: bool = True,
-    ) -> None:
-        self.channels = channels
-        self.kernel_size = kernel_size
-        self._set_train_params(**{n: v for n, v in locals().items() if n in self._TRAIN_PARAMS})
-        self.standardize = standardize
-        self.val_fraction = val_fraction
+    config_class = CNNConfig
 
     def _check_input_shape(self, X: np.ndarray, fitting: bool) -> np.ndarray:
         return _map_shape(self.name, X)
@@ -366,40 +331,12 @@ class BiLSTMModel(TorchModel):
     """Bi-directional LSTM over the feature-point sequence; input (N, S, F).
 
     Flat input (N, S·F) is accepted when ``seq_shape=(S, F)`` is given.
+    Hyperparameters: ``configuration.BiLSTMConfig`` and ``configuration.TrainingConfig``.
     """
 
     name = "bilstm"
 
-    def __init__(
-        self,
-        hidden_size: int = 64,
-        num_layers: int = 2,
-        head: int = 64,
-        seq_shape: Sequence[int] | None = None,
-        *,
-        max_epochs: int = 200,
-        batch_size: int = 256,
-        lr: float = 1e-3,
-        weight_decay: float = 0.0,
-        optimizer: str = "adam",
-        lr_schedule: str = "constant",
-        warmup: float = 0.1,
-        min_lr_ratio: float = 0.01,
-        plateau_patience: int = 3,
-        patience: int = 20,
-        n_runs: int = 1,
-        seed: int = 0,
-        k: float = 1.0,
-        val_fraction: float = 0.2,
-        device: str = "auto",
-        progress: bool = True,
-    ) -> None:
-        self.hidden_size = hidden_size
-        self.num_layers = num_layers
-        self.head = head
-        self.seq_shape = seq_shape
-        self._set_train_params(**{n: v for n, v in locals().items() if n in self._TRAIN_PARAMS})
-        self.val_fraction = val_fraction
+    config_class = BiLSTMConfig
 
     def _check_input_shape(self, X: np.ndarray, fitting: bool) -> np.ndarray:
         if X.ndim == 2 and self.seq_shape is not None:
@@ -422,43 +359,13 @@ class BiLSTMModel(TorchModel):
 class RCENModel(TorchModel):
     """Residual cable effect network (11 parameter layers by default); input (N, C, H, W).
 
-    See ``architectures.RCENNet`` and docs/models.md for the layout.
+    See ``architectures.RCENNet`` and docs/models.md for the layout. Hyperparameters:
+    ``configuration.RCENConfig`` and ``configuration.TrainingConfig``.
     """
 
     name = "rcen"
 
-    def __init__(
-        self,
-        channels: int = 64,
-        n_blocks: int = 4,
-        fc: int = 256,
-        dropout: float = 0.0,
-        *,
-        max_epochs: int = 200,
-        batch_size: int = 256,
-        lr: float = 1e-3,
-        weight_decay: float = 0.0,
-        optimizer: str = "adam",
-        lr_schedule: str = "constant",
-        warmup: float = 0.1,
-        min_lr_ratio: float = 0.01,
-        plateau_patience: int = 3,
-        patience: int = 20,
-        n_runs: int = 1,
-        seed: int = 0,
-        k: float = 1.0,
-        standardize: str = "feature",
-        val_fraction: float = 0.2,
-        device: str = "auto",
-        progress: bool = True,
-    ) -> None:
-        self.channels = channels
-        self.n_blocks = n_blocks
-        self.fc = fc
-        self.dropout = dropout
-        self._set_train_params(**{n: v for n, v in locals().items() if n in self._TRAIN_PARAMS})
-        self.standardize = standardize
-        self.val_fraction = val_fraction
+    config_class = RCENConfig
 
     def _check_input_shape(self, X: np.ndarray, fitting: bool) -> np.ndarray:
         return _map_shape(self.name, X)

@@ -1,8 +1,9 @@
 """Saving and loading models: ``config.json`` + ``weights.safetensors``, nothing pickled.
 
 Loading reads only those two files, with ``json`` and ``safetensors`` (neither can run
-code), instantiates only a class from the fixed registry, and checks every key, shape and
-value before use; anything unexpected raises ``ModelFormatError``.
+code), instantiates only a class registered in this process (the built-in ones, or one
+given to ``register_model``), and checks every key, shape and value before use; anything
+unexpected raises ``ModelFormatError``.
 
 config.json keys
 ----------------
@@ -11,7 +12,8 @@ format, format_version
 cablefx_version
     Version that wrote it (informational).
 model, params
-    Registry name and hyperparameters (``make(model, **params)`` rebuilds it).
+    Registry name and hyperparameters (``make(model, **params)`` rebuilds it); for a network
+    the fields of its two ``configuration`` dataclasses.
 input_shape
     Sample shape the model was fitted on, e.g. ``[6, 4, 4]``.
 networks also: a, k, normalization, training
@@ -42,12 +44,6 @@ FORMAT = "cablefx.model"
 FORMAT_VERSION = 1
 MAX_CONFIG_BYTES = 64 * 2**20
 _BASE_KEYS = {"format", "format_version", "cablefx_version", "model", "params", "input_shape"}
-# Fitted state a model may add to config.json, by model name.
-_STATE_KEYS = {
-    "rigid": set(),
-    "plsr": {"n_components_"},
-    **{n: {"a", "k", "normalization", "training"} for n in ("mlp", "cnn", "bilstm", "rcen")},
-}
 
 
 def _to_json(v: Any) -> Any:
@@ -152,7 +148,8 @@ def read_config(directory: str | Path) -> dict[str, Any]:
         raise ModelFormatError(
             f"{CONFIG_NAME} names unknown model {name!r}; valid names: {', '.join(available())}"
         )
-    extra = set(cfg) - _BASE_KEYS - _STATE_KEYS[name]
+    # The fitted state a model may add to config.json is declared by its class.
+    extra = set(cfg) - _BASE_KEYS - model_class(name).saved_state_keys
     if extra:
         raise ModelFormatError(
             f"{CONFIG_NAME} has unexpected key(s) for a {name} model: {', '.join(sorted(extra))}"
