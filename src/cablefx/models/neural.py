@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from cablefx.config.errors import ConfigError, DataError
+from cablefx.config.errors import DataError
 
 from .architectures import (
     BiLSTMNet,
