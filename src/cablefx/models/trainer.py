@@ -207,6 +207,27 @@ def evaluate_loss(net: nn.Module, X: torch.Tensor, y: torch.Tensor, k: float) ->
     return total / X.shape[0]
 
 
+@dataclass
+class _Data:
+    """The training and validation tensors on the training device."""
+
+    X: torch.Tensor
+    y: torch.Tensor
+    w: torch.Tensor | None
+    X_val: torch.Tensor
+    y_val: torch.Tensor
+
+
+@dataclass
+class _RunResult:
+    """One run's record, and its best checkpoint (None when no epoch finished finite)."""
+
+    best_val_loss: float
+    best_epoch: int
+    state: dict | None
+    history: dict[str, list[float]]
+
+
 def train(
     build: Callable[[], nn.Module],
     X: np.ndarray,
@@ -242,100 +263,24 @@ def train(
     def to_t(a: np.ndarray | None) -> torch.Tensor | None:
         return None if a is None else torch.as_tensor(a, dtype=torch.float32, device=device)
 
-    Xt, yt, wt = to_t(X), to_t(y), to_t(sample_weight)
-    Xv, yv = to_t(X_val), to_t(y_val)
-    n = Xt.shape[0]
-
+    data = _Data(to_t(X), to_t(y), to_t(sample_weight), to_t(X_val), to_t(y_val))
     best: tuple[float, int, dict | None, dict] = (math.inf, -1, None, {})
     runs: list[dict] = []
     for run in range(cfg.n_runs):
         seed = cfg.seed + run
-        torch.manual_seed(seed)
-        net = build().to(device)
-        model: nn.Module = net
-        sampler = None
-        if world > 1:
-            from torch.nn.parallel import DistributedDataParallel
-            from torch.utils.data.distributed import DistributedSampler
-
-            if device.type == "cuda":
-                net = nn.SyncBatchNorm.convert_sync_batchnorm(net)
-            model = DistributedDataParallel(
-                net, device_ids=[device.index] if device.type == "cuda" else None
-            )
-            sampler = DistributedSampler(range(n), shuffle=True, seed=seed, drop_last=False)
-        opt = _make_optimizer(cfg, model.parameters())
-        n_local = len(sampler) if sampler is not None else n
-        steps_per_epoch = max(1, math.ceil(n_local / cfg.batch_size))
-        total_steps, step = steps_per_epoch * cfg.max_epochs, 0
-        plateau = (
-            torch.optim.lr_scheduler.ReduceLROnPlateau(
-                opt, factor=0.5, patience=cfg.plateau_patience - 1, threshold=0.0
-            )
-            if cfg.lr_schedule == "plateau"
-            else None
-        )
-        gen = torch.Generator().manual_seed(seed)
-        hist: dict[str, list[float]] = {"train_loss": [], "val_loss": [], "lr": []}
-        run_best, run_best_epoch, run_state, stale = math.inf, -1, None, 0
-        bar = tqdm(
-            range(cfg.max_epochs),
-            desc=f"{type(net).__name__} run {run + 1}/{cfg.n_runs}",
-            disable=not cfg.progress or rank != 0,
-            leave=False,
-        )
-        for epoch in bar:
-            model.train()
-            if sampler is not None:
-                sampler.set_epoch(epoch)
-                order = torch.as_tensor(list(sampler), device=device)
-            else:
-                order = torch.randperm(n, generator=gen).to(device)
-            total, count = 0.0, 0
-            for i in range(0, order.numel(), cfg.batch_size):
-                idx = order[i : i + cfg.batch_size]
-                if idx.numel() < 2:
-                    continue  # batch norm cannot train on a single sample
-                for group in opt.param_groups:
-                    if plateau is None:
-                        group["lr"] = cfg.lr * lr_factor(cfg, step, total_steps)
-                step += 1
-                opt.zero_grad(set_to_none=True)
-                loss = wrench_loss(model(Xt[idx]), yt[idx], cfg.k, None if wt is None else wt[idx])
-                loss.backward()
-                opt.step()
-                total += float(loss.detach()) * idx.numel()
-                count += idx.numel()
-            train_loss = _mean_across_ranks(total, count, world, device)
-            val_loss = evaluate_loss(net, Xv, yv, cfg.k)
-            hist["train_loss"].append(train_loss)
-            hist["val_loss"].append(val_loss)
-            bar.set_postfix(train=f"{train_loss:.4g}", val=f"{val_loss:.4g}")
-            hist["lr"].append(float(opt.param_groups[0]["lr"]))
-            if not (math.isfinite(train_loss) and math.isfinite(val_loss)):
-                break  # diverged: keep what was best before
-            if plateau is not None:
-                plateau.step(val_loss)
-            if val_loss < run_best - cfg.min_delta:
-                run_best, run_best_epoch, stale = val_loss, epoch, 0
-                run_state = copy.deepcopy(net.state_dict())
-            else:
-                stale += 1
-                if stale >= cfg.patience:
-                    break
-        bar.close()
+        res = _one_run(build, data, cfg, seed, device, world, rank, f"run {run + 1}/{cfg.n_runs}")
         runs.append(
             {
                 "run": run,
                 "seed": seed,
-                "best_epoch": run_best_epoch,
-                "best_val_loss": run_best,
-                "epochs": len(hist["val_loss"]),
-                "history": hist,
+                "best_epoch": res.best_epoch,
+                "best_val_loss": res.best_val_loss,
+                "epochs": len(res.history["val_loss"]),
+                "history": res.history,
             }
         )
-        if run_state is not None and run_best < best[0]:
-            best = (run_best, run, run_state, hist)
+        if res.state is not None and res.best_val_loss < best[0]:
+            best = (res.best_val_loss, run, res.state, res.history)
     if best[2] is None:
         raise ConfigError("training diverged in every run (non-finite loss); lower lr")
     # A fresh build sheds the DDP / SyncBatchNorm wrapping: the result is a plain module.
@@ -343,6 +288,119 @@ def train(
     net.load_state_dict(best[2])
     net.eval()
     return TrainResult(net=net, best_run=best[1], best_val_loss=best[0], history=best[3], runs=runs)
+
+
+def _wrap(net: nn.Module, n: int, seed: int, device: torch.device, world: int):
+    """(module to train, sampler): ``net`` itself, or DDP around it with a DistributedSampler."""
+    if world <= 1:
+        return net, None
+    from torch.nn.parallel import DistributedDataParallel
+    from torch.utils.data.distributed import DistributedSampler
+
+    if device.type == "cuda":
+        net = nn.SyncBatchNorm.convert_sync_batchnorm(net)
+    model = DistributedDataParallel(
+        net, device_ids=[device.index] if device.type == "cuda" else None
+    )
+    return model, DistributedSampler(range(n), shuffle=True, seed=seed, drop_last=False)
+
+
+def _plateau(cfg: TrainConfig, opt: torch.optim.Optimizer):
+    """The per-epoch halving scheduler of ``lr_schedule="plateau"``, else None."""
+    if cfg.lr_schedule != "plateau":
+        return None
+    return torch.optim.lr_scheduler.ReduceLROnPlateau(
+        opt, factor=0.5, patience=cfg.plateau_patience - 1, threshold=0.0
+    )
+
+
+def _one_run(
+    build: Callable[[], nn.Module],
+    data: _Data,
+    cfg: TrainConfig,
+    seed: int,
+    device: torch.device,
+    world: int,
+    rank: int,
+    label: str,
+) -> _RunResult:
+    """One seeded run: epochs until ``max_epochs``, divergence or ``patience`` stale epochs."""
+    torch.manual_seed(seed)
+    net = build().to(device)
+    n = data.X.shape[0]
+    model, sampler = _wrap(net, n, seed, device, world)
+    opt = _make_optimizer(cfg, model.parameters())
+    n_local = len(sampler) if sampler is not None else n
+    total_steps = max(1, math.ceil(n_local / cfg.batch_size)) * cfg.max_epochs
+    plateau = _plateau(cfg, opt)
+    gen = torch.Generator().manual_seed(seed)
+    hist: dict[str, list[float]] = {"train_loss": [], "val_loss": [], "lr": []}
+    out = _RunResult(math.inf, -1, None, hist)
+    step, stale = 0, 0
+    bar = tqdm(
+        range(cfg.max_epochs),
+        desc=f"{type(net).__name__} {label}",
+        disable=not cfg.progress or rank != 0,
+        leave=False,
+    )
+    for epoch in bar:
+        model.train()
+        if sampler is not None:
+            sampler.set_epoch(epoch)
+            order = torch.as_tensor(list(sampler), device=device)
+        else:
+            order = torch.randperm(n, generator=gen).to(device)
+        per_step = plateau is None  # plateau sets the rate per epoch, below
+        total, count, step = _epoch(model, opt, data, order, cfg, per_step, step, total_steps)
+        train_loss = _mean_across_ranks(total, count, world, device)
+        val_loss = evaluate_loss(net, data.X_val, data.y_val, cfg.k)
+        hist["train_loss"].append(train_loss)
+        hist["val_loss"].append(val_loss)
+        bar.set_postfix(train=f"{train_loss:.4g}", val=f"{val_loss:.4g}")
+        hist["lr"].append(float(opt.param_groups[0]["lr"]))
+        if not (math.isfinite(train_loss) and math.isfinite(val_loss)):
+            break  # diverged: keep what was best before
+        if plateau is not None:
+            plateau.step(val_loss)
+        if val_loss < out.best_val_loss - cfg.min_delta:
+            out.best_val_loss, out.best_epoch, stale = val_loss, epoch, 0
+            out.state = copy.deepcopy(net.state_dict())
+        else:
+            stale += 1
+            if stale >= cfg.patience:
+                break
+    bar.close()
+    return out
+
+
+def _epoch(
+    model: nn.Module,
+    opt: torch.optim.Optimizer,
+    data: _Data,
+    order: torch.Tensor,
+    cfg: TrainConfig,
+    per_step_lr: bool,
+    step: int,
+    total_steps: int,
+) -> tuple[float, int, int]:
+    """One pass over ``order`` in mini-batches: (summed loss, samples, optimizer steps so far)."""
+    total, count = 0.0, 0
+    for i in range(0, order.numel(), cfg.batch_size):
+        idx = order[i : i + cfg.batch_size]
+        if idx.numel() < 2:
+            continue  # batch norm cannot train on a single sample
+        if per_step_lr:
+            for group in opt.param_groups:
+                group["lr"] = cfg.lr * lr_factor(cfg, step, total_steps)
+        step += 1
+        opt.zero_grad(set_to_none=True)
+        w = None if data.w is None else data.w[idx]
+        loss = wrench_loss(model(data.X[idx]), data.y[idx], cfg.k, w)
+        loss.backward()
+        opt.step()
+        total += float(loss.detach()) * idx.numel()
+        count += idx.numel()
+    return total, count, step
 
 
 def _mean_across_ranks(total: float, count: int, world: int, device: torch.device) -> float:
