@@ -23,6 +23,9 @@ import numpy as np
 
 from cablefx.config.errors import ConfigError
 
+OPTIMIZERS = ("adam", "adamw")
+LR_SCHEDULES = ("constant", "cosine", "onecycle", "plateau")
+
 STANDARDIZE = ("feature", "channel")
 
 
@@ -58,19 +61,54 @@ class _Config:
         return tuple(f.name for f in fields(cls))  # type: ignore[arg-type]
 
 
-@dataclass(frozen=True)
-class TrainingConfig(_Config):
-    """The training hyperparameters every network shares.
+def non_negative(name: str, v: object) -> None:
+    """Raise ConfigError unless ``v`` is a finite number >= 0."""
+    if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+        raise ConfigError(f"{name} must be a finite number >= 0, got {v!r}")
+
+
+@dataclass
+class OptimizerSettings:
+    """The optimisation settings of the networks, declared once: ``TrainConfig`` (one
+    ``train`` call) adds ``min_delta``, ``configuration.TrainingConfig`` (a network's
+    hyperparameters) adds ``val_fraction``.
 
     Parameters
     ----------
-    max_epochs, batch_size, lr, weight_decay, optimizer, lr_schedule, warmup, min_lr_ratio,
-    plateau_patience, patience, n_runs, seed, k, device, progress
-        See ``trainer.TrainConfig`` (which validates them: one door for the rules).
-    val_fraction : float
-        Share of the training set held out (randomly, with ``seed``) for early stopping when
-        ``fit`` gets no ``X_val``, in (0, 1). Random rows of a time series are correlated with
-        their neighbours: pass held-out episodes as ``X_val`` for an honest stop.
+    max_epochs : int
+        Upper bound on epochs per run.
+    batch_size : int
+        Samples per mini-batch (per process under DDP).
+    lr, weight_decay : float
+        Peak learning rate and weight decay (L2 in the gradient for Adam, decoupled for AdamW).
+    optimizer : {"adam", "adamw"}
+        Adam, or AdamW (decoupled weight decay, which does not shrink with the adaptive step).
+    lr_schedule : {"constant", "cosine", "onecycle", "plateau"}
+        ``constant``: ``lr`` throughout. ``cosine``: per-step cosine decay from ``lr`` to
+        ``lr · min_lr_ratio`` over ``max_epochs``. ``onecycle``: per-step linear warm-up
+        over the first ``warmup`` share of ``max_epochs`` and cosine decay after it.
+        ``plateau``: ``lr`` halves after ``plateau_patience`` epochs without a validation
+        improvement. The decaying schedules end at ``max_epochs``: early stopping may cut
+        them short, so ``max_epochs`` sets how fast the rate falls.
+    warmup, min_lr_ratio : float
+        ``onecycle``'s warm-up share of the run; the last rate of the decaying schedules as a
+        share of ``lr``.
+    plateau_patience : int
+        Stale epochs before ``plateau`` halves the rate (keep it below ``patience``).
+    patience : int
+        Epochs without a validation improvement (of more than ``TrainConfig.min_delta``)
+        before a run stops; the best epoch's weights are kept.
+    n_runs : int
+        Independent restarts (seeds ``seed``, ``seed + 1``, ...); the run with the lowest
+        validation loss wins (the paper trains 5 and keeps the best).
+    seed : int
+        Base seed of initialisation and shuffling; on the CPU a seed fixes the result.
+    k : float
+        Weight of the cosine term of the loss.
+    device : str
+        ``"auto"`` (CUDA if available, else CPU), ``"cpu"``, ``"cuda"``, ``"cuda:1"``, ...
+    progress : bool
+        Show a tqdm bar per run with the train and validation losses.
     """
 
     max_epochs: int = 200
@@ -86,11 +124,48 @@ class TrainingConfig(_Config):
     n_runs: int = 1
     seed: int = 0
     k: float = 1.0
-    val_fraction: float = 0.2
     device: str = "auto"
     progress: bool = True
 
     def __post_init__(self) -> None:
+        for name in ("max_epochs", "batch_size", "patience", "n_runs", "plateau_patience"):
+            v = getattr(self, name)
+            if not isinstance(v, int | np.integer) or v < 1:
+                raise ConfigError(f"{name} must be a positive int, got {v!r}")
+        for name in ("lr", "weight_decay", "k", "warmup", "min_lr_ratio"):
+            non_negative(name, getattr(self, name))
+        if self.lr <= 0:
+            raise ConfigError(f"lr must be > 0, got {self.lr}")
+        if self.optimizer not in OPTIMIZERS:
+            raise ConfigError(f"optimizer must be one of {OPTIMIZERS}, got {self.optimizer!r}")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ConfigError(
+                f"lr_schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}"
+            )
+        if not self.warmup < 1 or not self.min_lr_ratio <= 1:
+            raise ConfigError("warmup must be < 1 and min_lr_ratio <= 1")
+
+
+@dataclass
+class TrainingConfig(OptimizerSettings, _Config):
+    """The training hyperparameters every network shares.
+
+    Parameters
+    ----------
+    max_epochs, batch_size, lr, weight_decay, optimizer, lr_schedule, warmup, min_lr_ratio,
+    plateau_patience, patience, n_runs, seed, k, device, progress
+        See ``OptimizerSettings``, which declares and validates them (one door for
+        the rules; ``train`` gets them as a ``trainer.TrainConfig``).
+    val_fraction : float
+        Share of the training set held out (randomly, with ``seed``) for early stopping when
+        ``fit`` gets no ``X_val``, in (0, 1). Random rows of a time series are correlated with
+        their neighbours: pass held-out episodes as ``X_val`` for an honest stop.
+    """
+
+    val_fraction: float = 0.2
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
         s = self.seed
         if isinstance(s, bool) or not isinstance(s, int | np.integer) or s < 0:
             raise ConfigError(f"seed must be a non-negative int, got {s!r}")
@@ -99,7 +174,6 @@ class TrainingConfig(_Config):
             raise ConfigError(f"val_fraction must be in (0, 1), got {v}")
         if not isinstance(self.device, str):
             raise ConfigError(f"device must be a string such as 'cpu', got {self.device!r}")
-        self.trainer_config()  # the optimiser's own rules
 
     def trainer_config(self):
         """The ``trainer.TrainConfig`` of these settings (everything but ``val_fraction``)."""

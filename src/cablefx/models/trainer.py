@@ -22,91 +22,26 @@ from tqdm.auto import tqdm
 
 from cablefx.config.errors import ConfigError
 
+from .configuration import OptimizerSettings, non_negative
+
 EVAL_CHUNK = 8192
-OPTIMIZERS = ("adam", "adamw")
-LR_SCHEDULES = ("constant", "cosine", "onecycle", "plateau")
 
 
 @dataclass
-class TrainConfig:
-    """Optimisation settings.
+class TrainConfig(OptimizerSettings):
+    """The settings of one ``train`` call: ``OptimizerSettings`` and ``min_delta``.
 
     Parameters
     ----------
-    max_epochs : int
-        Upper bound on epochs per run.
-    batch_size : int
-        Samples per mini-batch (per process under DDP).
-    lr, weight_decay : float
-        Peak learning rate and weight decay (L2 in the gradient for Adam, decoupled for AdamW).
-    optimizer : {"adam", "adamw"}
-        Adam, or AdamW (decoupled weight decay, which does not shrink with the adaptive step).
-    lr_schedule : {"constant", "cosine", "onecycle", "plateau"}
-        ``constant``: ``lr`` throughout. ``cosine``: per-step cosine decay from ``lr`` to
-        ``lr · min_lr_ratio`` over ``max_epochs``. ``onecycle``: per-step linear warm-up
-        over the first ``warmup`` share of ``max_epochs`` and cosine decay after it.
-        ``plateau``: ``lr`` halves after ``plateau_patience`` epochs without a validation
-        improvement. The decaying schedules end at ``max_epochs``: early stopping may cut
-        them short, so ``max_epochs`` sets how fast the rate falls.
-    warmup, min_lr_ratio : float
-        ``onecycle``'s warm-up share of the run; the last rate of the decaying schedules as a
-        share of ``lr``.
-    plateau_patience : int
-        Stale epochs before ``plateau`` halves the rate (keep it below ``patience``).
-    patience : int
-        Epochs without a validation improvement of more than ``min_delta`` before a run
-        stops; the best epoch's weights are kept.
     min_delta : float
         Smallest validation-loss decrease that counts as an improvement.
-    n_runs : int
-        Independent restarts (seeds ``seed``, ``seed + 1``, ...); the run with the lowest
-        validation loss wins (the paper trains 5 and keeps the best).
-    seed : int
-        Base seed of initialisation and shuffling; on the CPU a seed fixes the result.
-    k : float
-        Weight of the cosine term of the loss.
-    device : str
-        ``"auto"`` (CUDA if available, else CPU), ``"cpu"``, ``"cuda"``, ``"cuda:1"``, ...
-    progress : bool
-        Show a tqdm bar per run with the train and validation losses.
     """
 
-    max_epochs: int = 200
-    batch_size: int = 256
-    lr: float = 1e-3
-    weight_decay: float = 0.0
-    optimizer: str = "adam"
-    lr_schedule: str = "constant"
-    warmup: float = 0.1
-    min_lr_ratio: float = 0.01
-    plateau_patience: int = 3
-    patience: int = 20
     min_delta: float = 0.0
-    n_runs: int = 1
-    seed: int = 0
-    k: float = 1.0
-    device: str = "auto"
-    progress: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("max_epochs", "batch_size", "patience", "n_runs", "plateau_patience"):
-            v = getattr(self, name)
-            if not isinstance(v, int | np.integer) or v < 1:
-                raise ConfigError(f"{name} must be a positive int, got {v!r}")
-        for name in ("lr", "weight_decay", "min_delta", "k", "warmup", "min_lr_ratio"):
-            v = getattr(self, name)
-            if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
-                raise ConfigError(f"{name} must be a finite number >= 0, got {v!r}")
-        if self.lr <= 0:
-            raise ConfigError(f"lr must be > 0, got {self.lr}")
-        if self.optimizer not in OPTIMIZERS:
-            raise ConfigError(f"optimizer must be one of {OPTIMIZERS}, got {self.optimizer!r}")
-        if self.lr_schedule not in LR_SCHEDULES:
-            raise ConfigError(
-                f"lr_schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}"
-            )
-        if not self.warmup < 1 or not self.min_lr_ratio <= 1:
-            raise ConfigError("warmup must be < 1 and min_lr_ratio <= 1")
+        super().__post_init__()
+        non_negative("min_delta", self.min_delta)
 
 
 @dataclass
