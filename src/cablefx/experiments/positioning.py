@@ -208,6 +208,17 @@ class Run:
     skipped_estimates: int = 0  # estimator frames that gave no (finite) wrench
 
 
+def _estimate(estimator: Estimator, t: float, points: np.ndarray) -> np.ndarray:
+    """The estimator's wrench (6,) for a camera frame; all NaN for an unusable frame."""
+    try:
+        w = np.asarray(estimator.step(t, points), float)
+    except DataError:
+        w = np.full(6, np.nan)  # the estimator's "unusable frame"
+    if w.shape != (6,):
+        raise ConfigError(f"estimator output must have shape (6,), got {w.shape}")
+    return w
+
+
 class PositioningBench:
     """Builds the scene once per cable setting, settles it once, runs controllers from there.
 
@@ -279,9 +290,7 @@ class PositioningBench:
                 estimator.node_indices, self.noise, self.drop, np.random.default_rng(seed)
             )
         s, m, d = self.scene, self.scene.model, self.scene.data
-        mujoco.mj_resetData(m, d)
-        d.qpos[:], d.qvel[:] = self._qpos, self._qvel
-        d.mocap_pos[:], d.mocap_quat[:] = self._mocap
+        self._restore_settled()
         qadr, dadr = s.robot_qpos_index, s.robot_dof_index
         clamp = s.clamp_body_id
         ref = self.ref
@@ -311,12 +320,7 @@ class PositioningBench:
                 pts = camera.measure(d.xpos[s.node_body_ids])
                 if record_measurements:
                     meas.append((tk, pts.copy()))
-                try:
-                    w = np.asarray(estimator.step(tk, pts), float)
-                except DataError:
-                    w = np.full(6, np.nan)  # the estimator's "unusable frame"
-                if w.shape != (6,):
-                    raise ConfigError(f"estimator output must have shape (6,), got {w.shape}")
+                w = _estimate(estimator, tk, pts)
                 if np.isfinite(w).all():
                     held = w
                     state["cable_wrench"], state["wrench_time"] = w, tk
@@ -347,6 +351,13 @@ class PositioningBench:
         )
         run.metrics = self.metrics(run)
         return run
+
+    def _restore_settled(self) -> None:
+        """Back to the state ``_settle`` left: the arm at rest at the start, the cable settled."""
+        m, d = self.scene.model, self.scene.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[:], d.qvel[:] = self._qpos, self._qvel
+        d.mocap_pos[:], d.mocap_quat[:] = self._mocap
 
     def metrics(self, run: Run) -> list[dict[str, float]]:
         """Per-target metrics: steady error (last 0.2 s), settling after arrival (0.1 mm band),
