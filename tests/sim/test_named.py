@@ -55,6 +55,8 @@ def test_writes_go_into_data_and_reads_are_copies(scene):
 def test_unknown_name_and_wrong_width_are_refused(scene):
     with pytest.raises(ConfigError, match="qpos has no element named 'shoulder'.*valid.*j1"):
         scene.named.qpos["shoulder"]
+    with pytest.raises(ConfigError, match="different widths"):
+        scene.named.qpos[["j1", "root5"]]  # a hinge and a sub-chain's free joint
     with pytest.raises(ConfigError, match="takes 3 values, got 2"):
         scene.named.xpos["clamp"] = [1.0, 2.0]
 

@@ -80,6 +80,11 @@ class NamedArray:
             vals = flat[self.index(names)].copy()
             return float(vals[0]) if vals.size == 1 else vals
         rows = [flat[self.index(n)] for n in names]
+        if len({r.size for r in rows}) > 1:
+            raise ConfigError(
+                f"{self.field}: {list(names)} have different widths; read them one by one"
+                " (or take index(names))"
+            )
         out = np.array(rows, dtype=float)
         return out[:, 0] if out.ndim == 2 and out.shape[1] == 1 else out
 
