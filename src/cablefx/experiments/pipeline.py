@@ -25,7 +25,6 @@ from typing import Any
 
 from cablefx import __version__
 from cablefx.config.errors import ConfigError
-from cablefx.experiments._budget import STAGE_ORDER, ReproduceBudget, get_budget
 from cablefx.experiments._progress import StatusLine
 from cablefx.experiments._store import (
     STAGE_FILE,
@@ -37,6 +36,7 @@ from cablefx.experiments._store import (
     outputs_hash,
     package_versions,
 )
+from cablefx.experiments.budget import STAGE_ORDER, ReproduceBudget, get_budget
 
 RESULT_FILE = "result.json"
 PIPELINE_FILE = "pipeline.json"
@@ -45,10 +45,6 @@ BUDGET_FILE = "budget.json"
 #: Stage statuses. ``done`` / ``reused``: outputs valid. ``unavailable``: the code it calls is not
 #: delivered yet. ``blocked``: an upstream stage is not done. ``failed``: it raised.
 STATUSES = ("done", "reused", "unavailable", "blocked", "failed", "interrupted")
-
-
-class StageUnavailable(Exception):
-    """Raised by a stage whose implementation (another part of cablefx) does not exist yet."""
 
 
 @dataclass
@@ -119,7 +115,7 @@ class Stage:
         JSON-serialisable settings; part of the input hash.
     run : callable
         ``run(ctx) -> dict or None``; a returned dict is written as ``result.json`` unless the
-        stage wrote one itself. May raise :class:`StageUnavailable`.
+        stage wrote one itself.
     requires : tuple of str
         Modules the stage calls; one that does not exist marks the stage ``unavailable``.
     resumable : bool
@@ -377,9 +373,6 @@ class Pipeline:
         t0 = time.perf_counter()
         try:
             result = stage.run(self._context(stage, tmp, status))
-        except StageUnavailable as exc:
-            shutil.rmtree(tmp, ignore_errors=True)
-            return self._unavailable(stage, hash_, str(exc))
         except KeyboardInterrupt:
             if not stage.resumable:
                 shutil.rmtree(tmp, ignore_errors=True)
@@ -480,7 +473,6 @@ __all__ = [
     "ReproduceBudget",
     "Stage",
     "StageContext",
-    "StageUnavailable",
     "get_budget",
     "outputs_hash",
     "package_versions",

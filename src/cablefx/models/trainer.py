@@ -22,91 +22,26 @@ from tqdm.auto import tqdm
 
 from cablefx.config.errors import ConfigError
 
+from .configuration import OptimizerSettings, non_negative
+
 EVAL_CHUNK = 8192
-OPTIMIZERS = ("adam", "adamw")
-LR_SCHEDULES = ("constant", "cosine", "onecycle", "plateau")
 
 
 @dataclass
-class TrainConfig:
-    """Optimisation settings.
+class TrainConfig(OptimizerSettings):
+    """The settings of one ``train`` call: ``OptimizerSettings`` and ``min_delta``.
 
     Parameters
     ----------
-    max_epochs : int
-        Upper bound on epochs per run.
-    batch_size : int
-        Samples per mini-batch (per process under DDP).
-    lr, weight_decay : float
-        Peak learning rate and weight decay (L2 in the gradient for Adam, decoupled for AdamW).
-    optimizer : {"adam", "adamw"}
-        Adam, or AdamW (decoupled weight decay, which does not shrink with the adaptive step).
-    lr_schedule : {"constant", "cosine", "onecycle", "plateau"}
-        ``constant``: ``lr`` throughout. ``cosine``: per-step cosine decay from ``lr`` to
-        ``lr · min_lr_ratio`` over ``max_epochs``. ``onecycle``: per-step linear warm-up
-        over the first ``warmup`` share of ``max_epochs`` and cosine decay after it.
-        ``plateau``: ``lr`` halves after ``plateau_patience`` epochs without a validation
-        improvement. The decaying schedules end at ``max_epochs``: early stopping may cut
-        them short, so ``max_epochs`` sets how fast the rate falls.
-    warmup, min_lr_ratio : float
-        ``onecycle``'s warm-up share of the run; the last rate of the decaying schedules as a
-        share of ``lr``.
-    plateau_patience : int
-        Stale epochs before ``plateau`` halves the rate (keep it below ``patience``).
-    patience : int
-        Epochs without a validation improvement of more than ``min_delta`` before a run
-        stops; the best epoch's weights are kept.
     min_delta : float
         Smallest validation-loss decrease that counts as an improvement.
-    n_runs : int
-        Independent restarts (seeds ``seed``, ``seed + 1``, ...); the run with the lowest
-        validation loss wins (the paper trains 5 and keeps the best).
-    seed : int
-        Base seed of initialisation and shuffling; on the CPU a seed fixes the result.
-    k : float
-        Weight of the cosine term of the loss.
-    device : str
-        ``"auto"`` (CUDA if available, else CPU), ``"cpu"``, ``"cuda"``, ``"cuda:1"``, ...
-    progress : bool
-        Show a tqdm bar per run with the train and validation losses.
     """
 
-    max_epochs: int = 200
-    batch_size: int = 256
-    lr: float = 1e-3
-    weight_decay: float = 0.0
-    optimizer: str = "adam"
-    lr_schedule: str = "constant"
-    warmup: float = 0.1
-    min_lr_ratio: float = 0.01
-    plateau_patience: int = 3
-    patience: int = 20
     min_delta: float = 0.0
-    n_runs: int = 1
-    seed: int = 0
-    k: float = 1.0
-    device: str = "auto"
-    progress: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("max_epochs", "batch_size", "patience", "n_runs", "plateau_patience"):
-            v = getattr(self, name)
-            if not isinstance(v, int | np.integer) or v < 1:
-                raise ConfigError(f"{name} must be a positive int, got {v!r}")
-        for name in ("lr", "weight_decay", "min_delta", "k", "warmup", "min_lr_ratio"):
-            v = getattr(self, name)
-            if not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
-                raise ConfigError(f"{name} must be a finite number >= 0, got {v!r}")
-        if self.lr <= 0:
-            raise ConfigError(f"lr must be > 0, got {self.lr}")
-        if self.optimizer not in OPTIMIZERS:
-            raise ConfigError(f"optimizer must be one of {OPTIMIZERS}, got {self.optimizer!r}")
-        if self.lr_schedule not in LR_SCHEDULES:
-            raise ConfigError(
-                f"lr_schedule must be one of {LR_SCHEDULES}, got {self.lr_schedule!r}"
-            )
-        if not self.warmup < 1 or not self.min_lr_ratio <= 1:
-            raise ConfigError("warmup must be < 1 and min_lr_ratio <= 1")
+        super().__post_init__()
+        non_negative("min_delta", self.min_delta)
 
 
 @dataclass
@@ -207,6 +142,27 @@ def evaluate_loss(net: nn.Module, X: torch.Tensor, y: torch.Tensor, k: float) ->
     return total / X.shape[0]
 
 
+@dataclass
+class _Data:
+    """The training and validation tensors on the training device."""
+
+    X: torch.Tensor
+    y: torch.Tensor
+    w: torch.Tensor | None
+    X_val: torch.Tensor
+    y_val: torch.Tensor
+
+
+@dataclass
+class _RunResult:
+    """One run's record, and its best checkpoint (None when no epoch finished finite)."""
+
+    best_val_loss: float
+    best_epoch: int
+    state: dict | None
+    history: dict[str, list[float]]
+
+
 def train(
     build: Callable[[], nn.Module],
     X: np.ndarray,
@@ -242,100 +198,24 @@ def train(
     def to_t(a: np.ndarray | None) -> torch.Tensor | None:
         return None if a is None else torch.as_tensor(a, dtype=torch.float32, device=device)
 
-    Xt, yt, wt = to_t(X), to_t(y), to_t(sample_weight)
-    Xv, yv = to_t(X_val), to_t(y_val)
-    n = Xt.shape[0]
-
+    data = _Data(to_t(X), to_t(y), to_t(sample_weight), to_t(X_val), to_t(y_val))
     best: tuple[float, int, dict | None, dict] = (math.inf, -1, None, {})
     runs: list[dict] = []
     for run in range(cfg.n_runs):
         seed = cfg.seed + run
-        torch.manual_seed(seed)
-        net = build().to(device)
-        model: nn.Module = net
-        sampler = None
-        if world > 1:
-            from torch.nn.parallel import DistributedDataParallel
-            from torch.utils.data.distributed import DistributedSampler
-
-            if device.type == "cuda":
-                net = nn.SyncBatchNorm.convert_sync_batchnorm(net)
-            model = DistributedDataParallel(
-                net, device_ids=[device.index] if device.type == "cuda" else None
-            )
-            sampler = DistributedSampler(range(n), shuffle=True, seed=seed, drop_last=False)
-        opt = _make_optimizer(cfg, model.parameters())
-        n_local = len(sampler) if sampler is not None else n
-        steps_per_epoch = max(1, math.ceil(n_local / cfg.batch_size))
-        total_steps, step = steps_per_epoch * cfg.max_epochs, 0
-        plateau = (
-            torch.optim.lr_scheduler.ReduceLROnPlateau(
-                opt, factor=0.5, patience=cfg.plateau_patience - 1, threshold=0.0
-            )
-            if cfg.lr_schedule == "plateau"
-            else None
-        )
-        gen = torch.Generator().manual_seed(seed)
-        hist: dict[str, list[float]] = {"train_loss": [], "val_loss": [], "lr": []}
-        run_best, run_best_epoch, run_state, stale = math.inf, -1, None, 0
-        bar = tqdm(
-            range(cfg.max_epochs),
-            desc=f"{type(net).__name__} run {run + 1}/{cfg.n_runs}",
-            disable=not cfg.progress or rank != 0,
-            leave=False,
-        )
-        for epoch in bar:
-            model.train()
-            if sampler is not None:
-                sampler.set_epoch(epoch)
-                order = torch.as_tensor(list(sampler), device=device)
-            else:
-                order = torch.randperm(n, generator=gen).to(device)
-            total, count = 0.0, 0
-            for i in range(0, order.numel(), cfg.batch_size):
-                idx = order[i : i + cfg.batch_size]
-                if idx.numel() < 2:
-                    continue  # batch norm cannot train on a single sample
-                for group in opt.param_groups:
-                    if plateau is None:
-                        group["lr"] = cfg.lr * lr_factor(cfg, step, total_steps)
-                step += 1
-                opt.zero_grad(set_to_none=True)
-                loss = wrench_loss(model(Xt[idx]), yt[idx], cfg.k, None if wt is None else wt[idx])
-                loss.backward()
-                opt.step()
-                total += float(loss.detach()) * idx.numel()
-                count += idx.numel()
-            train_loss = _mean_across_ranks(total, count, world, device)
-            val_loss = evaluate_loss(net, Xv, yv, cfg.k)
-            hist["train_loss"].append(train_loss)
-            hist["val_loss"].append(val_loss)
-            bar.set_postfix(train=f"{train_loss:.4g}", val=f"{val_loss:.4g}")
-            hist["lr"].append(float(opt.param_groups[0]["lr"]))
-            if not (math.isfinite(train_loss) and math.isfinite(val_loss)):
-                break  # diverged: keep what was best before
-            if plateau is not None:
-                plateau.step(val_loss)
-            if val_loss < run_best - cfg.min_delta:
-                run_best, run_best_epoch, stale = val_loss, epoch, 0
-                run_state = copy.deepcopy(net.state_dict())
-            else:
-                stale += 1
-                if stale >= cfg.patience:
-                    break
-        bar.close()
+        res = _one_run(build, data, cfg, seed, device, world, rank, f"run {run + 1}/{cfg.n_runs}")
         runs.append(
             {
                 "run": run,
                 "seed": seed,
-                "best_epoch": run_best_epoch,
-                "best_val_loss": run_best,
-                "epochs": len(hist["val_loss"]),
-                "history": hist,
+                "best_epoch": res.best_epoch,
+                "best_val_loss": res.best_val_loss,
+                "epochs": len(res.history["val_loss"]),
+                "history": res.history,
             }
         )
-        if run_state is not None and run_best < best[0]:
-            best = (run_best, run, run_state, hist)
+        if res.state is not None and res.best_val_loss < best[0]:
+            best = (res.best_val_loss, run, res.state, res.history)
     if best[2] is None:
         raise ConfigError("training diverged in every run (non-finite loss); lower lr")
     # A fresh build sheds the DDP / SyncBatchNorm wrapping: the result is a plain module.
@@ -343,6 +223,119 @@ def train(
     net.load_state_dict(best[2])
     net.eval()
     return TrainResult(net=net, best_run=best[1], best_val_loss=best[0], history=best[3], runs=runs)
+
+
+def _wrap(net: nn.Module, n: int, seed: int, device: torch.device, world: int):
+    """(module to train, sampler): ``net`` itself, or DDP around it with a DistributedSampler."""
+    if world <= 1:
+        return net, None
+    from torch.nn.parallel import DistributedDataParallel
+    from torch.utils.data.distributed import DistributedSampler
+
+    if device.type == "cuda":
+        net = nn.SyncBatchNorm.convert_sync_batchnorm(net)
+    model = DistributedDataParallel(
+        net, device_ids=[device.index] if device.type == "cuda" else None
+    )
+    return model, DistributedSampler(range(n), shuffle=True, seed=seed, drop_last=False)
+
+
+def _plateau(cfg: TrainConfig, opt: torch.optim.Optimizer):
+    """The per-epoch halving scheduler of ``lr_schedule="plateau"``, else None."""
+    if cfg.lr_schedule != "plateau":
+        return None
+    return torch.optim.lr_scheduler.ReduceLROnPlateau(
+        opt, factor=0.5, patience=cfg.plateau_patience - 1, threshold=0.0
+    )
+
+
+def _one_run(
+    build: Callable[[], nn.Module],
+    data: _Data,
+    cfg: TrainConfig,
+    seed: int,
+    device: torch.device,
+    world: int,
+    rank: int,
+    label: str,
+) -> _RunResult:
+    """One seeded run: epochs until ``max_epochs``, divergence or ``patience`` stale epochs."""
+    torch.manual_seed(seed)
+    net = build().to(device)
+    n = data.X.shape[0]
+    model, sampler = _wrap(net, n, seed, device, world)
+    opt = _make_optimizer(cfg, model.parameters())
+    n_local = len(sampler) if sampler is not None else n
+    total_steps = max(1, math.ceil(n_local / cfg.batch_size)) * cfg.max_epochs
+    plateau = _plateau(cfg, opt)
+    gen = torch.Generator().manual_seed(seed)
+    hist: dict[str, list[float]] = {"train_loss": [], "val_loss": [], "lr": []}
+    out = _RunResult(math.inf, -1, None, hist)
+    step, stale = 0, 0
+    bar = tqdm(
+        range(cfg.max_epochs),
+        desc=f"{type(net).__name__} {label}",
+        disable=not cfg.progress or rank != 0,
+        leave=False,
+    )
+    for epoch in bar:
+        model.train()
+        if sampler is not None:
+            sampler.set_epoch(epoch)
+            order = torch.as_tensor(list(sampler), device=device)
+        else:
+            order = torch.randperm(n, generator=gen).to(device)
+        per_step = plateau is None  # plateau sets the rate per epoch, below
+        total, count, step = _epoch(model, opt, data, order, cfg, per_step, step, total_steps)
+        train_loss = _mean_across_ranks(total, count, world, device)
+        val_loss = evaluate_loss(net, data.X_val, data.y_val, cfg.k)
+        hist["train_loss"].append(train_loss)
+        hist["val_loss"].append(val_loss)
+        bar.set_postfix(train=f"{train_loss:.4g}", val=f"{val_loss:.4g}")
+        hist["lr"].append(float(opt.param_groups[0]["lr"]))
+        if not (math.isfinite(train_loss) and math.isfinite(val_loss)):
+            break  # diverged: keep what was best before
+        if plateau is not None:
+            plateau.step(val_loss)
+        if val_loss < out.best_val_loss - cfg.min_delta:
+            out.best_val_loss, out.best_epoch, stale = val_loss, epoch, 0
+            out.state = copy.deepcopy(net.state_dict())
+        else:
+            stale += 1
+            if stale >= cfg.patience:
+                break
+    bar.close()
+    return out
+
+
+def _epoch(
+    model: nn.Module,
+    opt: torch.optim.Optimizer,
+    data: _Data,
+    order: torch.Tensor,
+    cfg: TrainConfig,
+    per_step_lr: bool,
+    step: int,
+    total_steps: int,
+) -> tuple[float, int, int]:
+    """One pass over ``order`` in mini-batches: (summed loss, samples, optimizer steps so far)."""
+    total, count = 0.0, 0
+    for i in range(0, order.numel(), cfg.batch_size):
+        idx = order[i : i + cfg.batch_size]
+        if idx.numel() < 2:
+            continue  # batch norm cannot train on a single sample
+        if per_step_lr:
+            for group in opt.param_groups:
+                group["lr"] = cfg.lr * lr_factor(cfg, step, total_steps)
+        step += 1
+        opt.zero_grad(set_to_none=True)
+        w = None if data.w is None else data.w[idx]
+        loss = wrench_loss(model(data.X[idx]), data.y[idx], cfg.k, w)
+        loss.backward()
+        opt.step()
+        total += float(loss.detach()) * idx.numel()
+        count += idx.numel()
+    return total, count, step
 
 
 def _mean_across_ranks(total: float, count: int, world: int, device: torch.device) -> float:
