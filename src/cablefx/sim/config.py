@@ -11,6 +11,8 @@ from cablefx.config.errors import ConfigError
 
 INTEGRATORS = ("implicitfast", "implicit", "Euler")
 SOLVERS = ("Newton", "CG", "PGS")
+# Order of the two bending hinges per cable node (docs/cable_model.md, "Hinge order").
+HINGE_ORDERS = ("alternating", "yz")
 CHAOTIC_SYSTEMS = ("lorenz", "chen", "logistic")
 
 
@@ -53,6 +55,12 @@ class SimSettings:
     cable_armature : float
         Rotor-like inertia added to every cable joint, kg·m²: it bounds the highest, physically
         irrelevant, zig-zag mode so that 1 kHz is stable.
+    hinge_order : {"alternating", "yz"}
+        Order of a node's two bending hinges. Two stacked hinges Ry(a) Rz(b) realise a rotation
+        whose twist part is a·b/2, which no spring sees; summed over the nodes of a 3-D (non-planar)
+        cable that is a first-order error. "alternating" puts y first at even nodes and z first at
+        odd ones, so the spurious twists cancel in pairs and the model converges at second order
+        in 3-D too; "yz" (y first everywhere) is the model of data sets made before this setting.
     settle_time : float
         Time the scene settles at the first waypoint before recording starts, s. 1 s is
         kept: after 0.3-0.5 s the first recorded wrenches still differ by 1-4 N (of 6-8 N)
@@ -67,6 +75,7 @@ class SimSettings:
     solver: str = "Newton"
     solver_iterations: int = 20
     cable_armature: float = 1e-4
+    hinge_order: str = "yz"
     settle_time: float = 1.0
     max_qacc: float = 1e6
 
@@ -95,6 +104,10 @@ class SimSettings:
             raise ConfigError(f"unknown integrator {self.integrator!r}; valid: {list(INTEGRATORS)}")
         if self.solver not in SOLVERS:
             raise ConfigError(f"unknown solver {self.solver!r}; valid: {list(SOLVERS)}")
+        if self.hinge_order not in HINGE_ORDERS:
+            raise ConfigError(
+                f"unknown hinge_order {self.hinge_order!r}; valid: {list(HINGE_ORDERS)}"
+            )
         _finite("cable_armature", self.cable_armature)
         _finite("settle_time", self.settle_time)
         if self.cable_armature < 0 or self.settle_time < 0:
@@ -236,8 +249,9 @@ class SimConfig:
     def from_dict(cls, d: dict[str, Any]) -> SimConfig:
         """Inverse of :meth:`to_dict`."""
         d = dict(d)
-        # Data sets written before twist_stride existed had a twist hinge at every node.
-        sim = {"twist_stride": 1, **d.pop("sim", {})}
+        # Data sets written before twist_stride / hinge_order existed had a twist hinge at every
+        # node and the y bending hinge first everywhere.
+        sim = {"twist_stride": 1, "hinge_order": "yz", **d.pop("sim", {})}
         parts = {
             "cable": CableSpec.from_dict(d.pop("cable", {})),
             "sim": _from_dict(SimSettings, sim),

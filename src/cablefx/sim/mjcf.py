@@ -73,8 +73,25 @@ def twist_joint_stiffness(cable: CableSpec, stride: int) -> dict[int, float]:
     return {j: 1.0 / c for j, c in compliance.items()}
 
 
+def bend_order(settings: SimSettings, node: int) -> str:
+    """Bending hinges of ``node`` in kinematic order: "yz" (by, then bz) or "zy".
+
+    Stacked hinges Ry(a) Rz(b) realise the rotation vector (a·b/2, a, b) + O(3): a twist a·b/2
+    that no spring sees. With "alternating" its sign flips from node to node and the spurious
+    twists cancel in pairs, which keeps a 3-D cable second-order accurate (docs/cable_model.md).
+    """
+    if settings.hinge_order == "alternating" and node % 2 == 1:
+        return "zy"
+    return "yz"
+
+
 def _cable_joints(
-    tag: str, cable: CableSpec, armature: float, twist: float | None, boundary: bool = False
+    tag: str,
+    cable: CableSpec,
+    armature: float,
+    twist: float | None,
+    boundary: bool = False,
+    order: str = "yz",
 ) -> str:
     # A joint stands for the curvature over the segment-long stretch centred on its node; at a
     # clamp that stretch is only half a segment (the other half is inside the clamp), so the
@@ -88,12 +105,12 @@ def _cable_joints(
             f'<joint name="tx{tag}" axis="1 0 0" stiffness="{twist:.8g}" '
             f'damping="{cable.damping * twist:.8g}" armature="{armature:.8g}"/>'
         )
-    out += (
-        f'<joint name="by{tag}" axis="0 1 0" stiffness="{kb:.8g}" damping="{db:.8g}" '
-        f'armature="{armature:.8g}"/>'
-        f'<joint name="bz{tag}" axis="0 0 1" stiffness="{kb:.8g}" damping="{db:.8g}" '
-        f'armature="{armature:.8g}"/>'
-    )
+    bend = {
+        a: f'<joint name="b{a}{tag}" axis="{"0 1 0" if a == "y" else "0 0 1"}" '
+        f'stiffness="{kb:.8g}" damping="{db:.8g}" armature="{armature:.8g}"/>'
+        for a in "yz"
+    }
+    out += bend[order[0]] + bend[order[1]]
     ka = cable.joint_axial_stiffness()
     if ka is not None:
         out += (
@@ -152,7 +169,9 @@ def cable_xml(
                 quat = f' quat="{root_quat}"' if i == 0 else ""
                 opening += (
                     f'<body name="seg{i}" pos="{pos}"{quat}>'
-                    + _cable_joints(str(i), cable, arm, twist.get(i), boundary=i == 0)
+                    + _cable_joints(
+                        str(i), cable, arm, twist.get(i), i == 0, bend_order(settings, i)
+                    )
                     + _segment_geom(cable, m)
                 )
                 if i == 0:
@@ -162,7 +181,7 @@ def cable_xml(
         if c < len(bounds) - 1:
             opening += (
                 f'<body name="ghost{b}" pos="{length:.10g} 0 0">'
-                + _cable_joints(f"g{b}", cable, arm, twist.get(b))
+                + _cable_joints(f"g{b}", cable, arm, twist.get(b), False, bend_order(settings, b))
                 + _segment_geom(cable, m / 2)
                 + "</body>"
             )
@@ -174,7 +193,7 @@ def cable_xml(
             # The stub is the cable's end inside the fixture clamp: the last joint bends against it.
             opening += (
                 f'<body name="stub" pos="{length:.10g} 0 0">'
-                + _cable_joints("end", cable, arm, twist.get(n), boundary=True)
+                + _cable_joints("end", cable, arm, twist.get(n), True, bend_order(settings, n))
                 + '<inertial pos="0 0 0" mass="1e-3" diaginertia="1e-7 1e-7 1e-7"/>'
                 + '<site name="fixture_clamp" size="0.004"/></body>'
             )

@@ -240,17 +240,25 @@ class Scene:
             return -1 if j < 0 else int(m.jnt_qposadr[j])
 
         tx, by, bz = qadr("tx"), qadr("by"), qadr("bz")
+        # Bending hinges in either order (SimSettings.hinge_order); qpos order = chain order.
+        yz = by < bz
+        first, second = (by, bz) if yz else (bz, by)
         if tx >= 0:
-            angles = Rotation.from_matrix(rel).as_euler("XYZ")
+            angles = Rotation.from_matrix(rel).as_euler("XYZ" if yz else "XZY")
             realised = rel
         else:
-            # rel = Ry(b) Rz(c) Rx(twist): the tangent rel[:, 0] fixes b and c.
+            # rel = Ry(b) Rz(c) Rx(twist) (or Rz Ry): the tangent rel[:, 0] fixes both angles.
             u = rel[:, 0]
-            c = float(np.arcsin(np.clip(u[1], -1.0, 1.0)))
-            b = float(np.arctan2(-u[2], u[0]))
-            angles = (0.0, b, c)
-            realised = Rotation.from_euler("YZ", [b, c]).as_matrix()
-        for adr, a in zip((tx, by, bz), angles, strict=True):
+            if yz:
+                c = float(np.arcsin(np.clip(u[1], -1.0, 1.0)))
+                b = float(np.arctan2(-u[2], u[0]))
+                angles = (0.0, b, c)
+            else:
+                b = float(np.arcsin(np.clip(-u[2], -1.0, 1.0)))
+                c = float(np.arctan2(u[1], u[0]))
+                angles = (0.0, c, b)
+            realised = Rotation.from_euler("YZ" if yz else "ZY", angles[1:]).as_matrix()
+        for adr, a in zip((tx, first, second), angles, strict=True):
             if adr >= 0:
                 d.qpos[adr] = a
         ax = qadr("ax")

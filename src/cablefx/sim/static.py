@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from cablefx.config.cable import CableSpec
-from cablefx.config.errors import SimulationError
+from cablefx.config.errors import ConfigError, SimulationError
 from cablefx.sim.config import SimSettings
 from cablefx.sim.scene import Scene, check_pose
 
@@ -24,6 +24,10 @@ STATIC_DT = 0.008  # s
 # over at half the step, at most this many times (statics do not depend on the step).
 STATIC_RETRIES = 2
 STATIC_ARMATURE_PER_SEGMENT = 8e-5  # kg·m² per segment count: top mode ~ 230 rad/s, w·dt < 2
+# Weld impedance of the static solver: MuJoCo's maximum at any violation. A weld settles with a
+# violation proportional to (1 - d), and the simulation's 0.99 at small violations left a floor
+# of 0.03-0.3 % in the clamp force (issue 16); statics need no softness for stability.
+STATIC_WELD_IMPEDANCE = 0.9999
 
 
 @dataclass(frozen=True)
@@ -96,15 +100,19 @@ def clamp_frame(
 
 
 @lru_cache(maxsize=8)
-def _static_scene(spec: CableSpec, n_subchains: int, twist_stride: int) -> Scene:
+def _static_scene(
+    spec: CableSpec, n_subchains: int, twist_stride: int, hinge_order: str, weld_impedance: float
+) -> Scene:
     settings = SimSettings(
         cable_armature=STATIC_ARMATURE_PER_SEGMENT * spec.n_segments,
         n_subchains=n_subchains,
         twist_stride=twist_stride,
+        hinge_order=hinge_order,
     )
     scene = Scene(spec, settings, robot=None)
     scene.model.opt.timestep = STATIC_DT
     scene.model.eq_solref[:, 0] = 2 * STATIC_DT
+    scene.model.eq_solimp[:, :2] = weld_impedance
     return scene
 
 
@@ -117,6 +125,8 @@ def static_wrench(
     strict: bool = True,
     n_subchains: int = 5,
     twist_stride: int = SimSettings.twist_stride,
+    hinge_order: str = SimSettings.hinge_order,
+    weld_impedance: float = STATIC_WELD_IMPEDANCE,
 ) -> StaticSolution:
     """Settle the cable between two clamps and return the clamp wrenches and its shape.
 
@@ -137,6 +147,11 @@ def static_wrench(
         Kinematic sub-chains of the cable model.
     twist_stride : int
         Nodes between two twist hinges (:class:`~cablefx.sim.config.SimSettings`).
+    hinge_order : {"alternating", "yz"}
+        Order of the bending hinges (:class:`~cablefx.sim.config.SimSettings`).
+    weld_impedance : float
+        Impedance of the sub-chain and fixture welds at any violation, in [0.99, 0.9999]
+        (MuJoCo's maximum); lower values leave the welds softer and bias the wrench.
 
     Returns
     -------
@@ -150,7 +165,13 @@ def static_wrench(
     """
     fixture_pose = check_pose("fixture_pose", fixture_pose)
     gripper_pose = check_pose("gripper_pose", gripper_pose)
-    scene = _static_scene(replace(spec), n_subchains, twist_stride)
+    if (
+        not isinstance(weld_impedance, (int, float))
+        or isinstance(weld_impedance, bool)
+        or not 0.99 <= weld_impedance <= 0.9999
+    ):
+        raise ConfigError(f"weld_impedance must be in [0.99, 0.9999], got {weld_impedance!r}")
+    scene = _static_scene(replace(spec), n_subchains, twist_stride, hinge_order, weld_impedance)
     for attempt in range(STATIC_RETRIES + 1):
         dt = STATIC_DT / 2**attempt
         try:
