@@ -2,8 +2,9 @@
 
 Compares, in the same run, the default model (``n_subchains`` kinematic trees joined by welds,
 a twist hinge at every ``twist_stride``-th node), the same split with a twist hinge at every
-node (``--stride 1``), and the naive model: one serial chain closed at both ends, twist at every
-node. All variants evaluate the wrench sensors at the 20 Hz record rate and run without
+node (``--stride 1``), the default split with the alternating bending-hinge order
+(``SimSettings.hinge_order``), and the naive model: one serial chain closed at both ends, twist
+at every node. All variants evaluate the wrench sensors at the 20 Hz record rate and run without
 island discovery, as data generation does. This host's speed drifts by tens of per cent within
 minutes, so the variants are timed in interleaved rounds and the medians are compared (the
 ratios are the robust figures).
@@ -80,6 +81,9 @@ def main() -> None:
         ),
         f"{args.subchains} sub-chains, twist every 1": SimSettings(
             n_subchains=args.subchains, twist_stride=1
+        ),
+        "alternating hinge order": SimSettings(
+            n_subchains=args.subchains, twist_stride=args.stride, hinge_order="alternating"
         ),
         "naive single chain": SimSettings(n_subchains=1, twist_stride=1),
     }
