@@ -30,14 +30,17 @@ from cablefx.sim.scene import Scene  # noqa: E402
 from cablefx.sim.trajectory import joint_trajectory  # noqa: E402
 
 
-def settled(settings: SimSettings, traj) -> tuple[mujoco.MjModel, mujoco.MjData]:
-    """The scene at the first reference pose after 0.5 s of settling."""
-    scene = Scene(CableSpec(), settings, UR5E)
+def settled(
+    settings: SimSettings, traj, cable: CableSpec | None = None, with_cable: bool = True
+) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """The scene at the first reference pose after 0.5 s of settling (default cable if None)."""
+    scene = Scene(cable or CableSpec(), settings, UR5E, with_cable=with_cable)
     m, d = scene.model, scene.data
     scene.set_robot_state(traj.q[0])
     mujoco.mj_kinematics(m, d)
-    scene.set_fixture_pose(_fixture_pose(scene, np.array([0.4, 0.05, -0.3]), 0.0))
-    scene.shape_cable()
+    if with_cable:
+        scene.set_fixture_pose(_fixture_pose(scene, np.array([0.4, 0.05, -0.3]), 0.0))
+        scene.shape_cable()
     d.ctrl[:6] = traj.q[0]
     scene.step(500)
     return m, d
@@ -75,22 +78,40 @@ def main() -> None:
     args = ap.parse_args()
     cfg = get_preset("quick")
     traj = joint_trajectory(cfg.trajectory, args.seconds + 1, 0.3, np.random.default_rng(0))
+    # name -> (settings, cable (None: the default 50 segments), with the cable)
     variants = {
-        f"{args.subchains} sub-chains, twist every {args.stride}": SimSettings(
-            n_subchains=args.subchains, twist_stride=args.stride
+        f"{args.subchains} sub-chains, twist every {args.stride}": (
+            SimSettings(n_subchains=args.subchains, twist_stride=args.stride, hinge_order="yz"),
+            None,
+            True,
         ),
-        f"{args.subchains} sub-chains, twist every 1": SimSettings(
-            n_subchains=args.subchains, twist_stride=1
+        f"{args.subchains} sub-chains, twist every 1": (
+            SimSettings(n_subchains=args.subchains, twist_stride=1, hinge_order="yz"),
+            None,
+            True,
         ),
-        "alternating hinge order": SimSettings(
-            n_subchains=args.subchains, twist_stride=args.stride, hinge_order="alternating"
+        "alternating hinge order": (
+            SimSettings(
+                n_subchains=args.subchains, twist_stride=args.stride, hinge_order="alternating"
+            ),
+            None,
+            True,
         ),
-        "naive single chain": SimSettings(n_subchains=1, twist_stride=1),
+        # Second order in 3-D makes 25 segments as accurate as 50 of the old order there
+        # (docs/cable_model.md); sub-chains of 5 segments, as at 50.
+        "25 segments, alternating": (
+            SimSettings(n_subchains=5, twist_stride=args.stride, hinge_order="alternating"),
+            CableSpec(n_segments=25),
+            True,
+        ),
+        "naive single chain": (SimSettings(n_subchains=1, twist_stride=1), None, True),
+        # What MuJoCo would still do if the cable were solved elsewhere (the O(n) option).
+        "robot only, no cable": (SimSettings(), None, False),
     }
-    scenes = {k: settled(v, traj) for k, v in variants.items()}
+    scenes = {k: settled(v[0], traj, v[1], v[2]) for k, v in variants.items()}
     n = int(args.seconds / SimSettings().timestep)
     print(
-        f"mujoco {mujoco.__version__}, 1 kHz, 50 segments, one core, "
+        f"mujoco {mujoco.__version__}, 1 kHz, 50 segments unless named, one core, "
         f"{args.rounds} interleaved rounds of {args.seconds:g} s"
     )
     times: dict[str, list[float]] = {k: [] for k in variants}
@@ -108,7 +129,7 @@ def main() -> None:
     base = np.array(times[first])
     for k in list(variants)[1:]:
         ratio = np.median(np.array(times[k]) / base)
-        print(f"speed-up of the default over {k}: {ratio:.2f}x (median of per-round ratios)")
+        print(f"step time of {k!r} / the default's: {ratio:.3f} (median of per-round ratios)")
     t0 = time.perf_counter()
     joint_trajectory(cfg.trajectory, 25.0, 0.3, np.random.default_rng(1))
     print(f"trajectory generation for a 25 s episode: {time.perf_counter() - t0:.2f} s")
