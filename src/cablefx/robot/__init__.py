@@ -13,17 +13,28 @@ from .dynamics import (
     mass_matrix,
     potential_energy,
 )
-from .kinematics import clamp_pose, fk_frames, ik_position, jacobian
+from .kinematics import (
+    clamp_pose,
+    dh_batch,
+    fk_batch,
+    fk_frames,
+    ik_branch_batch,
+    ik_position,
+    jacobian,
+)
 
 __all__ = [
     "DynamicsTerms",
     "clamp_jacobian",
     "clamp_pose",
     "coriolis_torque",
+    "dh_batch",
+    "fk_batch",
     "dynamics_terms",
     "fk_frames",
     "forward_dynamics",
     "gravity_torque",
+    "ik_branch_batch",
     "ik_position",
     "inverse_dynamics",
     "jacobian",

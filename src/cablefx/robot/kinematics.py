@@ -1,4 +1,9 @@
-"""Forward kinematics, geometric Jacobian and numerical inverse kinematics (standard DH)."""
+"""Forward kinematics, geometric Jacobian and inverse kinematics (standard DH).
+
+The one home of the arm's kinematics: single-pose FK / Jacobian / damped least-squares IK for
+the controllers, and the batched FK and closed-form IK that the trajectory generator runs on
+thousands of path poses at once (``fk_batch``, ``ik_branch_batch``).
+"""
 
 from __future__ import annotations
 
@@ -18,17 +23,8 @@ def _check_q(q: np.ndarray) -> np.ndarray:
 
 
 def dh_transform(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
-    """Rz(theta) Tz(d) Tx(a) Rx(alpha) as a 4x4 matrix."""
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    return np.array(
-        [
-            [ct, -st * ca, st * sa, a * ct],
-            [st, ct * ca, -ct * sa, a * st],
-            [0.0, sa, ca, d],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
+    """Rz(theta) Tz(d) Tx(a) Rx(alpha) as a 4x4 matrix (one pose of :func:`dh_batch`)."""
+    return dh_batch(np.array([float(theta)]), d, a, alpha)[0]
 
 
 def fk_frames(q: np.ndarray, robot: RobotSpec = UR5E) -> np.ndarray:
@@ -121,3 +117,70 @@ def ik_position(
         dq = jac.T @ np.linalg.solve(jac @ jac.T + damping**2 * np.eye(6), err)
         q = q + dq
     return q, False
+
+
+# -- batched (K poses at once): the trajectory generator ------------------------------------
+def dh_batch(theta: np.ndarray, d: float, a: float, alpha: float) -> np.ndarray:
+    """Standard DH transforms Rz(theta) Tz(d) Tx(a) Rx(alpha), shape (K, 4, 4); theta (K,), rad."""
+    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+    t = np.zeros((len(theta), 4, 4))
+    t[:, 0, 0], t[:, 0, 1], t[:, 0, 2], t[:, 0, 3] = ct, -st * ca, st * sa, a * ct
+    t[:, 1, 0], t[:, 1, 1], t[:, 1, 2], t[:, 1, 3] = st, ct * ca, -ct * sa, a * st
+    t[:, 2, 1], t[:, 2, 2], t[:, 2, 3], t[:, 3, 3] = sa, ca, d, 1.0
+    return t
+
+
+def _inv(t: np.ndarray) -> np.ndarray:
+    """Inverses of rigid transforms (K, 4, 4), without a general matrix inverse."""
+    out = np.zeros_like(t)
+    rt = np.swapaxes(t[:, :3, :3], 1, 2)
+    out[:, :3, :3], out[:, :3, 3], out[:, 3, 3] = rt, -np.einsum("kij,kj->ki", rt, t[:, :3, 3]), 1
+    return out
+
+
+def fk_batch(q: np.ndarray, robot: RobotSpec = UR5E) -> np.ndarray:
+    """Flange poses (K, 4, 4), m, for joint angles q (K, 6), rad (no input checks: hot path)."""
+    t = dh_batch(q[:, 0], robot.d[0], robot.a[0], robot.alpha[0])
+    for i in range(1, 6):
+        t = t @ dh_batch(q[:, i], robot.d[i], robot.a[i], robot.alpha[i])
+    return t
+
+
+def ik_branch_batch(
+    flange: np.ndarray, robot: RobotSpec, flags: tuple[int, int, int]
+) -> np.ndarray:
+    """Closed-form UR inverse kinematics (Hawkins 2013) on one branch, q (K, 6) in (-pi, pi].
+
+    ``flags`` = (shoulder, wrist, elbow) signs pick one of the eight solutions; NaN where the
+    pose is out of reach. Needs the UR geometry: a1 = a4 = a5 = a6 = 0, parallel joints 2-4.
+    """
+    d1, d4, d5, d6 = robot.d[0], robot.d[3], robot.d[4], robot.d[5]
+    a2, a3 = robot.a[1], robot.a[2]
+    p, rot = flange[:, :3, 3], flange[:, :3, :3]
+    p05 = p - d6 * rot[:, :, 2]
+    with np.errstate(invalid="ignore"):
+        q1 = (
+            np.arctan2(p05[:, 1], p05[:, 0])
+            + flags[0] * np.arccos(d4 / np.hypot(p05[:, 0], p05[:, 1]))
+            + np.pi / 2
+        )
+        s1, c1 = np.sin(q1), np.cos(q1)
+        q5 = flags[1] * np.arccos((p[:, 0] * s1 - p[:, 1] * c1 - d4) / d6)
+        s5 = np.sin(q5)
+        # rows 0 and 1 of R06 are the x and y columns of its inverse (Hawkins' X60, Y60)
+        q6 = np.arctan2(
+            (-rot[:, 0, 1] * s1 + rot[:, 1, 1] * c1) / s5,
+            (rot[:, 0, 0] * s1 - rot[:, 1, 0] * c1) / s5,
+        )
+        t14 = (
+            _inv(dh_batch(q1, d1, 0.0, robot.alpha[0]))
+            @ flange
+            @ _inv(dh_batch(q5, d5, 0.0, robot.alpha[4]) @ dh_batch(q6, d6, 0.0, robot.alpha[5]))
+        )
+        # joints 2-4 are parallel: a planar two-link arm in the x-y plane of frame 1
+        px, py = t14[:, 0, 3], t14[:, 1, 3]
+        q3 = flags[2] * np.arccos((px**2 + py**2 - a2**2 - a3**2) / (2 * a2 * a3))
+        q2 = np.arctan2(py, px) - np.arctan2(a3 * np.sin(q3), a2 + a3 * np.cos(q3))
+        t34 = _inv(dh_batch(q2, 0.0, a2, 0.0) @ dh_batch(q3, 0.0, a3, 0.0)) @ t14
+        q4 = np.arctan2(t34[:, 1, 0], t34[:, 0, 0])
+    return np.stack([q1, q2, q3, q4, q5, q6], axis=1)

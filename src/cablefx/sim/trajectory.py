@@ -27,7 +27,7 @@ from scipy.ndimage import minimum_filter1d, uniform_filter1d
 
 from cablefx.config.errors import SimulationError
 from cablefx.config.robot import UR5E, RobotSpec
-from cablefx.robot.kinematics import flange_to_clamp
+from cablefx.robot.kinematics import fk_batch, flange_to_clamp, ik_branch_batch
 from cablefx.sim.config import TrajectoryConfig
 
 # Clamp x axis straight down, y along world +y, z = x cross y = world +x ... (right-handed).
@@ -234,69 +234,6 @@ def clamp_path(cfg: TrajectoryConfig, length: float, rng: np.random.Generator) -
     return ClampPath(s, val[:, :3], rot, curvature)
 
 
-def _dh(theta: np.ndarray, d: float, a: float, alpha: float) -> np.ndarray:
-    """Standard DH transforms Rz(theta) Tz(d) Tx(a) Rx(alpha), shape (K, 4, 4)."""
-    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
-    t = np.zeros((len(theta), 4, 4))
-    t[:, 0, 0], t[:, 0, 1], t[:, 0, 2], t[:, 0, 3] = ct, -st * ca, st * sa, a * ct
-    t[:, 1, 0], t[:, 1, 1], t[:, 1, 2], t[:, 1, 3] = st, ct * ca, -ct * sa, a * st
-    t[:, 2, 1], t[:, 2, 2], t[:, 2, 3], t[:, 3, 3] = sa, ca, d, 1.0
-    return t
-
-
-def _inv(t: np.ndarray) -> np.ndarray:
-    out = np.zeros_like(t)
-    rt = np.swapaxes(t[:, :3, :3], 1, 2)
-    out[:, :3, :3], out[:, :3, 3], out[:, 3, 3] = rt, -np.einsum("kij,kj->ki", rt, t[:, :3, 3]), 1
-    return out
-
-
-def _fk_batch(q: np.ndarray, robot: RobotSpec) -> np.ndarray:
-    """Flange poses (K, 4, 4) for joint angles q (K, 6)."""
-    t = _dh(q[:, 0], robot.d[0], robot.a[0], robot.alpha[0])
-    for i in range(1, 6):
-        t = t @ _dh(q[:, i], robot.d[i], robot.a[i], robot.alpha[i])
-    return t
-
-
-def _ik_batch(flange: np.ndarray, robot: RobotSpec, flags: tuple[int, int, int]) -> np.ndarray:
-    """Closed-form UR inverse kinematics (Hawkins 2013) on one branch, q (K, 6) in (-pi, pi].
-
-    ``flags`` = (shoulder, wrist, elbow) signs pick one of the eight solutions; NaN where the
-    pose is out of reach. Needs the UR geometry: a1 = a4 = a5 = a6 = 0, parallel joints 2-4.
-    """
-    d1, d4, d5, d6 = robot.d[0], robot.d[3], robot.d[4], robot.d[5]
-    a2, a3 = robot.a[1], robot.a[2]
-    p, rot = flange[:, :3, 3], flange[:, :3, :3]
-    p05 = p - d6 * rot[:, :, 2]
-    with np.errstate(invalid="ignore"):
-        q1 = (
-            np.arctan2(p05[:, 1], p05[:, 0])
-            + flags[0] * np.arccos(d4 / np.hypot(p05[:, 0], p05[:, 1]))
-            + np.pi / 2
-        )
-        s1, c1 = np.sin(q1), np.cos(q1)
-        q5 = flags[1] * np.arccos((p[:, 0] * s1 - p[:, 1] * c1 - d4) / d6)
-        s5 = np.sin(q5)
-        # rows 0 and 1 of R06 are the x and y columns of its inverse (Hawkins' X60, Y60)
-        q6 = np.arctan2(
-            (-rot[:, 0, 1] * s1 + rot[:, 1, 1] * c1) / s5,
-            (rot[:, 0, 0] * s1 - rot[:, 1, 0] * c1) / s5,
-        )
-        t14 = (
-            _inv(_dh(q1, d1, 0.0, robot.alpha[0]))
-            @ flange
-            @ _inv(_dh(q5, d5, 0.0, robot.alpha[4]) @ _dh(q6, d6, 0.0, robot.alpha[5]))
-        )
-        # joints 2-4 are parallel: a planar two-link arm in the x-y plane of frame 1
-        px, py = t14[:, 0, 3], t14[:, 1, 3]
-        q3 = flags[2] * np.arccos((px**2 + py**2 - a2**2 - a3**2) / (2 * a2 * a3))
-        q2 = np.arctan2(py, px) - np.arctan2(a3 * np.sin(q3), a2 + a3 * np.cos(q3))
-        t34 = _inv(_dh(q2, 0.0, a2, 0.0) @ _dh(q3, 0.0, a3, 0.0)) @ t14
-        q4 = np.arctan2(t34[:, 1, 0], t34[:, 0, 0])
-    return np.stack([q1, q2, q3, q4, q5, q6], axis=1)
-
-
 def _wrap(x: np.ndarray) -> np.ndarray:
     return (x + np.pi) % (2 * np.pi) - np.pi
 
@@ -317,11 +254,11 @@ def path_ik(path: ClampPath, robot: RobotSpec = UR5E, q_start: np.ndarray = Q_HO
     flange = poses @ np.linalg.inv(flange_to_clamp(robot))
     q_start = np.asarray(q_start, dtype=float)
     branches = [(a, b, c) for a in (1, -1) for b in (1, -1) for c in (1, -1)]
-    first = [_ik_batch(flange[:1], robot, f)[0] for f in branches]
+    first = [ik_branch_batch(flange[:1], robot, f)[0] for f in branches]
     cost = [np.abs(_wrap(q - q_start)).sum() if np.all(np.isfinite(q)) else np.inf for q in first]
     if not np.isfinite(min(cost)):
         raise SimulationError(f"the path start {path.pos[0]} is out of the robot's reach")
-    q = _ik_batch(flange, robot, branches[int(np.argmin(cost))])
+    q = ik_branch_batch(flange, robot, branches[int(np.argmin(cost))])
     bad = ~np.all(np.isfinite(q), axis=1)
     if bad.any():
         k = int(np.argmax(bad))
@@ -335,7 +272,7 @@ def path_ik(path: ClampPath, robot: RobotSpec = UR5E, q_start: np.ndarray = Q_HO
             f"the path passes a singularity near s = {path.s[k]:.2f} m, {path.pos[k]} "
             f"(a joint moves {jump[k]:.2f} rad in {ARC_STEP * 100:g} cm)"
         )
-    err = np.abs(_fk_batch(q, robot)[:, :3] - flange[:, :3]).max()
+    err = np.abs(fk_batch(q, robot)[:, :3] - flange[:, :3]).max()
     if not err < 1e-6:
         raise SimulationError(f"inverse kinematics check failed (residual {err:.2e})")
     return q
@@ -494,6 +431,6 @@ def joint_trajectory(
     else:
         raise SimulationError(f"the reference stays {excess:.3f}x above the joint limits")
     q = qs(s)
-    pos = _fk_batch(q[:: max(1, int(round(0.02 / dt)))], robot) @ flange_to_clamp(robot)
+    pos = fk_batch(q[:: max(1, int(round(0.02 / dt)))], robot) @ flange_to_clamp(robot)
     dist = float(np.linalg.norm(np.diff(pos[:, :3, 3], axis=0), axis=1).sum())
     return JointTrajectory(t, q, qd, dist / duration, scale, qdd, lo)
