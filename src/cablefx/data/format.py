@@ -106,9 +106,14 @@ def library_versions() -> dict[str, str | None]:
     return out
 
 
-def build_info(config: Any, camera: Any = None) -> dict[str, Any]:
+def build_info(config: Any, camera: Any = None, trajectory: Any = None) -> dict[str, Any]:
     """The content of ``meta/info.json`` for a data set generated from ``config`` (SimConfig),
-    with the camera's settings (``CameraConfig``, under ``"camera"``) when it was recorded."""
+    with the camera's settings (``CameraConfig``, under ``"camera"``) when it was recorded.
+
+    ``"motion"`` says how the episodes' motions are made: the configured families and weights
+    (``config.trajectory.motions``), or the custom generator passed to ``generate`` (its name
+    and object path); each episode's own family, parameters and seed are in its
+    ``episodes.jsonl`` record (``meta.motion``)."""
     from cablefx import __version__
 
     n_points = len(camera.nodes) if camera is not None else None
@@ -128,6 +133,13 @@ def build_info(config: Any, camera: Any = None) -> dict[str, Any]:
     }
     if camera is not None:
         info["camera"] = camera.to_dict()
+    if trajectory is not None:
+        from cablefx.sim.motions import describe
+
+        info["motion"] = {"generator": "custom", **describe(trajectory)}
+    else:
+        motions = getattr(config.trajectory, "motions", (("chaotic", 1.0),))
+        info["motion"] = {"generator": "families", "weights": dict(motions)}
     return info
 
 

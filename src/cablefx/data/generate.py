@@ -22,6 +22,7 @@ from typing import Any
 
 from cablefx.config.errors import ConfigError, DataError
 from cablefx.data import executors
+from cablefx.data.coverage import CoverageStats
 from cablefx.data.format import (
     DISCARDED_PATH,
     EPISODES_PATH,
@@ -120,12 +121,14 @@ class GenerateSummary:
         return "\n".join(lines)
 
 
-def _default_episode_fn(camera: Any = None) -> Callable[[Any, int], Any]:
+def _default_episode_fn(camera: Any = None, trajectory: Any = None) -> Callable[[Any, int], Any]:
     try:
         from cablefx.sim.episode import CameraEpisode, run_episode
     except ImportError as exc:
         raise ConfigError(f"the physics (cablefx.sim.episode) is not available: {exc}") from exc
-    return run_episode if camera is None else CameraEpisode(camera)
+    if camera is None and trajectory is None:
+        return run_episode
+    return CameraEpisode(camera, trajectory)
 
 
 def prepare_out_dir(out: Path) -> None:
@@ -253,15 +256,21 @@ def _dataset_stats(
             old = read_json(path, "data set statistics")
         except DataError:
             old = None
-        if isinstance(old, dict) and old.get("n_episodes") == len(finished):
+        if isinstance(old, dict) and old.get("n_episodes") == len(finished) and "coverage" in old:
             return old
     n_nodes = config.cable.n_nodes
     shapes = {name: frame_shape(name, n_nodes) for name in FEATURES}
-    files = (
-        decode_episode(out / finished[i]["file"], n_nodes, finished[i]["n_frames"])
-        for i in sorted(finished)
-    )
-    return compute_stats(files, shapes)
+    coverage = CoverageStats()
+
+    def files():  # one pass: the statistics and the coverage histograms read each file once
+        for i in sorted(finished):
+            ep = decode_episode(out / finished[i]["file"], n_nodes, finished[i]["n_frames"])
+            coverage.update(ep, finished[i].get("meta"))
+            yield ep
+
+    stats = compute_stats(files(), shapes)
+    stats["coverage"] = coverage.to_dict()
+    return stats
 
 
 def generate(
@@ -272,6 +281,7 @@ def generate(
     progress: bool = True,
     episode_fn: Callable[[Any, int], Any] | None = None,
     camera: Any = None,
+    trajectory: Any = None,
 ) -> GenerateSummary:
     """Simulate every episode of ``config`` into the data set at ``out_dir``.
 
@@ -296,6 +306,11 @@ def generate(
     camera : CameraConfig, optional
         Also record the camera measurement (``CAMERA_FEATURES`` columns; the settings go to
         ``info.json["camera"]``, so resuming with other settings is refused).
+    trajectory : Trajectory, optional
+        A custom motion generator (``cablefx.sim.motions.Trajectory``: ``name`` and a call
+        returning a ``JointTrajectory``) for every episode instead of the configured families.
+        Recorded in ``info.json["motion"]``: resuming with another generator is refused.
+        Must be picklable for workers.
 
     Returns
     -------
@@ -318,10 +333,18 @@ def generate(
         raise ConfigError(f"workers must be an integer >= 1, got {workers!r}")
     if workers is not None and workers < 1:
         raise ConfigError(f"workers must be >= 1, got {workers}")
+    if trajectory is not None:
+        from cablefx.sim.motions import Trajectory
+
+        if not isinstance(trajectory, Trajectory):
+            raise ConfigError(
+                f"trajectory must have a name and be callable (cablefx.sim.motions.Trajectory), "
+                f"got {trajectory!r}"
+            )
     out = Path(out_dir)
     prepare_out_dir(out)
-    fn = episode_fn if episode_fn is not None else _default_episode_fn(camera)
-    _check_or_write_info(out, build_info(config, camera))
+    fn = episode_fn if episode_fn is not None else _default_episode_fn(camera, trajectory)
+    _check_or_write_info(out, build_info(config, camera, trajectory))
     remove_stale_temporaries(out)
     n = config.n_episodes
     finished = _finished_episodes(out, n)

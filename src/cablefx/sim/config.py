@@ -12,6 +12,12 @@ from cablefx.config.errors import ConfigError
 INTEGRATORS = ("implicitfast", "implicit", "Euler")
 SOLVERS = ("Newton", "CG", "PGS")
 CHAOTIC_SYSTEMS = ("lorenz", "chen", "logistic")
+ORIENTATIONS = ("independent", "orbit")
+#: The default motion mix (docs/trajectories.md): the paper's chaotic family for half the
+#: episodes, smooth closed curves and point-to-point moves with rests for the rest.
+DEFAULT_MOTIONS = (("chaotic", 0.5), ("lissajous", 0.25), ("point_to_point", 0.25))
+#: What a data set written before the motion families existed was made with (SimConfig.from_dict).
+LEGACY_TRAJECTORY = {"motions": (("chaotic", 1.0),), "orientation": "orbit", "yaw": 0.0}
 
 
 def _finite(name: str, *values: float) -> None:
@@ -108,16 +114,34 @@ class SimSettings:
 
 @dataclass(frozen=True)
 class TrajectoryConfig:
-    """Chaotic gripper trajectories inside a workspace box (robot base frame, m).
+    """Gripper trajectories inside a workspace box (robot base frame, m).
 
     Parameters
     ----------
+    motions : tuple of (str, float)
+        Motion families and their weights; each episode draws one family with these
+        probabilities (names of ``cablefx.sim.motions`` registry: 'chaotic', 'lissajous',
+        'point_to_point', or one registered with ``register_trajectory``).
     system : str
-        Chaotic system that generates the waypoints: 'lorenz', 'chen' or 'logistic'.
+        Chaotic system that generates the waypoints of the 'chaotic' family: 'lorenz', 'chen'
+        or 'logistic'.
     center, half_size : tuple of 3 floats
         Workspace box for the clamp origin, m.
+    orientation : str
+        'independent' (default): the tool tilts about world x and about world y, and spins
+        about its own axis, each drawn independently of the others and of the path.
+        'orbit': the legacy coupling of the tilt to the chaotic orbit (chaotic family only;
+        how data sets made before the motion families were generated).
     tilt : float
-        Maximum tilt of the tool axis away from straight down, rad.
+        'independent': largest tilt about world x and about world y (each), rad.
+        'orbit': largest tilt of the tool axis away from straight down, rad.
+    yaw : float
+        Largest spin of the tool about its own axis ('independent'), rad.
+    tilt_floor : float
+        In [0, 1): with > 0 every orientation knot tilts by at least ``tilt_floor * tilt`` about
+        each axis (a fixed sign per episode): the edge of the range, for held-out tests.
+    orientation_spacing : float
+        Path length between two independent orientation knots, m.
     speed_range : (float, float)
         Mean Cartesian clamp speed, m/s; each episode draws one (log-uniform).
     waypoint_spacing : float
@@ -135,10 +159,15 @@ class TrajectoryConfig:
         straight stretches, to make up for the slow-downs in curves.
     """
 
+    motions: tuple[tuple[str, float], ...] = DEFAULT_MOTIONS
     system: str = "lorenz"
     center: tuple[float, float, float] = (0.45, 0.0, 0.33)
     half_size: tuple[float, float, float] = (0.25, 0.45, 0.2)
-    tilt: float = 0.35
+    orientation: str = "independent"
+    tilt: float = 0.42
+    yaw: float = 0.35
+    tilt_floor: float = 0.0
+    orientation_spacing: float = 0.3
     speed_range: tuple[float, float] = (0.1, 1.0)
     waypoint_spacing: float = 0.3
     max_joint_velocity: float = 2.8
@@ -148,6 +177,7 @@ class TrajectoryConfig:
     max_cruise_ratio: float = 1.8
 
     def __post_init__(self) -> None:
+        self._check_motions()
         if self.system not in CHAOTIC_SYSTEMS:
             raise ConfigError(
                 f"unknown chaotic system {self.system!r}; valid: {list(CHAOTIC_SYSTEMS)}"
@@ -177,16 +207,59 @@ class TrajectoryConfig:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.max_cruise_ratio < 1:
             raise ConfigError(f"max_cruise_ratio must be >= 1, got {self.max_cruise_ratio}")
+        self._check_orientation()
+
+    def _check_motions(self) -> None:
+        # JSON gives lists: store tuples so the config stays hashable and compares equal.
+        try:
+            pairs = tuple((str(n), w) for n, w in self.motions)
+        except (TypeError, ValueError):
+            raise ConfigError(
+                f"motions must be (name, weight) pairs, got {self.motions!r}"
+            ) from None
+        object.__setattr__(self, "motions", pairs)
+        if not pairs:
+            raise ConfigError("motions must name at least one motion family")
+        names = [n for n, _ in pairs]
+        if len(set(names)) != len(names):
+            raise ConfigError(f"motions name a family twice: {names}")
+        for name, w in pairs:
+            _finite(f"motion weight of {name!r}", w)
+            if w <= 0:
+                raise ConfigError(f"motion weight of {name!r} must be > 0, got {w}")
+        from cablefx.sim.motions import check_names  # lazy: the registry imports this module
+
+        check_names(names)
+
+    def _check_orientation(self) -> None:
+        if self.orientation not in ORIENTATIONS:
+            raise ConfigError(
+                f"unknown orientation {self.orientation!r}; valid: {list(ORIENTATIONS)}"
+            )
+        if self.orientation == "orbit" and [n for n, _ in self.motions] != ["chaotic"]:
+            raise ConfigError("orientation 'orbit' exists only for motions (('chaotic', 1.0),)")
+        for name in ("yaw", "tilt_floor", "orientation_spacing"):
+            _finite(name, getattr(self, name))
+        if not 0 <= self.tilt < math.pi / 2 or not 0 <= self.yaw <= math.pi:
+            raise ConfigError(
+                f"tilt must be in [0, pi/2) and yaw in [0, pi] rad, got {self.tilt}, {self.yaw}"
+            )
+        if not 0 <= self.tilt_floor < 1:
+            raise ConfigError(f"tilt_floor must be in [0, 1), got {self.tilt_floor}")
+        if self.orientation_spacing <= 0:
+            raise ConfigError(f"orientation_spacing must be > 0 m, got {self.orientation_spacing}")
 
 
 @dataclass(frozen=True)
 class FixtureConfig:
     """The ground fixture holding the far end (the paper's positioning robot).
 
-    The fixture's clamp +x axis points straight up (the cable leaves it upwards); its position is
-    drawn uniformly in ``center ± half_size`` (robot base frame, m; the robot stands on a table,
-    the fixture is on the floor below it). Its roll about the vertical is chosen so that the
-    initial cable is untwisted, plus a random twist in ``±twist_range`` rad.
+    The fixture's clamp +x axis points straight up (the cable leaves it upwards); before each
+    episode its position is drawn uniformly in the box ``center ± half_size`` (robot base frame,
+    m; the robot stands on a table, the fixture is on the floor below it), as the paper's
+    positioning robot moves the fixed end before each trajectory (docs/trajectories.md). Its
+    roll about the vertical is chosen so that the initial cable is untwisted, plus a random
+    twist in ``±twist_range`` rad.
     """
 
     center: tuple[float, float, float] = (0.4, 0.0, -0.3)
@@ -198,6 +271,8 @@ class FixtureConfig:
             raise ConfigError("fixture center and half_size must have 3 values (m)")
         _finite("fixture center", *self.center)
         _finite("fixture half_size", *self.half_size)
+        if min(self.half_size) < 0:
+            raise ConfigError(f"fixture half_size must be >= 0 m, got {self.half_size}")
         _finite("twist_range", self.twist_range)
 
 
@@ -241,7 +316,10 @@ class SimConfig:
         parts = {
             "cable": CableSpec.from_dict(d.pop("cable", {})),
             "sim": _from_dict(SimSettings, sim),
-            "trajectory": _from_dict(TrajectoryConfig, d.pop("trajectory", {})),
+            # Written before the motion families: chaotic only, tilt coupled to the orbit.
+            "trajectory": _from_dict(
+                TrajectoryConfig, {**LEGACY_TRAJECTORY, **d.pop("trajectory", {})}
+            ),
             "fixture": _from_dict(FixtureConfig, d.pop("fixture", {})),
         }
         return _from_dict(cls, {**d, **parts})

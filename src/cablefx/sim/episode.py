@@ -17,9 +17,9 @@ from cablefx.config.errors import ConfigError, SimulationError
 from cablefx.config.robot import UR5E
 from cablefx.sim.config import SimConfig
 from cablefx.sim.initial_shape import initial_frames
+from cablefx.sim.motions import choose_family, describe, get_trajectory
 from cablefx.sim.scene import Scene
 from cablefx.sim.schema import CAMERA_FEATURES, FEATURES, EpisodeResult, frame_shape
-from cablefx.sim.trajectory import joint_trajectory
 
 #: Evaluate the sensors on every physics step instead of only before each record (slower; the
 #: recorded data are the same, which tests/sim/test_episode.py checks by switching this on).
@@ -39,19 +39,63 @@ def _scene(cable, settings, camera=None) -> Scene:  # compiled once per process 
     return Scene(cable, settings, UR5E, markers=camera.cubes(), camera=camera.spec())
 
 
+#: Trajectory draws per episode: one that leaves the reach (a tilted tool near the edge of the
+#: box) is redrawn from the episode's own generator, so the data set stays deterministic.
+ATTEMPTS = 3
+
+
 class CameraEpisode:
-    """``run_episode`` with the camera: a picklable ``episode_fn`` for the data generator.
+    """``run_episode`` with the camera and/or a custom trajectory generator: a picklable
+    ``episode_fn`` for the data generator.
 
     Parameters
     ----------
-    camera : CameraConfig
+    camera : CameraConfig, optional
+    trajectory : Trajectory, optional
+        Used for every episode instead of the families of ``config.trajectory.motions``.
     """
 
-    def __init__(self, camera) -> None:
+    def __init__(self, camera=None, trajectory=None) -> None:
         self.camera = camera
+        self.trajectory = trajectory
 
     def __call__(self, config: SimConfig, index: int) -> EpisodeResult:
-        return run_episode(config, index, camera=self.camera)
+        return run_episode(config, index, camera=self.camera, trajectory=self.trajectory)
+
+
+def episode_trajectory(config: SimConfig, index: int, trajectory=None):
+    """The joint reference of episode ``index`` and the draws it was made from (no physics).
+
+    Returns
+    -------
+    traj : JointTrajectory
+    speed : float
+        Requested mean clamp speed, m/s.
+    rng : numpy.random.Generator
+        The episode's generator, after the trajectory's draws (the fixture draws follow).
+    attempts : int
+        Trajectory draws it took (see ``ATTEMPTS``).
+
+    Raises
+    ------
+    SimulationError
+        No draw of ``ATTEMPTS`` could be built.
+    """
+    rng = np.random.default_rng([config.seed, index])
+    traj_cfg, dt = config.trajectory, config.sim.timestep
+    lo, hi = traj_cfg.speed_range
+    speed = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+    gen = trajectory if trajectory is not None else get_trajectory(choose_family(traj_cfg, rng))
+    legacy = traj_cfg.orientation == "orbit"  # old data sets: one draw, as they were made
+    for attempt in range(1, 2 if legacy else ATTEMPTS + 1):
+        try:
+            traj = gen(traj_cfg, config.episode_duration, speed, rng, dt=dt)
+            break
+        except SimulationError:
+            if legacy or attempt == ATTEMPTS:
+                raise
+    traj.motion = {"family": getattr(gen, "name", describe(gen)["name"]), **traj.motion}
+    return traj, speed, rng, attempt
 
 
 def _fixture_pose(scene: Scene, position: np.ndarray, twist: float) -> np.ndarray:
@@ -71,7 +115,7 @@ def _fixture_pose(scene: Scene, position: np.ndarray, twist: float) -> np.ndarra
     return pose
 
 
-def run_episode(config: SimConfig, index: int, camera=None) -> EpisodeResult:
+def run_episode(config: SimConfig, index: int, camera=None, trajectory=None) -> EpisodeResult:
     """Simulate episode ``index`` of a data set; deterministic given (config.seed, index).
 
     Parameters
@@ -81,6 +125,9 @@ def run_episode(config: SimConfig, index: int, camera=None) -> EpisodeResult:
     camera : CameraConfig, optional
         Also record the camera measurement (renders off-screen: set ``MUJOCO_GL=egl`` on a
         machine without a display). The trajectory and fixture draws are the same as without.
+    trajectory : Trajectory, optional
+        A custom generator (``cablefx.sim.motions.Trajectory``) instead of the configured
+        families.
 
     Raises
     ------
@@ -88,12 +135,8 @@ def run_episode(config: SimConfig, index: int, camera=None) -> EpisodeResult:
         When the physics goes unstable, or the trajectory cannot be built.
     """
     wall0 = time.perf_counter()
-    rng = np.random.default_rng([config.seed, index])
-    traj_cfg, fix_cfg, sim = config.trajectory, config.fixture, config.sim
-    lo, hi = traj_cfg.speed_range
-    speed = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
-    total = config.episode_duration
-    traj = joint_trajectory(traj_cfg, total, speed, rng, dt=sim.timestep)
+    fix_cfg, sim = config.fixture, config.sim
+    traj, speed, rng, attempts = episode_trajectory(config, index, trajectory)
     fixture_pos = np.asarray(fix_cfg.center) + np.asarray(fix_cfg.half_size) * rng.uniform(-1, 1, 3)
     twist = float(rng.uniform(-fix_cfg.twist_range, fix_cfg.twist_range))
 
@@ -159,6 +202,7 @@ def run_episode(config: SimConfig, index: int, camera=None) -> EpisodeResult:
         "index": index,
         "seed": config.seed,
         "requested_speed": speed,
+        "motion": {**traj.motion, "seed": [config.seed, index], "attempts": attempts},
         "mean_speed": float(speeds.mean()),
         "time_scale": traj.time_scale,
         "fixture_position": fixture_pos.tolist(),

@@ -1,4 +1,4 @@
-"""Chaotic gripper trajectories (plain NumPy/SciPy; no physics here).
+"""Chaotic gripper trajectories, the paper's motion family (plain NumPy/SciPy; no physics).
 
 Following the paper ("we use a chaotic sequence to generate robot trajectories with a setting
 region"), the clamp visits a chaotic sequence of places inside a workspace box:
@@ -10,16 +10,18 @@ region"), the clamp visits a chaotic sequence of places inside a workspace box:
 
 The orbit is normalised to about [-1, 1] per axis and scaled into the box; waypoints are orbit
 points at least ``waypoint_spacing`` apart that turn by at most ``MAX_TURN``. They are the
-control points of a cubic B-spline, which the clamp follows without stopping; the tool axis
-tilts from straight down following the same orbit read earlier. Closed-form inverse kinematics
-on a 1 cm arc-length grid, then a speed profile along the path that honours the requested mean
-speed and the Cartesian and joint velocity/acceleration limits. See docs/trajectories.md.
+control points of a cubic B-spline, which the clamp follows without stopping; the
+tool orientation is drawn independently of the path (``cablefx.sim.orientation``; the
+legacy ``orientation='orbit'`` tilts it following the same orbit read earlier).
+Closed-form inverse kinematics on a 1 cm arc-length grid, then a speed profile along the path
+that honours the requested mean speed and the Cartesian and joint velocity/acceleration
+limits. See docs/trajectories.md.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import BSpline, CubicHermiteSpline, CubicSpline
@@ -29,9 +31,10 @@ from cablefx.config.errors import SimulationError
 from cablefx.config.robot import UR5E, RobotSpec
 from cablefx.robot.kinematics import fk_batch, flange_to_clamp, ik_branch_batch
 from cablefx.sim.config import TrajectoryConfig
+from cablefx.sim.orientation import DOWN, orientation_along, tool_rotation
 
-# Clamp x axis straight down, y along world +y, z = x cross y = world +x ... (right-handed).
-DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+__all__ = ["DOWN", "Q_HOME", "ClampPath", "JointTrajectory", "clamp_path", "joint_trajectory"]
+
 Q_HOME = np.array([np.pi, -1.6, 2.2, -2.2, -1.57, 0.0])
 ARC_STEP = 0.01  # m: path grid for IK and the speed profile (joint angles vary smoothly on it)
 SMOOTH = 0.03  # m: width of the filter that makes the path acceleration continuous
@@ -181,23 +184,6 @@ class ClampPath:
     curvature: np.ndarray
 
 
-def _tilted(ux: np.ndarray, uy: np.ndarray, spin: np.ndarray, tilt: float) -> np.ndarray:
-    """Tool rotations (K, 3, 3): DOWN tilted about world x and y, spun about its own axis."""
-    ax, ay = tilt * np.clip(ux, -1, 1), tilt * np.clip(uy, -1, 1)
-    rx, ry, rspin = (_axis_rotation(a, k) for a, k in ((ax, 0), (ay, 1), (spin, 0)))
-    return rx @ ry @ DOWN @ rspin
-
-
-def _axis_rotation(angle: np.ndarray, axis: int) -> np.ndarray:
-    """Rotations (K, 3, 3) by ``angle`` (rad) about the coordinate axis 0 (x) or 1 (y)."""
-    c, s = np.cos(angle), np.sin(angle)
-    r = np.zeros((len(c), 3, 3))
-    r[:, axis, axis] = 1.0
-    i, j = (1, 2) if axis == 0 else (2, 0)  # cyclic order keeps the sign pattern one formula
-    r[:, i, i], r[:, j, j], r[:, i, j], r[:, j, i] = c, c, -s, s
-    return r
-
-
 def clamp_path(cfg: TrajectoryConfig, length: float, rng: np.random.Generator) -> ClampPath:
     """A smooth chaotic clamp path at least ``length`` m long (starting at its first waypoint).
 
@@ -229,8 +215,12 @@ def clamp_path(cfg: TrajectoryConfig, length: float, rng: np.random.Generator) -
     val, d1, d2 = spline(us), spline(us, 1)[:, :3], spline(us, 2)[:, :3]
     nd1 = np.maximum(np.linalg.norm(d1, axis=1), 1e-9)
     curvature = np.linalg.norm(np.cross(d1, d2), axis=1) / nd1**3
-    w = 0.5 * val[:, 3:]  # the orientation wanders less than the position: halve its orbit
-    rot = _tilted(w[:, 0], w[:, 1], 0.5 * w[:, 2], cfg.tilt)
+    if cfg.orientation == "orbit":  # legacy: the tilt reads the orbit (docs/trajectories.md)
+        w = 0.5 * val[:, 3:]  # the orientation wanders less than the position: halve its orbit
+        tx, ty = (cfg.tilt * np.clip(w[:, k], -1, 1) for k in (0, 1))
+        rot = tool_rotation(tx, ty, 0.5 * w[:, 2])
+    else:
+        rot = orientation_along(cfg, s, rng)
     return ClampPath(s, val[:, :3], rot, curvature)
 
 
@@ -324,6 +314,8 @@ class JointTrajectory:
         (1 = none; a safety net, the profile already respects them to within its smoothing).
     cruise_speed : float
         Speed on the unconstrained stretches of the path, m/s.
+    motion : dict
+        How the motion was made (JSON-ready): ``family`` and its parameters.
     """
 
     t: np.ndarray
@@ -333,6 +325,7 @@ class JointTrajectory:
     time_scale: float
     qdd: np.ndarray | None = None
     cruise_speed: float = float("nan")
+    motion: dict = field(default_factory=dict)
 
 
 def joint_trajectory(
@@ -433,4 +426,5 @@ def joint_trajectory(
     q = qs(s)
     pos = fk_batch(q[:: max(1, int(round(0.02 / dt)))], robot) @ flange_to_clamp(robot)
     dist = float(np.linalg.norm(np.diff(pos[:, :3, 3], axis=0), axis=1).sum())
-    return JointTrajectory(t, q, qd, dist / duration, scale, qdd, lo)
+    motion = {"family": "chaotic", "system": cfg.system, "cruise_speed": lo}
+    return JointTrajectory(t, q, qd, dist / duration, scale, qdd, lo, motion)
