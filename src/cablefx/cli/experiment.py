@@ -12,7 +12,17 @@ import sys
 from cablefx.cli.reproduce import add_common, summarize, workers_arg
 from cablefx.config.errors import ConfigError
 
-NAMES = ("table1", "table2", "table3", "fig8", "fig9", "timing", "control", "camera")
+NAMES = (
+    "table1",
+    "table2",
+    "table3",
+    "fig8",
+    "fig9",
+    "timing",
+    "control",
+    "camera",
+    "generalization",
+)
 HELP = "Run one experiment (" + " ".join(NAMES) + ") and the stages it needs."
 
 

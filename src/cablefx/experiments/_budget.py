@@ -27,6 +27,7 @@ STAGE_ORDER: tuple[str, ...] = (
     "timing",
     "control",
     "camera",
+    "generalization",
     "report",
 )
 
@@ -263,6 +264,9 @@ _QUICK_ESTIMATES = {
     "timing": 10.0,
     "control": 205.0,
     "camera": 40.0,
+    # held-out motions: 4 families x 2 episodes x 10 s simulated (~100 s on one core, 2 workers)
+    # plus every model's predictions; measured on the tiny stage test only so far
+    "generalization": 70.0,
     "report": 2.0,
 }
 

@@ -9,7 +9,8 @@ Each function takes a :class:`~cablefx.experiments.pipeline.StageContext` and wr
 - ``cablefx.estimator.evaluate.evaluate(run_dir, data_dir, noise_mm=0, missing=0) -> dict``
 - ``cablefx.experiments.<name>.run(ctx) -> dict`` for table1 table2 table3 fig8 fig9 timing,
   and ``cablefx.experiments.positioning.run(ctx) -> dict`` for the control benchmark (Fig. 11),
-  ``cablefx.experiments.camera.run(ctx) -> dict`` for the camera measurement (issue 7).
+  ``cablefx.experiments.camera.run(ctx) -> dict`` for the camera measurement (issue 7),
+  ``cablefx.experiments.generalization.run(ctx) -> dict`` for held-out motions (issue 12).
 """
 
 from __future__ import annotations
@@ -328,6 +329,7 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
         "fig8": {"run": "rcen", "speed_threshold": 0.25},
         "fig9": {"run": "rcen"},
         "timing": {"runs": sorted(b.runs), "repeats": 200},
+        "generalization": generalization_config(b),
         "camera": {
             "speeds": [0.1, 0.25, 0.5, 1.0],
             "seconds": b.camera_seconds,
@@ -335,6 +337,15 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
             "run": "rcen",
         },
     }[name]
+
+
+def generalization_config(b: ReproduceBudget) -> dict[str, Any]:
+    """The generalization stage's config: every held-out family, 2 episodes of at most 10 s
+    each (its simulation stays within ~5 % of the quick reproduce), every trained run."""
+    from cablefx.experiments.generalization import FAMILIES
+
+    seconds = min(10.0, b.episode_duration)
+    return {"families": list(FAMILIES), "episodes": 2, "seconds": seconds, "runs": "all"}
 
 
 def camera_settings() -> dict[str, Any]:
@@ -410,6 +421,16 @@ def default_stages(b: ReproduceBudget) -> list[Stage]:
             experiment_config("camera", b),
             experiment_runner("cablefx.experiments.camera"),
             ("cablefx.experiments.camera", "cv2"),
+        )
+    )
+    # -- generalization (issue 12): held-out motions through the real-time path --------------
+    stages.append(
+        Stage(
+            "generalization",
+            ("simulate", "configure", "train"),
+            experiment_config("generalization", b),
+            experiment_runner("cablefx.experiments.generalization"),
+            ("cablefx.experiments.generalization",),
         )
     )
     stages.append(

@@ -280,7 +280,7 @@ class PointToPoint:
 
     def __init__(
         self,
-        rest_range: tuple[float, float] = (0.2, 1.2),
+        rest_range: tuple[float, float] = (0.1, 0.7),
         reverse_probability: float = 0.3,
         move_speed_ratio: float = 1.6,
     ) -> None:

@@ -1,0 +1,252 @@
+"""Generalization: each trained model on held-out motions, through the real-time path.
+
+Held-out families (``FAMILIES``), simulated here with a seed disjoint from the training data
+(``HELDOUT_SEED + seed``; the training episodes draw from ``default_rng([seed, i])``):
+
+* ``smooth_curves``: Lissajous / figure-eight curves only;
+* ``point_to_point``: straight moves with rests and reversals only;
+* ``shifted_region``: chaotic motion in a box shifted 12 cm down (towards the fixture) and
+  made smaller, so part of it lies below the training box;
+* ``edge_tilt``: chaotic and smooth motion with every orientation knot tilted by 80-100 % of
+  the configured range about both axes (the edge of the training orientations).
+
+Each model of the ``train`` stage is loaded as a controller would,
+``CableEffectEstimator.load(run).predict(positions_sequence)`` (the real-time path: the
+estimator differentiates the positions itself), and its error ratio (Eq. 6) on each family is
+set beside the in-distribution ratio at matched speed: the same model on the validation
+episodes of its training set, per clamp-speed bin, weighted by the family's own speed
+distribution. See docs/experiments.md, "Generalization".
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cablefx.experiments import _common as c
+
+HELDOUT_SEED = 1_000_003  # + the stage seed: disjoint from every training seed in use
+#: Clamp speed bins for the speed-matched in-distribution figure, m/s.
+SPEED_EDGES = (0.0, 0.1, 0.2, 0.3, 0.45, 0.65, 0.9, np.inf)
+MIN_BIN_FRAMES = 20  # an in-distribution bin with fewer frames is not used as a reference
+#: Held-out family -> TrajectoryConfig changes (on the training set's configuration).
+FAMILIES: dict[str, dict[str, Any]] = {
+    "smooth_curves": {"motions": (("lissajous", 1.0),)},
+    "point_to_point": {"motions": (("point_to_point", 1.0),)},
+    "shifted_region": {
+        "motions": (("chaotic", 1.0),),
+        "center": (0.45, 0.0, 0.21),
+        "half_size": (0.15, 0.27, 0.12),
+    },
+    "edge_tilt": {"motions": (("chaotic", 0.5), ("lissajous", 0.5)), "tilt_floor": 0.8},
+}
+FEATURES = ["time", "node_pos", "wrench", "clamp_twist"]
+
+
+def heldout_config(train_config: Any, family: str, episodes: int, seconds: float, seed: int):
+    """The SimConfig of one held-out family: the training set's cable, physics, speed range
+    and fixture box, with the family's motion, ``episodes`` x ``seconds`` s."""
+    from dataclasses import replace
+
+    from cablefx.sim.config import LEGACY_TRAJECTORY
+
+    traj = train_config.trajectory
+    if traj.orientation == "orbit":  # a legacy training set: held-out motions use the new draw
+        defaults = type(traj)()
+        legacy = {k: getattr(defaults, k) for k in LEGACY_TRAJECTORY}
+        traj = replace(traj, **legacy, tilt=defaults.tilt)
+    traj = replace(traj, **FAMILIES[family])
+    return train_config.replace(
+        trajectory=traj,
+        n_episodes=int(episodes),
+        episode_duration=float(seconds),
+        seed=HELDOUT_SEED + int(seed),
+        preset="custom",
+    )
+
+
+def simulate_families(ctx: Any, families: list[str]) -> dict[str, Path]:
+    """Generate every held-out family into ``ctx.out_dir/heldout/<family>``."""
+    from cablefx.data.generate import generate
+    from cablefx.data.load import load_dataset
+
+    base = load_dataset(ctx.data_dir, features=["time", "node_pos"]).config
+    out = {}
+    for k, fam in enumerate(families):
+        ctx.progress(k / (len(families) + 1), f"simulate {fam}")
+        cfg = heldout_config(base, fam, ctx.config["episodes"], ctx.config["seconds"], ctx.seed)
+        out[fam] = Path(ctx.out_dir) / "heldout" / fam
+        generate(cfg, out[fam], workers=ctx.workers, progress=False)
+    return out
+
+
+def _predict(estimator: Any, episodes: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(y, prediction, clamp speed) over episodes, each predicted as one time sequence."""
+    ys, ps, vs = [], [], []
+    nodes = list(estimator.node_indices)
+    for ep in episodes:
+        estimator.reset()
+        ps.append(np.asarray(estimator.predict(ep["node_pos"][:, nodes]), dtype=float))
+        ys.append(np.asarray(ep["wrench"], dtype=float))
+        vs.append(np.linalg.norm(np.asarray(ep["clamp_twist"])[:, :3], axis=1))
+    return np.concatenate(ys), np.concatenate(ps), np.concatenate(vs)
+
+
+def matched_reference(
+    y_in: np.ndarray, p_in: np.ndarray, v_in: np.ndarray, v_family: np.ndarray
+) -> tuple[float, float, float]:
+    """In-distribution error ratios (force, torque) at the family's speed distribution.
+
+    The in-distribution frames are binned by clamp speed (``SPEED_EDGES``); each bin's Eq. 6
+    ratio is weighted by the share of the family's frames in that bin. Bins with fewer than
+    ``MIN_BIN_FRAMES`` in-distribution frames are left out and the weights renormalised.
+
+    Returns
+    -------
+    force, torque : float
+        Matched ratios (NaN when no bin is usable).
+    covered : float
+        Share of the family's frames whose speed bin had a reference.
+    """
+    from cablefx.models.metrics import error_ratio
+
+    b_in = np.digitize(v_in, SPEED_EDGES[1:-1])
+    b_f = np.digitize(v_family, SPEED_EDGES[1:-1])
+    ref, weight = np.zeros(2), 0.0
+    for b in np.unique(b_f):
+        sel = b_in == b
+        if sel.sum() < MIN_BIN_FRAMES:
+            continue
+        w = float((b_f == b).mean())
+        ref += w * np.asarray(error_ratio(y_in[sel], p_in[sel]))
+        weight += w
+    if weight == 0:
+        return float("nan"), float("nan"), 0.0
+    return float(ref[0] / weight), float(ref[1] / weight), weight
+
+
+def _runs(ctx: Any) -> list[str]:
+    """Trained runs to evaluate: every feature-point estimator of the train stage (the
+    rigid-payload baseline reads the clamp orientation, not feature points: no real-time
+    estimator path exists for it)."""
+    from cablefx.estimator.estimator import read_run_config
+
+    train = Path(ctx.inputs["train"])
+    wanted = ctx.config.get("runs")
+    names = sorted(p.name for p in train.iterdir() if (p / "config.json").is_file())
+    names = [n for n in names if read_run_config(train / n)["representation"] != "rigid"]
+    return [n for n in names if wanted in (None, "all") or n in wanted]
+
+
+def _validation(run_dir: Path, data_dir: Path) -> list[dict]:
+    from cablefx.data.load import load_dataset
+    from cablefx.estimator.estimator import read_run_config
+
+    cfg = read_run_config(run_dir)
+    ds = load_dataset(
+        data_dir, val_fraction=cfg["data"].get("val_fraction", 0.2), features=FEATURES
+    )
+    return [ds.episode(int(i)) for i in cfg["data"]["val_index"]]
+
+
+def run(ctx: Any) -> dict[str, Any]:
+    """Simulate the held-out families, evaluate every trained model, tabulate and plot.
+
+    Parameters
+    ----------
+    ctx : StageContext
+        ``ctx.config``: ``families`` (names of ``FAMILIES``), ``episodes`` per family,
+        ``seconds`` per episode, ``runs`` ('all' or a list of train-stage run names).
+
+    Returns
+    -------
+    dict
+        The result.json dict (with table.md/csv, generalization.png and coverage.png).
+    """
+    from cablefx.data.coverage import plot_coverage
+    from cablefx.data.load import load_dataset
+    from cablefx.estimator import CableEffectEstimator
+    from cablefx.models.metrics import error_ratio
+
+    families = list(ctx.config.get("families", FAMILIES))
+    unknown = [f for f in families if f not in FAMILIES]
+    if unknown:
+        from cablefx.config.errors import ConfigError
+
+        raise ConfigError(f"unknown held-out families {unknown}; valid: {list(FAMILIES)}")
+    c.set_threads(ctx)
+    dirs = simulate_families(ctx, families)
+    heldout = {f: load_dataset(d, features=FEATURES) for f, d in dirs.items()}
+    rows, metrics = [], {}
+    for k, name in enumerate(_runs(ctx)):
+        ctx.progress((len(families) + k / 10) / (len(families) + 1), f"evaluate {name}")
+        est = CableEffectEstimator.load(Path(ctx.inputs["train"]) / name)
+        y_in, p_in, v_in = _predict(est, _validation(est.run_dir, ctx.data_dir))
+        in_f, in_t = error_ratio(y_in, p_in)
+        metrics[f"{name}_indist_force_ratio"], metrics[f"{name}_indist_torque_ratio"] = in_f, in_t
+        for fam, ds in heldout.items():
+            eps = [ds.episode(i) for i in ds.episode_index]
+            y, p, v = _predict(est, eps)
+            rf, rt = error_ratio(y, p)
+            mf, mt, cov = matched_reference(y_in, p_in, v_in, v)
+            rows.append([name, fam, len(y), float(v.mean()), rf, mf, rf / mf, rt, mt, rt / mt, cov])
+            metrics.update(
+                {
+                    f"{name}_{fam}_force_ratio": rf,
+                    f"{name}_{fam}_torque_ratio": rt,
+                    f"{name}_{fam}_force_vs_indist": rf / mf,
+                    f"{name}_{fam}_torque_vs_indist": rt / mt,
+                }
+            )
+    columns = [
+        "run",
+        "held-out family",
+        "frames",
+        "mean speed (m/s)",
+        "force error ratio",
+        "in-dist. force (matched speed)",
+        "force ×",
+        "torque error ratio",
+        "in-dist. torque (matched speed)",
+        "torque ×",
+        "speed coverage",
+    ]
+    _figure(ctx, rows)
+    plot_coverage(ctx.data_dir, Path(ctx.out_dir) / "coverage.png")
+    budget = {k: ctx.config.get(k) for k in ("families", "episodes", "seconds", "runs")}
+    notes = (
+        "Eq. 6 error ratios through CableEffectEstimator.predict(positions sequence); "
+        "'×' = held-out / in-distribution at matched speed (validation episodes of the training "
+        "set, per speed bin, weighted by the family's speed distribution; 'speed coverage' = "
+        f"share of the family's frames with a reference bin). Held-out seed {HELDOUT_SEED} + "
+        f"{ctx.seed}; {ctx.config['episodes']} x {ctx.config['seconds']:g} s per family. "
+        "coverage.png: the training set's coverage histograms."
+    )
+    return c.result(
+        ctx, "Generalization to held-out motions", columns, rows, metrics, budget, notes
+    )
+
+
+def _figure(ctx: Any, rows: list[list[Any]]) -> None:
+    plt = c.pyplot()
+    runs = list(dict.fromkeys(r[0] for r in rows))
+    fams = list(dict.fromkeys(r[1] for r in rows))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), sharey=True)
+    width = 0.8 / max(len(runs), 1)
+    for ax, col, title in ((axes[0], 6, "force"), (axes[1], 9, "torque")):
+        for j, run_name in enumerate(runs):
+            vals = [
+                next((r[col] for r in rows if r[0] == run_name and r[1] == f), np.nan) for f in fams
+            ]
+            ax.bar(np.arange(len(fams)) + j * width, vals, width, label=run_name)
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.axhline(1.3, color="r", ls="--", lw=0.8, label="1.3× target")
+        ax.set_xticks(np.arange(len(fams)) + 0.4 - width / 2, fams, rotation=15)
+        ax.set_title(f"{title} error ratio / in-distribution at matched speed")
+    axes[0].set_ylabel("× in-distribution")
+    axes[1].legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    fig.savefig(Path(ctx.out_dir) / "generalization.png", dpi=100)
+    plt.close(fig)
