@@ -113,7 +113,8 @@ def _coverage_of(stats_or_dir: Any) -> dict[str, Any]:
 
 
 def coverage_result(stats_or_dir: Any) -> dict[str, Any]:
-    """A stage-style table of the coverage: per quantity its 5th/50th/95th percentile.
+    """A stage-style table of the coverage: per quantity its 5th/50th/95th percentile (read off
+    the histogram, so to within one bin: 0.05 m/s, 2°, 0.025-0.05 m).
 
     Parameters
     ----------
@@ -139,6 +140,14 @@ def coverage_result(stats_or_dir: Any) -> dict[str, Any]:
     metrics.update({f"episodes_{k}": v for k, v in cov.get("families", {}).items()})
     columns = ["quantity", "p5", "p50", "p95", "samples"]
     return {"columns": columns, "rows": rows, "metrics": metrics}
+
+
+def _label(key: str) -> str:
+    """'speed_m_s' -> 'speed (m/s)', 'tilt_x_deg' -> 'tilt x (°)', 'clamp_x_m' -> 'clamp x (m)'."""
+    for suffix, unit in (("_m_s", "m/s"), ("_deg", "°"), ("_m", "m")):
+        if key.endswith(suffix):
+            return f"{key[: -len(suffix)].replace('_', ' ')} ({unit})"
+    return key.replace("_", " ")
 
 
 def plot_coverage(stats_or_dir: Any, path: str | Path) -> Path:
@@ -167,7 +176,7 @@ def plot_coverage(stats_or_dir: Any, path: str | Path) -> Path:
         h = cov["histograms"][key]
         e = np.asarray(h["edges"])
         ax.stairs(h["counts"], e, fill=True, alpha=0.7)
-        ax.set_xlabel(key.replace("_", " "))
+        ax.set_xlabel(_label(key))
         ax.set_yticks([])
     fam = ", ".join(f"{k} {v}" for k, v in cov.get("families", {}).items())
     r = cov.get("tilt_xy_correlation")
