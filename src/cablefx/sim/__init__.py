@@ -1,4 +1,4 @@
-"""MuJoCo simulation: the scene, the static solver, chaotic trajectories and episodes.
+"""MuJoCo simulation: the scene, the static solver, trajectories (motion families) and episodes.
 
 Importing this package does not import MuJoCo; the names below load it when first used.
 """
@@ -16,6 +16,10 @@ _LAZY = {
     "run_episode": "cablefx.sim.episode",
     "SimConfig": "cablefx.sim.config",
     "get_preset": "cablefx.sim.config",
+    "Trajectory": "cablefx.sim.motions",
+    "register_trajectory": "cablefx.sim.motions",
+    "get_trajectory": "cablefx.sim.motions",
+    "timed_reference": "cablefx.sim.motions",
 }
 
 

@@ -167,7 +167,7 @@ class TrajectoryConfig:
     tilt: float = 0.42
     yaw: float = 0.35
     tilt_floor: float = 0.0
-    orientation_spacing: float = 0.3
+    orientation_spacing: float = 0.5
     speed_range: tuple[float, float] = (0.1, 1.0)
     waypoint_spacing: float = 0.3
     max_joint_velocity: float = 2.8

@@ -85,7 +85,11 @@ def episode_trajectory(config: SimConfig, index: int, trajectory=None):
     traj_cfg, dt = config.trajectory, config.sim.timestep
     lo, hi = traj_cfg.speed_range
     speed = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
-    gen = trajectory if trajectory is not None else get_trajectory(choose_family(traj_cfg, rng))
+    if trajectory is None:
+        name = choose_family(traj_cfg, rng)
+        gen = get_trajectory(name)
+    else:
+        gen, name = trajectory, getattr(trajectory, "name", describe(trajectory)["name"])
     legacy = traj_cfg.orientation == "orbit"  # old data sets: one draw, as they were made
     for attempt in range(1, 2 if legacy else ATTEMPTS + 1):
         try:
@@ -94,7 +98,7 @@ def episode_trajectory(config: SimConfig, index: int, trajectory=None):
         except SimulationError:
             if legacy or attempt == ATTEMPTS:
                 raise
-    traj.motion = {"family": getattr(gen, "name", describe(gen)["name"]), **traj.motion}
+    traj.motion = {**traj.motion, "family": name}  # the name it was drawn by
     return traj, speed, rng, attempt
 
 
