@@ -153,3 +153,38 @@ def test_a_failing_generator_is_retried_then_raises():
     with pytest.raises(SimulationError):
         episode_trajectory(SimConfig(episode_duration=2.0), 0, trajectory=Fails())
     assert Fails.calls == 3
+
+
+def test_legacy_episode_draws_exactly_what_the_old_episode_did():
+    """A data set made before the motion families: speed, then the chaotic reference, from the
+    episode's generator, with no family draw in between (so it regenerates bit for bit)."""
+    from cablefx.sim.trajectory import joint_trajectory
+
+    config = SimConfig.from_dict({**SimConfig(episode_duration=3.0).to_dict(), "trajectory": {}})
+    tr, speed, _, _ = episode_trajectory(config, 2)
+    rng = np.random.default_rng([config.seed, 2])
+    lo, hi = config.trajectory.speed_range
+    assert speed == float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+    old = joint_trajectory(config.trajectory, 3.0, speed, rng, dt=config.sim.timestep)
+    np.testing.assert_array_equal(tr.q, old.q)
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ({"orientation": "random"}, "unknown orientation"),
+        ({"tilt": 1.7}, "tilt must be in"),
+        ({"yaw": -0.1}, "yaw"),
+        ({"tilt_floor": 1.0}, "tilt_floor"),
+        ({"orientation_spacing": 0.0}, "orientation_spacing"),
+    ],
+)
+def test_orientation_settings_are_validated(bad, match):
+    with pytest.raises(ConfigError, match=match):
+        TrajectoryConfig(**bad)
+
+
+def test_motions_from_json_lists_compare_equal():
+    cfg = TrajectoryConfig(motions=[["chaotic", 1], ["lissajous", 2]])
+    assert cfg.motions == (("chaotic", 1), ("lissajous", 2))
+    assert SimConfig.from_dict(SimConfig(trajectory=cfg).to_dict()).trajectory == cfg
