@@ -264,9 +264,10 @@ _QUICK_ESTIMATES = {
     "timing": 10.0,
     "control": 205.0,
     "camera": 40.0,
-    # held-out motions: 4 families x 2 episodes x 10 s simulated (~100 s on one core, 2 workers)
-    # plus every model's predictions; measured on the tiny stage test only so far
-    "generalization": 70.0,
+    # held-out motions: 4 families x 2 episodes x 10 s simulated plus every model's predictions;
+    # 15-20 s wall measured with 1 worker and 2 models (benchmarks/generalization_small.py), the
+    # quick preset's 6 feature-point models predict a few seconds more
+    "generalization": 30.0,
     "report": 2.0,
 }
 
