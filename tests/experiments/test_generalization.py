@@ -68,6 +68,8 @@ def test_matched_reference_weights_speed_bins():
 
 
 def test_stage_is_in_the_reproduce_graph():
-    stages = {s.name: s for s in default_stages(tiny_budget())}
+    from cablefx.report.stage import report_stage
+
+    stages = {s.name: s for s in default_stages(tiny_budget(), finish=(report_stage,))}
     assert stages["generalization"].deps == ("simulate", "configure", "train")
     assert "generalization" in stages["report"].deps

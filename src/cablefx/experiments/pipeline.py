@@ -25,7 +25,6 @@ from typing import Any
 
 from cablefx import __version__
 from cablefx.config.errors import ConfigError
-from cablefx.experiments._budget import STAGE_ORDER, ReproduceBudget, get_budget
 from cablefx.experiments._progress import StatusLine
 from cablefx.experiments._store import (
     STAGE_FILE,
@@ -37,6 +36,7 @@ from cablefx.experiments._store import (
     outputs_hash,
     package_versions,
 )
+from cablefx.experiments.budget import STAGE_ORDER, ReproduceBudget, get_budget
 
 RESULT_FILE = "result.json"
 PIPELINE_FILE = "pipeline.json"
@@ -45,10 +45,6 @@ BUDGET_FILE = "budget.json"
 #: Stage statuses. ``done`` / ``reused``: outputs valid. ``unavailable``: the code it calls is not
 #: delivered yet. ``blocked``: an upstream stage is not done. ``failed``: it raised.
 STATUSES = ("done", "reused", "unavailable", "blocked", "failed", "interrupted")
-
-
-class StageUnavailable(Exception):
-    """Raised by a stage whose implementation (another part of cablefx) does not exist yet."""
 
 
 @dataclass
@@ -119,7 +115,7 @@ class Stage:
         JSON-serialisable settings; part of the input hash.
     run : callable
         ``run(ctx) -> dict or None``; a returned dict is written as ``result.json`` unless the
-        stage wrote one itself. May raise :class:`StageUnavailable`.
+        stage wrote one itself.
     requires : tuple of str
         Modules the stage calls; one that does not exist marks the stage ``unavailable``.
     resumable : bool
@@ -377,9 +373,6 @@ class Pipeline:
         t0 = time.perf_counter()
         try:
             result = stage.run(self._context(stage, tmp, status))
-        except StageUnavailable as exc:
-            shutil.rmtree(tmp, ignore_errors=True)
-            return self._unavailable(stage, hash_, str(exc))
         except KeyboardInterrupt:
             if not stage.resumable:
                 shutil.rmtree(tmp, ignore_errors=True)
@@ -459,15 +452,18 @@ def reproduce(
     ray_address: str | None = None,
     budget: ReproduceBudget | None = None,
     stream: Any = sys.stderr,
+    finish: Iterable[Callable[[list[Stage], ReproduceBudget], Stage]] = (),
 ) -> dict[str, dict[str, Any]]:
     """Run the paper's pipeline (see :func:`cablefx.experiments._stages.default_stages`).
 
-    Returns the per-stage records of this run; the report is ``results_dir/report.html``.
+    ``finish`` adds stages after the experiments (``cablefx.report.reproduce`` adds the
+    report this way). Returns the per-stage records of this run.
     """
     from cablefx.experiments._stages import default_stages
 
     budget = budget or get_budget(preset)
-    pipe = Pipeline(default_stages(budget), results_dir, budget, workers, ray_address, stream)
+    stages = default_stages(budget, tuple(finish))
+    pipe = Pipeline(stages, results_dir, budget, workers, ray_address, stream)
     return pipe.run(force=force, only=only, targets=targets)
 
 
@@ -477,7 +473,6 @@ __all__ = [
     "ReproduceBudget",
     "Stage",
     "StageContext",
-    "StageUnavailable",
     "get_budget",
     "outputs_hash",
     "package_versions",
