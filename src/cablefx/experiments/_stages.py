@@ -8,7 +8,8 @@ Each function takes a :class:`~cablefx.experiments.pipeline.StageContext` and wr
 - ``cablefx.estimator.training.train(data_dir, out_dir, model=, representation=, m=, ...)``
 - ``cablefx.estimator.evaluate.evaluate(run_dir, data_dir, noise_mm=0, missing=0) -> dict``
 - ``cablefx.experiments.<name>.run(ctx) -> dict`` for table1 table2 table3 fig8 fig9 timing,
-  and ``cablefx.experiments.camera.run(ctx) -> dict`` for the camera measurement (issue 7);
+  and ``cablefx.experiments.camera.run(ctx) -> dict`` for the camera measurement (issue 7),
+  ``cablefx.experiments.generalization.run(ctx) -> dict`` for held-out motions (issue 12);
 - ``cablefx.experiments.control_report.run_benchmark`` / ``write_all`` for the control
   benchmark (Fig. 11).
 
@@ -338,6 +339,7 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
         "fig8": {"run": "rcen", "speed_threshold": 0.25},
         "fig9": {"run": "rcen"},
         "timing": {"runs": sorted(b.runs), "repeats": 200},
+        "generalization": generalization_config(b),
         "camera": {
             "speeds": [0.1, 0.25, 0.5, 1.0],
             "seconds": b.camera_seconds,
@@ -345,6 +347,15 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
             "run": "rcen",
         },
     }[name]
+
+
+def generalization_config(b: ReproduceBudget) -> dict[str, Any]:
+    """The generalization stage's config: every held-out family, 2 episodes of at most 10 s
+    each (its simulation stays within ~5 % of the quick reproduce), every trained run."""
+    from cablefx.experiments.generalization import FAMILIES
+
+    seconds = min(10.0, b.episode_duration)
+    return {"families": list(FAMILIES), "episodes": 2, "seconds": seconds, "runs": "all"}
 
 
 def camera_settings() -> dict[str, Any]:
@@ -360,9 +371,9 @@ def camera_settings() -> dict[str, Any]:
 
 
 def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> list[Stage]:
-    """The reproduce graph: simulate → configure → train → experiments → control → camera,
-    then each of ``finish`` (e.g. ``cablefx.report.stage.report_stage``: the report lives above
-    the experiments and adds itself, so this package never imports it)."""
+    """The reproduce graph: simulate → configure → train → experiments → control → camera →
+    generalization, then each of ``finish`` (e.g. ``cablefx.report.stage.report_stage``: the
+    report lives above the experiments and adds itself, so this package never imports it)."""
     data = {"sim": sim_config_dict(b)}
     stages = [
         Stage("simulate", (), data, run_simulate, ("cablefx.data.generate",), resumable=True),
@@ -421,6 +432,16 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             experiment_config("camera", b),
             experiment_runner("cablefx.experiments.camera"),
             ("cablefx.experiments.camera", "cv2"),
+        )
+    )
+    # -- generalization (issue 12): held-out motions through the real-time path --------------
+    stages.append(
+        Stage(
+            "generalization",
+            ("simulate", "configure", "train"),
+            experiment_config("generalization", b),
+            experiment_runner("cablefx.experiments.generalization"),
+            ("cablefx.experiments.generalization",),
         )
     )
     for make_stage in finish:

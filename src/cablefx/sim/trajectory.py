@@ -1,4 +1,4 @@
-"""Chaotic gripper trajectories (plain NumPy/SciPy; no physics here).
+"""Chaotic gripper trajectories, the paper's motion family (plain NumPy/SciPy; no physics).
 
 Following the paper ("we use a chaotic sequence to generate robot trajectories with a setting
 region"), the clamp visits a chaotic sequence of places inside a workspace box:
@@ -10,16 +10,18 @@ region"), the clamp visits a chaotic sequence of places inside a workspace box:
 
 The orbit is normalised to about [-1, 1] per axis and scaled into the box; waypoints are orbit
 points at least ``waypoint_spacing`` apart that turn by at most ``MAX_TURN``. They are the
-control points of a cubic B-spline, which the clamp follows without stopping; the tool axis
-tilts from straight down following the same orbit read earlier. Closed-form inverse kinematics
-on a 1 cm arc-length grid, then a speed profile along the path that honours the requested mean
-speed and the Cartesian and joint velocity/acceleration limits. See docs/trajectories.md.
+control points of a cubic B-spline, which the clamp follows without stopping; the
+tool orientation is drawn independently of the path (``cablefx.sim.orientation``; the
+legacy ``orientation='orbit'`` tilts it following the same orbit read earlier).
+Closed-form inverse kinematics on a 1 cm arc-length grid, then a speed profile along the path
+that honours the requested mean speed and the Cartesian and joint velocity/acceleration
+limits. See docs/trajectories.md.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import BSpline, CubicHermiteSpline, CubicSpline
@@ -27,11 +29,12 @@ from scipy.ndimage import minimum_filter1d, uniform_filter1d
 
 from cablefx.config.errors import SimulationError
 from cablefx.config.robot import UR5E, RobotSpec
-from cablefx.robot.kinematics import flange_to_clamp
+from cablefx.robot.kinematics import fk_batch, flange_to_clamp, ik_branch_batch
 from cablefx.sim.config import TrajectoryConfig
+from cablefx.sim.orientation import DOWN, orientation_along, tool_rotation
 
-# Clamp x axis straight down, y along world +y, z = x cross y = world +x ... (right-handed).
-DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+__all__ = ["DOWN", "Q_HOME", "ClampPath", "JointTrajectory", "clamp_path", "joint_trajectory"]
+
 Q_HOME = np.array([np.pi, -1.6, 2.2, -2.2, -1.57, 0.0])
 ARC_STEP = 0.01  # m: path grid for IK and the speed profile (joint angles vary smoothly on it)
 SMOOTH = 0.03  # m: width of the filter that makes the path acceleration continuous
@@ -181,23 +184,6 @@ class ClampPath:
     curvature: np.ndarray
 
 
-def _tilted(ux: np.ndarray, uy: np.ndarray, spin: np.ndarray, tilt: float) -> np.ndarray:
-    """Tool rotations (K, 3, 3): DOWN tilted about world x and y, spun about its own axis."""
-    ax, ay = tilt * np.clip(ux, -1, 1), tilt * np.clip(uy, -1, 1)
-    rx, ry, rspin = (_axis_rotation(a, k) for a, k in ((ax, 0), (ay, 1), (spin, 0)))
-    return rx @ ry @ DOWN @ rspin
-
-
-def _axis_rotation(angle: np.ndarray, axis: int) -> np.ndarray:
-    """Rotations (K, 3, 3) by ``angle`` (rad) about the coordinate axis 0 (x) or 1 (y)."""
-    c, s = np.cos(angle), np.sin(angle)
-    r = np.zeros((len(c), 3, 3))
-    r[:, axis, axis] = 1.0
-    i, j = (1, 2) if axis == 0 else (2, 0)  # cyclic order keeps the sign pattern one formula
-    r[:, i, i], r[:, j, j], r[:, i, j], r[:, j, i] = c, c, -s, s
-    return r
-
-
 def clamp_path(cfg: TrajectoryConfig, length: float, rng: np.random.Generator) -> ClampPath:
     """A smooth chaotic clamp path at least ``length`` m long (starting at its first waypoint).
 
@@ -229,72 +215,13 @@ def clamp_path(cfg: TrajectoryConfig, length: float, rng: np.random.Generator) -
     val, d1, d2 = spline(us), spline(us, 1)[:, :3], spline(us, 2)[:, :3]
     nd1 = np.maximum(np.linalg.norm(d1, axis=1), 1e-9)
     curvature = np.linalg.norm(np.cross(d1, d2), axis=1) / nd1**3
-    w = 0.5 * val[:, 3:]  # the orientation wanders less than the position: halve its orbit
-    rot = _tilted(w[:, 0], w[:, 1], 0.5 * w[:, 2], cfg.tilt)
+    if cfg.orientation == "orbit":  # legacy: the tilt reads the orbit (docs/trajectories.md)
+        w = 0.5 * val[:, 3:]  # the orientation wanders less than the position: halve its orbit
+        tx, ty = (cfg.tilt * np.clip(w[:, k], -1, 1) for k in (0, 1))
+        rot = tool_rotation(tx, ty, 0.5 * w[:, 2])
+    else:
+        rot = orientation_along(cfg, s, rng)
     return ClampPath(s, val[:, :3], rot, curvature)
-
-
-def _dh(theta: np.ndarray, d: float, a: float, alpha: float) -> np.ndarray:
-    """Standard DH transforms Rz(theta) Tz(d) Tx(a) Rx(alpha), shape (K, 4, 4)."""
-    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
-    t = np.zeros((len(theta), 4, 4))
-    t[:, 0, 0], t[:, 0, 1], t[:, 0, 2], t[:, 0, 3] = ct, -st * ca, st * sa, a * ct
-    t[:, 1, 0], t[:, 1, 1], t[:, 1, 2], t[:, 1, 3] = st, ct * ca, -ct * sa, a * st
-    t[:, 2, 1], t[:, 2, 2], t[:, 2, 3], t[:, 3, 3] = sa, ca, d, 1.0
-    return t
-
-
-def _inv(t: np.ndarray) -> np.ndarray:
-    out = np.zeros_like(t)
-    rt = np.swapaxes(t[:, :3, :3], 1, 2)
-    out[:, :3, :3], out[:, :3, 3], out[:, 3, 3] = rt, -np.einsum("kij,kj->ki", rt, t[:, :3, 3]), 1
-    return out
-
-
-def _fk_batch(q: np.ndarray, robot: RobotSpec) -> np.ndarray:
-    """Flange poses (K, 4, 4) for joint angles q (K, 6)."""
-    t = _dh(q[:, 0], robot.d[0], robot.a[0], robot.alpha[0])
-    for i in range(1, 6):
-        t = t @ _dh(q[:, i], robot.d[i], robot.a[i], robot.alpha[i])
-    return t
-
-
-def _ik_batch(flange: np.ndarray, robot: RobotSpec, flags: tuple[int, int, int]) -> np.ndarray:
-    """Closed-form UR inverse kinematics (Hawkins 2013) on one branch, q (K, 6) in (-pi, pi].
-
-    ``flags`` = (shoulder, wrist, elbow) signs pick one of the eight solutions; NaN where the
-    pose is out of reach. Needs the UR geometry: a1 = a4 = a5 = a6 = 0, parallel joints 2-4.
-    """
-    d1, d4, d5, d6 = robot.d[0], robot.d[3], robot.d[4], robot.d[5]
-    a2, a3 = robot.a[1], robot.a[2]
-    p, rot = flange[:, :3, 3], flange[:, :3, :3]
-    p05 = p - d6 * rot[:, :, 2]
-    with np.errstate(invalid="ignore"):
-        q1 = (
-            np.arctan2(p05[:, 1], p05[:, 0])
-            + flags[0] * np.arccos(d4 / np.hypot(p05[:, 0], p05[:, 1]))
-            + np.pi / 2
-        )
-        s1, c1 = np.sin(q1), np.cos(q1)
-        q5 = flags[1] * np.arccos((p[:, 0] * s1 - p[:, 1] * c1 - d4) / d6)
-        s5 = np.sin(q5)
-        # rows 0 and 1 of R06 are the x and y columns of its inverse (Hawkins' X60, Y60)
-        q6 = np.arctan2(
-            (-rot[:, 0, 1] * s1 + rot[:, 1, 1] * c1) / s5,
-            (rot[:, 0, 0] * s1 - rot[:, 1, 0] * c1) / s5,
-        )
-        t14 = (
-            _inv(_dh(q1, d1, 0.0, robot.alpha[0]))
-            @ flange
-            @ _inv(_dh(q5, d5, 0.0, robot.alpha[4]) @ _dh(q6, d6, 0.0, robot.alpha[5]))
-        )
-        # joints 2-4 are parallel: a planar two-link arm in the x-y plane of frame 1
-        px, py = t14[:, 0, 3], t14[:, 1, 3]
-        q3 = flags[2] * np.arccos((px**2 + py**2 - a2**2 - a3**2) / (2 * a2 * a3))
-        q2 = np.arctan2(py, px) - np.arctan2(a3 * np.sin(q3), a2 + a3 * np.cos(q3))
-        t34 = _inv(_dh(q2, 0.0, a2, 0.0) @ _dh(q3, 0.0, a3, 0.0)) @ t14
-        q4 = np.arctan2(t34[:, 1, 0], t34[:, 0, 0])
-    return np.stack([q1, q2, q3, q4, q5, q6], axis=1)
 
 
 def _wrap(x: np.ndarray) -> np.ndarray:
@@ -317,11 +244,11 @@ def path_ik(path: ClampPath, robot: RobotSpec = UR5E, q_start: np.ndarray = Q_HO
     flange = poses @ np.linalg.inv(flange_to_clamp(robot))
     q_start = np.asarray(q_start, dtype=float)
     branches = [(a, b, c) for a in (1, -1) for b in (1, -1) for c in (1, -1)]
-    first = [_ik_batch(flange[:1], robot, f)[0] for f in branches]
+    first = [ik_branch_batch(flange[:1], robot, f)[0] for f in branches]
     cost = [np.abs(_wrap(q - q_start)).sum() if np.all(np.isfinite(q)) else np.inf for q in first]
     if not np.isfinite(min(cost)):
         raise SimulationError(f"the path start {path.pos[0]} is out of the robot's reach")
-    q = _ik_batch(flange, robot, branches[int(np.argmin(cost))])
+    q = ik_branch_batch(flange, robot, branches[int(np.argmin(cost))])
     bad = ~np.all(np.isfinite(q), axis=1)
     if bad.any():
         k = int(np.argmax(bad))
@@ -335,7 +262,7 @@ def path_ik(path: ClampPath, robot: RobotSpec = UR5E, q_start: np.ndarray = Q_HO
             f"the path passes a singularity near s = {path.s[k]:.2f} m, {path.pos[k]} "
             f"(a joint moves {jump[k]:.2f} rad in {ARC_STEP * 100:g} cm)"
         )
-    err = np.abs(_fk_batch(q, robot)[:, :3] - flange[:, :3]).max()
+    err = np.abs(fk_batch(q, robot)[:, :3] - flange[:, :3]).max()
     if not err < 1e-6:
         raise SimulationError(f"inverse kinematics check failed (residual {err:.2e})")
     return q
@@ -387,6 +314,8 @@ class JointTrajectory:
         (1 = none; a safety net, the profile already respects them to within its smoothing).
     cruise_speed : float
         Speed on the unconstrained stretches of the path, m/s.
+    motion : dict
+        How the motion was made (JSON-ready): ``family`` and its parameters.
     """
 
     t: np.ndarray
@@ -396,6 +325,7 @@ class JointTrajectory:
     time_scale: float
     qdd: np.ndarray | None = None
     cruise_speed: float = float("nan")
+    motion: dict = field(default_factory=dict)
 
 
 def joint_trajectory(
@@ -494,6 +424,7 @@ def joint_trajectory(
     else:
         raise SimulationError(f"the reference stays {excess:.3f}x above the joint limits")
     q = qs(s)
-    pos = _fk_batch(q[:: max(1, int(round(0.02 / dt)))], robot) @ flange_to_clamp(robot)
+    pos = fk_batch(q[:: max(1, int(round(0.02 / dt)))], robot) @ flange_to_clamp(robot)
     dist = float(np.linalg.norm(np.diff(pos[:, :3, 3], axis=0), axis=1).sum())
-    return JointTrajectory(t, q, qd, dist / duration, scale, qdd, lo)
+    motion = {"family": "chaotic", "system": cfg.system, "cruise_speed": lo}
+    return JointTrajectory(t, q, qd, dist / duration, scale, qdd, lo, motion)
