@@ -66,7 +66,8 @@ class SimSettings:
         whose twist part is a·b/2, which no spring sees; summed over the nodes of a 3-D (non-planar)
         cable that is a first-order error. "alternating" puts y first at even nodes and z first at
         odd ones, so the spurious twists cancel in pairs and the model converges at second order
-        in 3-D too; "yz" (y first everywhere) is the model of data sets made before this setting.
+        in 3-D too (the default since session 4); "yz" (y first everywhere) is the model of data
+        sets made before, and old data sets load with it.
     settle_time : float
         Time the scene settles at the first waypoint before recording starts, s. 1 s is
         kept: after 0.3-0.5 s the first recorded wrenches still differ by 1-4 N (of 6-8 N)
@@ -81,7 +82,7 @@ class SimSettings:
     solver: str = "Newton"
     solver_iterations: int = 20
     cable_armature: float = 1e-4
-    hinge_order: str = "yz"
+    hinge_order: str = "alternating"
     settle_time: float = 1.0
     max_qacc: float = 1e6
 
