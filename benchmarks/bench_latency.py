@@ -35,13 +35,13 @@ TARGET_STEP_P99_US = 500.0  # 1 kHz control tick: estimation must take at most h
 def _frames(run: Path, data: Path | None) -> tuple[np.ndarray | None, np.ndarray]:
     from cablefx.data.load import load_dataset
     from cablefx.estimator.estimator import read_run_config
-    from cablefx.estimator.features import build_xy
-    from cablefx.estimator.training import _LOAD_FEATURES
+    from cablefx.estimator.feature_path import EPISODE_FEATURES
+    from cablefx.estimator.features import build_run_xy
 
     cfg = read_run_config(run)
-    ds = load_dataset(data or cfg["data"]["path"], features=_LOAD_FEATURES)
+    ds = load_dataset(data or cfg["data"]["path"], features=EPISODE_FEATURES)
     ep = ds.episode(int(cfg["data"]["val_index"][0]))
-    X, _, _ = build_xy([ep], cfg["node_indices"], cfg["representation"], cfg["history"], cfg["dt"])
+    X, _, _ = build_run_xy(cfg, [ep])
     frames = None if cfg["model"] == "rigid" else ep["node_pos"][:200][:, cfg["node_indices"]]
     return frames, X[:1]
 

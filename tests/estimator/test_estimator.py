@@ -91,7 +91,7 @@ def test_bad_input(est, episode):
         est.predict(p[0, :5])
     with pytest.raises(DataError, match=r"\(2, 3, 6, 3\)"):
         est.predict(np.zeros((2, 3, 6, 3)))
-    with pytest.raises(DataError, match="numeric"):
+    with pytest.raises(DataError, match="real floating or integer"):
         est.predict([["a", "b", "c"]] * 6)
     with pytest.raises(DataError):
         est.step(0.0, p[:2])
@@ -273,16 +273,18 @@ def test_onnx_fast_path_matches_session_run(rcen_run, episode, tmp_path):
 def test_fast_path_keeps_every_error(plsr_run, episode):
     est = CableEffectEstimator.load(plsr_run)
     p, _ = _pv(est, episode)
-    est.step(0.0, p[0])
-    with pytest.raises(DataError, match="not after"):
-        est.step(0.0, p[1])  # time must increase on the all-measured path too
+    first = est.step(0.0, p[0])
+    # The same frame time again is "no new frame": the cached estimate (docs/estimator.md).
+    np.testing.assert_array_equal(est.step(0.0, p[1]), first)
+    with pytest.raises(DataError, match="before the previous"):
+        est.step(-0.01, p[1])  # the clock must not go back on the all-measured path either
     bad = p[1].copy()
     bad[2, 0] = -np.inf
     with pytest.raises(DataError, match="infinite"):
         est.step(0.1, bad)
     with pytest.raises(DataError, match=r"m = 6, got shape \(6, 2\)"):
         est.step(0.1, p[1][:, :2])
-    with pytest.raises(DataError, match="numeric"):
+    with pytest.raises(DataError, match="real floating or integer"):
         est.step(0.1, [["a", "b", "c"]] * 6)
     with pytest.raises(DataError, match="finite time"):
         est.step(float("nan"), p[1])

@@ -42,7 +42,8 @@ def test_round_trip_gives_identical_predictions(rcen_run, data_dir):
     model = M.load(rcen_run / "model")
     est = CableEffectEstimator.load(rcen_run)
     nodes = list(est.node_indices)
-    got = est.predict(ep["node_pos"][:, nodes], ep["node_vel"][:, nodes])
+    # The sequence through the estimator is the feature path build_xy used: same inputs.
+    got = est.predict(ep["node_pos"][:, nodes], times=ep["time"])
     np.testing.assert_array_equal(got, model.predict(X))
     np.testing.assert_array_equal(M.load(rcen_run / "model").predict(X), model.predict(X))
 

@@ -7,17 +7,23 @@ from __future__ import annotations
 
 import copy
 import math
-from collections import deque
+import warnings
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
 from cablefx.config.errors import ConfigError, DataError
-from cablefx.estimator.features import FILL_TAU, RIGID
+from cablefx.estimator.feature_path import (
+    FILL_TAU,
+    LEGACY_GRIPPER_VELOCITY,
+    FeaturePath,
+    check_twist,
+    real_array,
+)
+from cablefx.estimator.features import RIGID
 from cablefx.estimator.run_config import read_run_config
 from cablefx.representation import (
-    MissingPointFiller,
     features_to_reference,
     get,
     interpolation_weights,
@@ -57,8 +63,12 @@ class CableEffectEstimator:
         Length of the trained cable L0, m.
     length : float
         Length of the cable being estimated L1, m (``cable_length`` unless rescaled).
+    gripper_velocity : {"difference", "twist", "legacy"}
+        How the run obtains node 0's velocity (config.json; "legacy" for runs saved before it
+        was recorded): see ``twist=`` of :meth:`predict` and :meth:`step`.
     last_valid : bool
-        Whether the last ``predict`` / ``step`` had enough points for every frame.
+        Whether the last ``predict`` / ``step`` that returned gave a finite wrench for every
+        frame (a call that raised leaves it unchanged).
     """
 
     def __init__(
@@ -98,6 +108,19 @@ class CableEffectEstimator:
         self.tau = float(tau)
         self.velocity_exponent = float(velocity_exponent)
         self._arc = np.asarray(self.node_indices, dtype=float)
+        #: The one feature path (docs/estimator.md): the same object training used.
+        self.path = FeaturePath(
+            self.representation,
+            self.node_indices,
+            self.dt,
+            history=self.history,
+            cable_length=self.cable_length,
+            gripper_velocity=config.get("gripper_velocity", LEGACY_GRIPPER_VELOCITY),
+            tau=self.tau,
+            min_points=self.min_points,
+        )
+        self.gripper_velocity = self.path.gripper_velocity
+        self._warned = False
         self._session = onnx_session
         self._torch = model.export_module() if hasattr(model, "export_module") else None
         self._init_fast_path()
@@ -190,6 +213,9 @@ class CableEffectEstimator:
             raise ConfigError(f"length must be finite, got {length!r}")
         self.length = float(length)
         self._lam = self.length / self.cable_length
+        # A private copy: with_length's shallow copy must not move the original's bounds.
+        self.path = copy.copy(self.path)
+        self.path.set_length(self.length)
 
     def _init_fast_path(self) -> None:
         """Precompute what every call would otherwise rebuild (see docs/estimator.md).
@@ -222,10 +248,7 @@ class CableEffectEstimator:
 
     # Input checks ----------------------------------------------------------------------------
     def _points(self, name: str, a: Any, ndims: tuple[int, ...]) -> np.ndarray:
-        try:
-            arr = np.asarray(a, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise DataError(f"{name} must be a numeric array: {exc}") from None
+        arr = real_array(name, a)
         m = self.n_points
         if arr.ndim not in ndims or arr.shape[-2:] != (m, 3):
             want = " or ".join("(m, 3)" if n == 2 else "(B, m, 3)" for n in ndims)
@@ -235,26 +258,70 @@ class CableEffectEstimator:
             raise DataError(f"{name} holds an infinite value at index {where} (NaN = missing)")
         return arr
 
-    def _usable(self, measured: np.ndarray) -> np.ndarray:
-        """(…, m) measured mask → (…) whether the frame is trusted."""
-        ends = measured[..., 0] | measured[..., -1]
-        return (measured.sum(axis=-1) >= self.min_points) & ends
+    def _screen(self, p: np.ndarray, pm: np.ndarray, what: str) -> np.ndarray:
+        """(B, m, 3) positions, (B, m) measured → (B,) usable; raises (default mode) or records
+        NaN rows (``on_insufficient="nan"``). Nothing is recorded when it raises."""
+        enough = self.path.usable(pm)
+        plausible, reasons = self.path.plausible(p, pm)
+        usable = enough & plausible
+        if not usable.all() and self.on_insufficient == "raise":
+            first = int(np.argmin(usable))
+            if not enough[first]:
+                why = (
+                    f"fewer than {self.min_points} of {self.n_points} feature points measured or "
+                    "both cable ends missing; the estimate would be a guess"
+                )
+            else:
+                why = reasons[int(np.flatnonzero(~plausible).tolist().index(first))]
+                why = f"not a measurement of this cable ({why})"
+            raise EstimatorInputError(
+                f"{what}: {int((~usable).sum())} frame(s) refused, first {first}: {why} "
+                "(on_insufficient='nan' returns NaN instead)"
+            )
+        return usable
 
-    def _all_valid(self, n: int) -> None:
-        """What :meth:`_insufficient` records for ``n`` frames that all have every point."""
-        self.last_valid = True
-        self.last_valid_mask = np.ones(n, dtype=bool)
-
-    def _insufficient(self, usable: np.ndarray, what: str) -> None:
+    def _record(self, usable: np.ndarray) -> None:
         self.last_valid = bool(usable.all())
         self.last_valid_mask = usable.copy()
-        if not self.last_valid and self.on_insufficient == "raise":
-            first = int(np.argmin(usable))
-            raise EstimatorInputError(
-                f"{what}: {int((~usable).sum())} frame(s) (first: {first}) have fewer than "
-                f"{self.min_points} of {self.n_points} feature points measured or both cable ends "
-                "missing; the estimate would be a guess (on_insufficient='nan' returns NaN instead)"
+
+    def _checked(self, w: np.ndarray, usable: np.ndarray, what: str) -> np.ndarray:
+        """Scatter the usable rows' wrenches (K, 6) into (B, 6); a non-finite estimate is
+        refused like an unusable frame. Records ``last_valid`` only when it returns."""
+        out = np.full((len(usable), 6), np.nan)
+        out[usable] = w
+        bad = usable & ~np.isfinite(out).all(axis=1)
+        if bad.any():
+            if self.on_insufficient == "raise":
+                raise EstimatorInputError(
+                    f"{what}: the model's estimate is not finite for {int(bad.sum())} frame(s) "
+                    f"(first {int(np.argmax(bad))}); the input lies outside what it can answer"
+                )
+            out[bad] = np.nan
+            usable = usable & ~bad
+        self._record(usable)
+        return out
+
+    def _twist_for(self, twist: Any, n: int | None, derive: bool = True) -> np.ndarray | None:
+        """The validated twist, or None; raises for a twist run called without one when node
+        0's velocity must be derived (``derive``; not when the caller gave velocities)."""
+        if twist is not None:
+            return check_twist(twist, n)
+        if not derive:
+            return None
+        if self.path.needs_twist:
+            raise DataError(
+                "this run was trained with gripper_velocity='twist': pass twist=[v; ω] "
+                "(m/s, rad/s, world frame) from the robot's encoders"
             )
+        if self.path.gripper_velocity == LEGACY_GRIPPER_VELOCITY and not self._warned:
+            self._warned = True
+            warnings.warn(
+                "run saved before gripper_velocity was recorded: it was trained on the "
+                "simulator's node-0 velocity; without twist= node 0 is differenced instead "
+                "(docs/estimator.md, 'Runs saved before')",
+                stacklevel=3,
+            )
+        return None
 
     def _fill_frames(self, a: np.ndarray, measured: np.ndarray) -> np.ndarray:
         """Pure Bézier fill (μ = 0) of independent frames (B, m, 3); unusable rows left as 0."""
@@ -270,12 +337,6 @@ class CableEffectEstimator:
         return out
 
     # Core ------------------------------------------------------------------------------------
-    def _windows(self, p: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(B, m, 3) sequence → (B, T, m, 3) histories, padded with the first frame."""
-        t = self.history
-        idx = np.clip(np.arange(len(p))[:, None] - (t - 1) + np.arange(t), 0, None)
-        return p[idx], v[idx]
-
     def _wrench(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Filled states (B, m, 3) or (B, T, m, 3) → wrench (B, 6), length scaling included."""
         if self._lam != 1.0:
@@ -292,8 +353,8 @@ class CableEffectEstimator:
     def _encode(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """States (B, m, 3) or (B, T, m, 3), m and m/s → model input, float32 (B, *shape)."""
         if self._enc is None:
-            return np.ascontiguousarray(self._rep.transform(p, v), dtype=np.float32)
-        return self._enc.encode(p, v)
+            return _finite32(np.ascontiguousarray(self._rep.transform(p, v), dtype=np.float32))
+        return _finite32(self._enc.encode(p, v))
 
     def _infer(self, X: np.ndarray) -> np.ndarray:
         """Model input, float32 (B, *shape) → wrench (B, 6), float64."""
@@ -308,7 +369,7 @@ class CableEffectEstimator:
 
     def _infer1(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """:meth:`_infer` of one state (1, m, 3) or (1, T, m, 3), in the preallocated buffers."""
-        x1 = self._enc.encode1(p, v)
+        x1 = _finite32(self._enc.encode1(p, v))
         if self._bound is not None:
             return self._bound.run().astype(np.float64)
         if self._xt1 is not None:
@@ -318,48 +379,57 @@ class CableEffectEstimator:
                 return self._torch(self._xt1).numpy().astype(np.float64)
         return self.model.predict(x1)
 
-    def _scatter(self, usable: np.ndarray, w: np.ndarray) -> np.ndarray:
-        out = np.full((len(usable), 6), np.nan)
-        out[usable] = w
-        return out
-
-    def predict(self, positions: Any, velocities: Any = None) -> np.ndarray:
-        """Cable wrench for feature-point states.
+    def predict(
+        self,
+        positions: Any,
+        velocities: Any = None,
+        *,
+        times: Any = None,
+        twist: Any = None,
+    ) -> np.ndarray:
+        """Cable wrench for feature-point measurements.
 
         Parameters
         ----------
         positions : array_like, shape (B, m, 3) or (m, 3)
-            Feature points, world frame, m; NaN marks a missing point.
+            Feature points, world frame, m; NaN marks a missing point. Real floating or integer
+            dtype only.
         velocities : array_like, same shape, optional
-            m/s. Given: every frame is independent, and missing points (of positions or
-            velocities) are filled by the Bézier of Eq. 4 with μ = 0. None: a single frame gets
-            zero velocity (right at rest, wrong in motion); a batch is read as consecutive frames
-            ``dt`` apart, exactly as :meth:`step` would see them from a fresh start (backward
-            differences, the first frame's velocity 0, Eq. 4 hold of lost points).
-            With ``history > 1`` a batch is always a time sequence; earlier history is the
-            first frame repeated.
+            m/s. Given: every frame is independent, missing points (of positions or velocities)
+            are filled by the Bézier of Eq. 4 with μ = 0. None: a single frame gets zero
+            velocity (right at rest, wrong in motion); a batch is a sequence of frames taken at
+            ``times``, exactly as :meth:`step` would see them from a fresh start (the feature
+            path's streaming mode: backward differences, first frame's velocity 0, Eq. 4 hold).
+            With ``history > 1`` a batch is always a time sequence, padded with its first frame.
+        times : array_like, shape (B,), optional
+            Frame times of a sequence, s, strictly increasing; default ``arange(B) * dt``.
+        twist : array_like, shape (B, 6) or (6,), optional
+            Gripper twist ``[v; ω]`` per frame, m/s and rad/s, world frame. Required by runs
+            trained with ``gripper_velocity="twist"``; validated and ignored by "difference" runs.
 
         Returns
         -------
         ndarray, shape (B, 6) or (6,)
-            ``[Fx, Fy, Fz, Tx, Ty, Tz]``, N and N·m; NaN rows for unusable frames when
-            ``on_insufficient="nan"`` (then ``last_valid`` is False).
+            ``[Fx, Fy, Fz, Tx, Ty, Tz]``, N and N·m, always finite; NaN rows for refused frames
+            when ``on_insufficient="nan"`` (then ``last_valid`` is False).
 
         Raises
         ------
         EstimatorInputError
-            A frame has too few measured points (default mode).
+            A frame has too few measured points, is not a plausible measurement of the cable, or
+            its estimate is not finite (default mode).
         DataError
-            Wrong shape, or an infinite value.
+            Wrong dtype or shape, an infinite value, bad times or twist.
         """
         p = self._points("positions", positions, (2, 3))
         single = p.ndim == 2
         p = p[None] if single else p
-        # _points rejected inf, so finite means "no NaN": no masks to build in the usual case.
-        full = bool(np.isfinite(p).all())
-        pm = np.ones(p.shape[:-1], dtype=bool) if full else ~np.isnan(p).any(axis=-1)
-        if velocities is None and len(p) > 1:
-            w = self._predict_sequence(p, pm)
+        seq = velocities is None and len(p) > 1
+        tw = self._twist_for(twist, None if single else len(p), derive=seq)
+        tw = None if tw is None else (tw[None] if single else tw)
+        pm = ~np.isnan(p).any(axis=-1)
+        if seq:
+            w = self._predict_sequence(p, pm, times, tw)
             return w[0] if single else w
         if velocities is None:
             v = np.zeros_like(p)
@@ -368,133 +438,189 @@ class CableEffectEstimator:
             v = v[None] if single else v
             if v.shape != p.shape:
                 raise DataError(f"velocities {v.shape} must match positions {p.shape}")
-            full = full and bool(np.isfinite(v).all())
-        usable = None
-        if full:
-            # Nothing missing: every frame is usable and the Eq. 4 fill is the identity.
-            self._all_valid(len(p))
-            pf, vf = p, v
-        else:
-            vm = np.ones_like(pm) if velocities is None else ~np.isnan(v).any(axis=-1)
-            usable = self._usable(pm) & self._usable(vm)
-            self._insufficient(usable, "predict")
-            pf, vf = self._fill_frames(p, pm)[usable], self._fill_frames(v, vm)[usable]
+        vm = ~np.isnan(v).any(axis=-1)
+        usable = self._screen(p, pm, "predict") & self.path.usable(vm)
+        if not usable.all() and self.on_insufficient == "raise":
+            raise EstimatorInputError("predict: a frame has too few measured velocities")
+        pf, vf = self._fill_frames(p, pm)[usable], self._fill_frames(v, vm)[usable]
+        if tw is not None and self.path.gripper_velocity != "difference":
+            vf[:, 0] = tw[usable, :3]
         if self.history > 1:
-            pf, vf = self._windows(pf, vf)
-        if usable is None:
-            w = self._wrench(pf, vf)
-        else:
-            w = self._scatter(usable, self._wrench(pf, vf) if usable.any() else np.empty((0, 6)))
-        return w[0] if single else w
+            pf, vf = self.path.windows(pf, vf, pad=True)
+        w = self._wrench(pf, vf) if usable.any() else np.empty((0, 6))
+        out = self._checked(w, usable, "predict")
+        return out[0] if single else out
 
-    def _predict_sequence(self, p: np.ndarray, pm: np.ndarray) -> np.ndarray:
-        usable = self._usable(pm)
-        self._insufficient(usable, "predict")
-        if pm.all():
-            v = np.zeros_like(p)
-            v[1:] = np.diff(p, axis=0) / self.dt
-            pf, vf = p, v
+    def _predict_sequence(
+        self, p: np.ndarray, pm: np.ndarray, times: Any, tw: np.ndarray | None
+    ) -> np.ndarray:
+        if times is None:
+            t = np.arange(len(p)) * self.dt
         else:
-            # Lost points need the online hold of Eq. 4: run a fresh streaming filler.
-            filler = self._new_filler()
-            rows = np.flatnonzero(usable)
-            states = [filler.update(p[i], t=i * self.dt) for i in rows]
-            pf = np.array([s[0] for s in states]).reshape(-1, self.n_points, 3)
-            vf = np.array([s[1] for s in states]).reshape(-1, self.n_points, 3)
-        if pm.all():
-            pf, vf = pf[usable], vf[usable]
-        if self.history > 1:
-            pf, vf = self._windows(pf, vf)
-        return self._scatter(usable, self._wrench(pf, vf) if usable.any() else np.empty((0, 6)))
+            t = real_array("times", times)
+            if t.shape != (len(p),) or not np.isfinite(t).all() or not (np.diff(t) > 0).all():
+                raise DataError(f"times must be finite and increasing, shape ({len(p)},) s")
+        usable = self._screen(p, pm, "predict")
+        pf, vf = self.path.states(p, t, tw, keep=usable)
+        pf, vf = self.path.windows(pf, vf, pad=True)
+        w = self._wrench(pf, vf) if usable.any() else np.empty((0, 6))
+        return self._checked(w, usable, "predict")
 
     # Streaming -------------------------------------------------------------------------------
-    def _new_filler(self) -> MissingPointFiller:
-        return MissingPointFiller(self.n_points, self.dt, tau=self.tau, arc=self._arc)
-
     def reset(self) -> None:
-        """Forget the stream (a new episode): filler memory, velocities, history."""
-        self._filler = self._new_filler()
-        self._hist: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=self.history)
+        """Forget the stream (a new episode): filler memory, velocities, history, cache."""
+        self._stream = self.path.stream()
+        self._t_last: float | None = None
+        self._cached: np.ndarray | None = None
 
-    def step(self, t: float, positions: Any) -> np.ndarray:
-        """Streaming estimate, one call per measurement.
+    def step(
+        self,
+        t: float,
+        positions: Any = None,
+        *,
+        twist: Any = None,
+        frame_time: float | None = None,
+    ) -> np.ndarray:
+        """Streaming estimate, one call per control tick (docs/estimator.md, "Streaming").
 
         Parameters
         ----------
         t : float
-            Measurement time, s, increasing (the Eq. 4 hold of a lost point decays with the
-            time since its last measurement).
-        positions : array_like, shape (m, 3)
-            Feature points, world frame, m; NaN marks a missing point.
+            The caller's clock, s, non-decreasing (e.g. ``time.monotonic()`` or the control
+            loop's time); only ordered, never differenced unless it is the frame time too.
+        positions : array_like, shape (m, 3), optional
+            A camera frame: feature points, world frame, m; NaN marks a missing point.
+            None: no new frame, the cached estimate of the last frame is returned.
+        twist : array_like, shape (6,), optional
+            Gripper twist ``[v; ω]`` at the frame, m/s and rad/s, world frame; read with a new
+            frame only. Required by runs trained with ``gripper_velocity="twist"``.
+        frame_time : float, optional
+            Capture time of ``positions``, s, same clock as ``t`` (default ``t``). Equal to the
+            last frame's: the same frame again, the cached estimate is returned.
 
         Returns
         -------
         ndarray, shape (6,)
-            ``[F, T]``, N and N·m. Velocities are backward differences at the run's ``dt``
-            (zero on the first frame); before ``history`` frames were seen the history is
-            padded with the first frame. An unusable frame raises ``EstimatorInputError``
-            (or gives NaN, ``on_insufficient="nan"``) and leaves the stream state untouched.
+            ``[F, T]``, N and N·m, finite. Velocities are backward differences over the frame
+            times (zero on the first frame); before ``history`` frames were seen the history is
+            padded with the first frame.
+
+        Raises
+        ------
+        EstimatorInputError
+            The frame is unusable or implausible, or its estimate not finite; with
+            ``on_insufficient="nan"`` a NaN wrench is returned instead, ``last_valid = False``.
+            Either way the stream (filler, history, cached estimate) is left as it was.
+        DataError
+            Bad t, frame time, dtype, shape or twist; the stream is left as it was.
         """
+        t = _time("t", t)
+        if self._t_last is not None and t < self._t_last:
+            raise DataError(f"t = {t} s is before the previous call's {self._t_last} s")
+        ft = t if frame_time is None else _time("frame_time", frame_time)
+        if positions is None or ft == self._stream.frame_time:
+            if self._cached is None:
+                return self._no_frame(t)
+            self._t_last = t
+            return self._cached.copy()
+        if ft > t:
+            raise DataError(f"frame_time {ft} s is after t = {t} s: a frame from the future")
+        if self._stream.frame_time is not None and not ft > self._stream.frame_time:
+            last = self._stream.frame_time
+            raise DataError(f"frame_time {ft} s is before the last frame's, {last} s")
         p, complete = self._frame(positions)
-        if not isinstance(t, (int, float, np.floating, np.integer)) or not math.isfinite(t):
-            raise DataError(f"t must be a finite time in s, got {t!r}")
-        if complete:
-            # Every point measured (the usual case): the frame is usable and Eq. 4 is the
-            # identity, so the filler only records the frame and differences the velocity.
-            self._all_valid(1)
-            pf, vf = self._filler._update_measured(p, float(t))
-        else:
-            usable = self._usable(~np.isnan(p).any(axis=-1))[None]
-            self._insufficient(usable, f"step at t={t} s")
+        tw = self._twist_for(twist, None)
+        what = f"step at t={t} s"
+        if not complete or not self._plausible1(p):
+            usable = self._screen(p[None], ~np.isnan(p).any(axis=-1)[None], what)
             if not usable[0]:
+                self._record(usable)
                 return np.full(6, np.nan)
-            pf, vf = self._filler.update(p, t=float(t))
-        self._hist.append((pf, vf))
-        if self.history == 1:
-            return self._wrench(pf[None], vf[None])[0]
-        frames = list(self._hist)
-        frames = [frames[0]] * (self.history - len(frames)) + frames
-        hp = np.stack([f[0] for f in frames])
-        hv = np.stack([f[1] for f in frames])
-        return self._wrench(hp[None], hv[None])[0]
+        hp, hv = self._stream.push(p, ft, complete, tw)
+        w = self._wrench(hp, hv)
+        if not np.isfinite(w).all():
+            self._checked(w, np.ones(1, dtype=bool), what)  # raises, or records the refusal
+            return np.full(6, np.nan)
+        self._stream.commit()
+        self._t_last = t
+        self._cached = w[0]
+        self.last_valid = True
+        self.last_valid_mask = _ONE_TRUE
+        return w[0].copy()
+
+    def _no_frame(self, t: float) -> np.ndarray:
+        if self.on_insufficient == "raise":
+            raise EstimatorInputError(f"step at t={t} s: no camera frame yet, nothing to reuse")
+        self._record(np.zeros(1, dtype=bool))
+        return np.full(6, np.nan)
+
+    def _plausible1(self, p: np.ndarray) -> bool:
+        """The plausibility test of one complete frame, without building masks (fast path)."""
+        path = self.path
+        if not float(np.abs(p).max()) <= path._coord_lim:
+            return False
+        span = float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
+        return path._span_lo <= span <= path._span_hi
 
     def _frame(self, positions: Any) -> tuple[np.ndarray, bool]:
         """One frame as float64 (m, 3) and whether every point is measured: :meth:`_points`,
         with one finiteness pass in the usual case and the precise checks only on failure."""
         if type(positions) is np.ndarray and positions.dtype == np.float64:
             p = positions
-        else:
-            try:
-                p = np.asarray(positions, dtype=np.float64)
-            except (TypeError, ValueError):
-                p = None
-        if p is not None and p.shape == self._frame_shape:
-            if np.isfinite(p).all():
-                return p, True
-            if not np.isinf(p).any():
-                return p, False  # NaN only: missing points
+            if p.shape == self._frame_shape:
+                if np.isfinite(p).all():
+                    return p, True
+                if not np.isinf(p).any():
+                    return p, False  # NaN only: missing points
         p = self._points("positions", positions, (2,))  # raises the precise error
         return p, bool(np.isfinite(p).all())
 
-    def decouple(self, measured_wrench: Any, positions: Any, velocities: Any = None) -> np.ndarray:
+    def decouple(
+        self,
+        measured_wrench: Any,
+        positions: Any,
+        velocities: Any = None,
+        *,
+        times: Any = None,
+        twist: Any = None,
+    ) -> np.ndarray:
         """Manipulation wrench = measured − cable effect.
 
         Parameters
         ----------
         measured_wrench : array_like, shape (B, 6) or (6,)
             Wrench measured at the gripper clamp, same frame and reference point as the
-            estimate (world frame, torque about the clamp origin), N and N·m.
-        positions, velocities
+            estimate (world frame, torque about the clamp origin), N and N·m; real and finite.
+        positions, velocities, times, twist
             As for :meth:`predict`.
 
         Returns
         -------
         ndarray, shape of ``measured_wrench``
         """
-        w = np.asarray(measured_wrench, dtype=np.float64)
-        cable = self.predict(positions, velocities)
-        if w.shape != cable.shape:
-            raise DataError(f"measured_wrench {w.shape} must match the estimate {cable.shape}")
+        w = real_array("measured_wrench", measured_wrench)
         if not np.all(np.isfinite(w)):
             raise DataError("measured_wrench must be finite")
-        return w - cable
+        want = (6,) if np.ndim(positions) == 2 else (np.shape(positions)[0], 6)
+        if w.shape != want:
+            raise DataError(f"measured_wrench {w.shape} must match the estimate {want}")
+        return w - self.predict(positions, velocities, times=times, twist=twist)
+
+
+def _time(name: str, t: Any) -> float:
+    if isinstance(t, (bool, np.bool_)) or not isinstance(t, (int, float, np.floating, np.integer)):
+        raise DataError(f"{name} must be a real number of seconds, got {type(t).__name__}")
+    if not math.isfinite(t):
+        raise DataError(f"{name} must be a finite time in s, got {t!r}")
+    return float(t)
+
+
+def _finite32(x: np.ndarray) -> np.ndarray:
+    """Refuse a float32 model input that overflowed (or is NaN)."""
+    if not np.isfinite(x).all():
+        raise EstimatorInputError("the encoded input is not finite in float32 (absurd velocities?)")
+    return x
+
+
+_ONE_TRUE = np.ones(1, dtype=bool)
+_ONE_TRUE.flags.writeable = False

@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 
 from cablefx.config.errors import ConfigError
-from cablefx.estimator.features import RIGID, build_xy
+from cablefx.estimator.feature_path import EPISODE_FEATURES
+from cablefx.estimator.features import RIGID, build_run_xy
 
 #: Bin edges of the episode mean speed, m/s (the issue's bins).
 EPISODE_SPEED_BINS = (0.0, 0.15, 0.25, 0.4, float("inf"))
@@ -164,7 +165,7 @@ def evaluate(
     import cablefx.models as models
     from cablefx.data.load import load_dataset
     from cablefx.estimator.estimator import read_run_config
-    from cablefx.estimator.training import _LOAD_FEATURES, info_hash
+    from cablefx.estimator.training import info_hash
     from cablefx.models.metrics import summary
 
     run = Path(run_dir)
@@ -184,7 +185,7 @@ def evaluate(
         missing=missing,
         seed=seed,
         val_fraction=cfg["data"].get("val_fraction", 0.2) if same else 0.2,
-        features=_LOAD_FEATURES,
+        features=EPISODE_FEATURES,
     )
     if split == "all":
         indices = list(ds.episode_index)
@@ -193,7 +194,8 @@ def evaluate(
     meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
     eps = [ds.episode(i) for i in indices]
     rep, nodes = cfg["representation"], cfg["node_indices"]
-    X, y, info = build_xy(eps, nodes, rep, cfg["history"], cfg["dt"], [meta_of[i] for i in indices])
+    # The feature path's offline mode: by construction the inputs step() computes (tested).
+    X, y, info = build_run_xy(cfg, eps, [meta_of[i] for i in indices])
     t0 = time.perf_counter()
     pred = model.predict(X)
     batch_s = time.perf_counter() - t0

@@ -71,17 +71,17 @@ def export_run_onnx(
 def _data_samples(cfg: dict, n: int) -> np.ndarray | None:
     from cablefx.config.errors import CablefxError
     from cablefx.data.load import load_dataset
-    from cablefx.estimator.features import build_xy
-    from cablefx.estimator.training import _LOAD_FEATURES, info_hash
+    from cablefx.estimator.feature_path import EPISODE_FEATURES
+    from cablefx.estimator.features import build_run_xy
+    from cablefx.estimator.training import info_hash
 
     data = cfg.get("data", {})
     try:
         if info_hash(data["path"]) != data.get("info_hash"):
             return None
-        ds = load_dataset(data["path"], features=_LOAD_FEATURES)
+        ds = load_dataset(data["path"], features=EPISODE_FEATURES)
         ep = ds.episode(int(data["val_index"][0]))
-        X, _, _ = build_xy([ep], cfg["node_indices"], cfg["representation"], cfg["history"],
-                           cfg["dt"])  # fmt: skip
+        X, _, _ = build_run_xy(cfg, [ep])
     except (CablefxError, OSError, KeyError, IndexError, TypeError, ValueError):
         return None
     return X[:: max(len(X) // n, 1)][:n].astype(np.float64)

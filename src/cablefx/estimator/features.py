@@ -15,12 +15,17 @@ from typing import Any
 import numpy as np
 
 from cablefx.config.errors import ConfigError, DataError
-from cablefx.representation import fill_missing, get
+from cablefx.estimator.feature_path import (
+    DEFAULT_GRIPPER_VELOCITY,
+    FILL_TAU,
+    LEGACY_GRIPPER_VELOCITY,
+    FeaturePath,
+)
+from cablefx.representation import get
 
 #: Pseudo-representation of the rigid-payload baseline: X is the clamp rotation (N, 3, 3).
 RIGID = "rigid"
-#: Decay time of Eq. 4 used when filling missing points, s (docs/missing_points.md).
-FILL_TAU = 0.05
+__all__ = ["FILL_TAU", "RIGID", "build_run_xy", "build_xy", "check_nodes", "quat_to_matrix"]
 #: Half-width of the window over which the per-sample clamp speed is averaged, s.
 SPEED_WINDOW_S = 0.5
 
@@ -55,35 +60,6 @@ def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
         ],
         -2,
     )
-
-
-def fill_points(
-    pos: np.ndarray, vel: np.ndarray, dt: float, arc: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Fill the missing feature points of one episode (offline Eq. 4).
-
-    Parameters
-    ----------
-    pos, vel : ndarray, shape (T, m, 3)
-        Feature-point positions (m) and velocities (m/s); NaN where missing.
-    dt : float
-        Frame period, s.
-    arc : ndarray, shape (m,), optional
-        Arc positions of the points along the cable, m.
-
-    Returns
-    -------
-    pos, vel : ndarray, shape (T, m, 3)
-        Filled. Velocities that were measured are kept; the others (a missing point, or the
-        frame after one when velocities were re-derived) take the backward difference of the
-        filled positions, the scheme the loader uses for noisy data.
-    """
-    if np.all(np.isfinite(pos)) and np.all(np.isfinite(vel)):
-        return pos, vel
-    filled = fill_missing(pos, dt=dt, tau=FILL_TAU, arc=arc, scheme="backward")
-    bad = ~np.all(np.isfinite(vel), axis=-1)
-    v = np.where(bad[..., None], filled.velocities, vel)
-    return filled.positions, v
 
 
 def _episode_speed(ep: dict[str, np.ndarray], dt: float) -> float:
@@ -146,6 +122,23 @@ def encode(
     return rep.transform(positions, velocities)
 
 
+def _episode_inputs(path: FeaturePath, ep: dict, nodes: list[int], k: int) -> np.ndarray:
+    p = np.asarray(ep["node_pos"][:, nodes], dtype=np.float64)
+    usable = path.usable(~np.isnan(p).any(axis=-1))
+    if not usable.all():
+        bad = int(np.argmin(usable))
+        raise DataError(
+            f"episode {k}, frame {bad}: fewer than {path.min_points} feature points measured "
+            "(or both ends missing): the cable is not invented"
+        )
+    twist = None
+    if path.gripper_velocity != "difference":
+        if "clamp_twist" not in ep:
+            raise DataError("gripper_velocity='twist' needs the episodes' clamp_twist")
+        twist = ep["clamp_twist"]
+    return path.episode(p, np.asarray(ep["time"], dtype=np.float64), twist)
+
+
 def build_xy(
     episodes: Sequence[dict[str, np.ndarray]],
     node_indices: Sequence[int],
@@ -154,16 +147,19 @@ def build_xy(
     dt: float = 0.05,
     episode_meta: Sequence[dict[str, Any]] | None = None,
     arc: np.ndarray | None = None,
+    gripper_velocity: str = DEFAULT_GRIPPER_VELOCITY,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-    """Turn episodes into model inputs and targets.
+    """Turn episodes into model inputs and targets, through the one :class:`FeaturePath`.
 
     Parameters
     ----------
     episodes : sequence of dict
         Episode dicts as ``load_dataset`` returns them: ``node_pos`` (T, n_nodes, 3) m,
-        ``node_vel`` (T, n_nodes, 3) m/s, ``wrench`` (T, 6) N and N·m, ``time`` (T,) s, and
-        ``clamp_quat`` (T, 4) for ``rigid``. NaN node positions (missing points) are filled by
-        Eq. 4 (offline, τ = ``FILL_TAU``) on the selected feature points.
+        ``wrench`` (T, 6) N and N·m, ``time`` (T,) s, ``clamp_twist`` (T, 6) with
+        ``gripper_velocity="twist"``, and ``clamp_quat`` (T, 4) for ``rigid``. NaN node
+        positions (missing points) are filled by Eq. 4 (τ = ``FILL_TAU``) on the selected
+        feature points and every velocity is re-derived from the positions and ``time``
+        exactly as the streaming estimator derives it (``node_vel`` is not read).
     node_indices : sequence of int
         The m feature nodes, increasing; 0 is the gripper.
     representation : str
@@ -179,6 +175,8 @@ def build_xy(
     arc : ndarray, shape (m,), optional
         Arc positions of the feature points for the filler, m; default ``node_indices``
         (proportional to arc length, which is all Eq. 4 needs).
+    gripper_velocity : {"difference", "twist"}
+        Node 0's velocity: the backward difference like the others, or ``clamp_twist[:, :3]``.
 
     Returns
     -------
@@ -207,7 +205,15 @@ def build_xy(
         raise DataError(f"{len(episode_meta)} metadata records for {len(episodes)} episodes")
     n_nodes = episodes[0]["node_pos"].shape[1]
     nodes = list(check_nodes(node_indices, n_nodes))
-    arc = np.asarray(nodes, dtype=float) if arc is None else np.asarray(arc, dtype=float)
+    if arc is not None and not np.allclose(np.asarray(arc, dtype=float), nodes):
+        raise ConfigError("build_xy fills on the node indices' arc; a custom arc is not served")
+    path = (
+        None
+        if representation == RIGID
+        else FeaturePath(
+            representation, nodes, dt, history=history, gripper_velocity=gripper_velocity
+        )
+    )
 
     xs, ys, infos = [], [], []
     for k, ep in enumerate(episodes):
@@ -225,13 +231,7 @@ def build_xy(
         if representation == RIGID:
             x = quat_to_matrix(ep["clamp_quat"])
         else:
-            p, v = fill_points(ep["node_pos"][:, nodes], ep["node_vel"][:, nodes], dt, arc)
-            if seq:
-                # (T − h + 1, m, 3, h) windows; move the window axis in front of the points.
-                pw = np.lib.stride_tricks.sliding_window_view(p, history, axis=0)
-                vw = np.lib.stride_tricks.sliding_window_view(v, history, axis=0)
-                p, v = np.moveaxis(pw, -1, 1), np.moveaxis(vw, -1, 1)
-            x = get(representation).transform(p, v)
+            x = _episode_inputs(path, ep, nodes, k)
         xs.append(np.asarray(x, dtype=np.float32))
         ys.append(np.asarray(ep["wrench"][first:], dtype=np.float64))
         meta_speed = None if episode_meta is None else episode_meta[k].get("mean_speed")
@@ -250,3 +250,30 @@ def build_xy(
         raise DataError(f"no episode is longer than history - 1 = {history - 1} frames")
     info = {key: np.concatenate([i[key] for i in infos]) for key in infos[0]}
     return np.concatenate(xs), np.concatenate(ys), info
+
+
+def build_run_xy(
+    config: dict[str, Any],
+    episodes: Sequence[dict[str, np.ndarray]],
+    episode_meta: Sequence[dict[str, Any]] | None = None,
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """:func:`build_xy` with a run's own settings (its ``config.json``): the model inputs the
+    run's real-time estimator computes for the same measurements, frame for frame.
+
+    Parameters
+    ----------
+    config : dict
+        A run's config (``read_run_config``); a run saved before ``gripper_velocity`` was
+        recorded is served as ``"legacy"`` (the twist for node 0, as it was trained).
+    episodes, episode_meta
+        As for :func:`build_xy`.
+    """
+    return build_xy(
+        episodes,
+        config["node_indices"],
+        config["representation"],
+        config["history"],
+        config["dt"],
+        episode_meta,
+        gripper_velocity=config.get("gripper_velocity", LEGACY_GRIPPER_VELOCITY),
+    )

@@ -21,6 +21,12 @@ import numpy as np
 
 from cablefx import __version__
 from cablefx.config.errors import ConfigError, DataError
+from cablefx.estimator.feature_path import (
+    DEFAULT_GRIPPER_VELOCITY,
+    EPISODE_FEATURES,
+    FILL_TAU,
+    GRIPPER_VELOCITIES,
+)
 from cablefx.estimator.features import RIGID, build_xy, check_nodes, representation_names
 
 logger = logging.getLogger("cablefx.estimator")
@@ -40,7 +46,6 @@ CONFIG_FILE, FEATURES_FILE, METRICS_FILE, HISTORY_FILE = (
 CLEAN_AUGMENT_NOISE_MM = 1.0
 #: Seed stream of the augmentation noise, apart from the loader's streams (0, 1, 2).
 _AUGMENT_STREAM = 7
-_LOAD_FEATURES = ("node_pos", "node_vel", "wrench", "clamp_pos", "clamp_quat", "clamp_twist")
 
 
 def info_hash(data_dir: str | os.PathLike[str]) -> str:
@@ -103,8 +108,7 @@ def _feature_config(ds: Any, m: int | str, feature_config: Any, nodes: Sequence[
     )
 
 
-def _augment(
-    ds: Any,
+def augment_samples(
     clean_eps: list[dict[str, np.ndarray]],
     train_index: Sequence[int],
     noise_mm: float,
@@ -112,7 +116,29 @@ def _augment(
     seed: int,
     build: Any,
 ) -> tuple[np.ndarray, np.ndarray, int]:
-    """``fraction`` × N extra samples re-encoded from positions with fresh measurement noise."""
+    """``fraction`` × N extra samples re-encoded from positions with fresh measurement noise.
+
+    The one augmentation of the paper ("10 % extra samples at the measurement noise level"),
+    used by ``train`` and the Table 1/2 sweeps alike.
+
+    Parameters
+    ----------
+    clean_eps : list of dict
+        Clean training episodes (``node_pos`` (T, n_nodes, 3) m, ...), copied, not changed.
+    train_index : sequence of int
+        Their generation indices (seed the noise per episode).
+    noise_mm : float
+        σ of the fresh noise, mm.
+    fraction : float
+        Extra samples as a fraction of all the samples ``build`` makes.
+    seed : int
+    build : callable
+        Episodes → ``(X, y, info)`` (``build_xy`` with the run's settings).
+
+    Returns
+    -------
+    X, y, n : the extra inputs, their targets (n, 6) and n.
+    """
     from cablefx.data.load import apply_measurement
 
     noisy = []
@@ -157,6 +183,7 @@ def train(
     nodes: Sequence[int] | None = None,
     history: int = 1,
     val_fraction: float = 0.2,
+    gripper_velocity: str = DEFAULT_GRIPPER_VELOCITY,
     **model_params: Any,
 ) -> Path:
     """Train a cable effect model on a data set and write a run directory.
@@ -204,6 +231,10 @@ def train(
         Frames per ``efm_seq`` sample.
     val_fraction : float
         Share of episodes held out for validation / early stopping.
+    gripper_velocity : {"difference", "twist"}
+        Node 0's velocity in the model inputs: the backward difference of its positions like
+        every other point (default; serving needs no twist), or the gripper twist's linear part
+        (then ``predict``/``step`` need ``twist=``). Recorded in config.json.
     **model_params
         Hyperparameters of the model (``channels=32``, ``patience=10``, ...).
 
@@ -229,6 +260,10 @@ def train(
         raise ConfigError(
             f"unknown representation {representation!r}; valid: {', '.join(representation_names())}"
         )
+    if gripper_velocity not in GRIPPER_VELOCITIES:
+        raise ConfigError(
+            f"gripper_velocity must be one of {GRIPPER_VELOCITIES}, got {gripper_velocity!r}"
+        )
     if not 0 <= augment <= 1:
         raise ConfigError(f"augment must be a fraction in [0, 1], got {augment!r}")
 
@@ -247,7 +282,7 @@ def train(
             missing=missing,
             seed=seed,
             val_fraction=val_fraction,
-            features=_LOAD_FEATURES,
+            features=EPISODE_FEATURES,
         )
         if not ds.val_index:
             raise DataError(f"{data_dir} has too few episodes for a validation split")
@@ -260,7 +295,10 @@ def train(
 
         def build(eps: list[dict[str, np.ndarray]], idx: Sequence[int] | None = None) -> Any:
             meta = None if idx is None else [meta_of[i] for i in idx]
-            return build_xy(eps, fc.node_indices, representation, history, dt, meta)
+            return build_xy(
+                eps, fc.node_indices, representation, history, dt, meta,
+                gripper_velocity=gripper_velocity,
+            )  # fmt: skip
 
         X, y, _ = build(ds.train, ds.train_index)
         X_val, y_val, _ = build(ds.val, ds.val_index)
@@ -272,10 +310,10 @@ def train(
                 ds.train
                 if noise_mm == 0 and missing == 0
                 else load_dataset(
-                    data_dir, seed=seed, val_fraction=val_fraction, features=_LOAD_FEATURES
+                    data_dir, seed=seed, val_fraction=val_fraction, features=EPISODE_FEATURES
                 ).train
             )
-            Xa, ya, n_aug = _augment(ds, clean, ds.train_index, aug_noise, augment, seed, build)
+            Xa, ya, n_aug = augment_samples(clean, ds.train_index, aug_noise, augment, seed, build)
             X, y = np.concatenate([X, Xa]), np.concatenate([y, ya])
 
         params = _model_params(
@@ -331,10 +369,11 @@ def train(
             "n_train_samples": n_train,
             "n_augmented_samples": n_aug,
             "n_val_samples": len(y_val),
-            "velocities": "simulator"
-            if noise_mm == 0
-            else "backward difference of noisy positions",
-            "fill_tau_s": 0.05,
+            # The truth: every velocity is re-derived from the (noisy) positions by the feature
+            # path; node 0 from the twist only in "twist" mode.
+            "velocities": "backward difference of the measured positions over the frame times",
+            "gripper_velocity": gripper_velocity,
+            "fill_tau_s": FILL_TAU,
             "timing": timing,
         }
         history_data = getattr(est, "history_", {"train_loss": [], "val_loss": []})

@@ -44,24 +44,46 @@ def node_indices(ctx: Any, points: str = "configured") -> list[int]:
 def load_split(data_dir: Path, noise_mm: float, seed: int) -> Any:
     """The data set with measurement noise, split 80–20 by episode exactly as ``train`` does."""
     from cablefx.data.load import load_dataset
-    from cablefx.estimator.training import _LOAD_FEATURES
+    from cablefx.estimator.feature_path import EPISODE_FEATURES
 
-    return load_dataset(data_dir, noise_mm=noise_mm, seed=seed, features=_LOAD_FEATURES)
+    return load_dataset(data_dir, noise_mm=noise_mm, seed=seed, features=EPISODE_FEATURES)
 
 
 def encode(
-    ds: Any, split: str, nodes: Sequence[int], representation: str
+    ds: Any,
+    split: str,
+    nodes: Sequence[int],
+    representation: str,
+    augment: float = 0.0,
+    seed: int = 0,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-    """X, y, info of one split. ``of``/``rf`` given as ``"of_map"``/``"rf_map"`` become
-    (N, 6, 1, m) maps: the same vector, points along one row, so a 2-D network can read it."""
+    """X, y, info of one split, through the feature path ``train`` uses. ``of``/``rf`` given as
+    ``"of_map"``/``"rf_map"`` become (N, 6, 1, m) maps: the same vector, points along one row,
+    so a 2-D network can read it.
+
+    ``augment`` > 0 (training split) appends ``cablefx train``'s augmentation, through the same
+    function (``estimator.training.augment_samples``) with the same noise rule; ``info`` then
+    covers the un-augmented samples only.
+    """
     from cablefx.estimator.features import build_xy
+    from cablefx.estimator.training import CLEAN_AUGMENT_NOISE_MM, augment_samples
 
     flat = representation.endswith("_map")
     rep = representation[: -len("_map")] if flat else representation
     eps = ds.train if split == "train" else ds.val
     idx = ds.train_index if split == "train" else ds.val_index
     meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
-    X, y, info = build_xy(eps, nodes, rep, 1, 1.0 / ds.fps, [meta_of[i] for i in idx])
+
+    def build(e: list, ix: Sequence[int] | None = None) -> Any:
+        meta = None if ix is None else [meta_of[i] for i in ix]
+        return build_xy(e, nodes, rep, 1, 1.0 / ds.fps, meta)
+
+    X, y, info = build(eps, idx)
+    if augment > 0 and split == "train":
+        noise = ds.noise_mm if ds.noise_mm > 0 else CLEAN_AUGMENT_NOISE_MM
+        clean = ds.train if ds.noise_mm == 0 else load_split(ds.root, 0.0, ds.seed).train
+        Xa, ya, _ = augment_samples(clean, ds.train_index, noise, augment, seed, build)
+        X, y = np.concatenate([X, Xa]), np.concatenate([y, ya])
     if flat:  # [p1, v1, ..., pm, vm] → channels = the 6 components, width = the points
         X = np.ascontiguousarray(X.reshape(len(X), -1, 6).transpose(0, 2, 1)[:, :, None, :])
     return X, y, info

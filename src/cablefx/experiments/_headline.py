@@ -8,7 +8,7 @@ import numpy as np
 
 
 def predict_val(run_dir: Path, data_dir: Path, noise_mm: float = 0.0, seed: int = 0) -> dict:
-    """Encode the run's validation episodes as in training and predict them.
+    """Predict the run's validation episodes through the deployed feature path.
 
     Returns
     -------
@@ -20,8 +20,8 @@ def predict_val(run_dir: Path, data_dir: Path, noise_mm: float = 0.0, seed: int 
     import cablefx.models as models
     from cablefx.data.load import load_dataset
     from cablefx.estimator.estimator import read_run_config
-    from cablefx.estimator.features import build_xy
-    from cablefx.estimator.training import _LOAD_FEATURES
+    from cablefx.estimator.feature_path import EPISODE_FEATURES
+    from cablefx.estimator.features import build_run_xy
 
     run = Path(run_dir)
     cfg = read_run_config(run)
@@ -31,15 +31,14 @@ def predict_val(run_dir: Path, data_dir: Path, noise_mm: float = 0.0, seed: int 
         noise_mm=noise_mm,
         seed=seed,
         val_fraction=cfg["data"].get("val_fraction", 0.2),
-        features=_LOAD_FEATURES,
+        features=EPISODE_FEATURES,
     )
     meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
     idx = [int(i) for i in cfg["data"]["val_index"]]
     eps = [ds.episode(i) for i in idx]
     meta = [meta_of[i] for i in idx]
-    X, y, info = build_xy(
-        eps, cfg["node_indices"], cfg["representation"], cfg["history"], cfg["dt"], meta
-    )
+    # The feature path's offline mode = what the deployed step() computes, frame for frame.
+    X, y, info = build_run_xy(cfg, eps, meta)
     return {
         "y": y,
         "pred": np.asarray(model.predict(X)),

@@ -119,8 +119,8 @@ def rcen_metrics(run_dir: Path, data_dir: Path) -> dict[str, dict[str, float]]:
     import cablefx.models as models
     from cablefx.data.load import load_dataset
     from cablefx.estimator.estimator import read_run_config
-    from cablefx.estimator.features import build_xy
-    from cablefx.estimator.training import _LOAD_FEATURES
+    from cablefx.estimator.feature_path import EPISODE_FEATURES
+    from cablefx.estimator.features import build_run_xy
     from cablefx.models.metrics import summary
 
     cfg = read_run_config(run_dir)
@@ -128,15 +128,8 @@ def rcen_metrics(run_dir: Path, data_dir: Path) -> dict[str, dict[str, float]]:
     a = getattr(model, "a_", None)
     out = {}
     for kind in ("truth", "camera"):
-        ds = load_dataset(data_dir, features=_LOAD_FEATURES, measurement=kind, val_fraction=0.0)
-        X, y, _ = build_xy(
-            ds.episodes,
-            cfg["node_indices"],
-            cfg["representation"],
-            cfg["history"],
-            cfg["dt"],
-            ds.episode_meta,
-        )
+        ds = load_dataset(data_dir, features=EPISODE_FEATURES, measurement=kind, val_fraction=0.0)
+        X, y, _ = build_run_xy(cfg, ds.episodes, ds.episode_meta)
         out[kind] = summary(y, np.asarray(model.predict(X)), a=a)
     return out
 

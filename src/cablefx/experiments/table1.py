@@ -45,7 +45,9 @@ def run(ctx: Any) -> dict[str, Any]:
     for k, (rep, points) in enumerate(cfg["rows"]):
         ctx.progress(k / len(cfg["rows"]), f"{rep} {points}")
         nodes = c.node_indices(ctx, points)
-        Xtr, ytr, _ = c.encode(ds, "train", nodes, _rep_for_map(rep))
+        Xtr, ytr, _ = c.encode(
+            ds, "train", nodes, _rep_for_map(rep), float(cfg.get("augment", 0.1)), ctx.seed
+        )
         Xv, yv, _ = c.encode(ds, "val", nodes, _rep_for_map(rep))
         fit = c.fit_eval(model, params, c.subsample(Xtr, ytr, n_max, ctx.seed), (Xv, yv))
         label = f"{LABELS.get(rep, rep.upper())} {points}"
@@ -86,7 +88,7 @@ def run(ctx: Any) -> dict[str, Any]:
         "model_params": params,
         "max_samples": n_max,
         "threads": threads,
-        "augmentation": "none (sweep)",
+        "augmentation": f"{float(cfg.get('augment', 0.1)):g} x train, as cablefx train",
         "wall_s": time.perf_counter() - t0,
     }
     notes = (

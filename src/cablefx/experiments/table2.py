@@ -46,7 +46,7 @@ def run(ctx: Any) -> dict[str, Any]:
         ds = c.load_split(ctx.data_dir, sigma, ctx.seed)
         if signal is None:
             signal = c.rms_signal_mm(c.load_split(ctx.data_dir, 0.0, ctx.seed), nodes)
-        Xtr, ytr, _ = c.encode(ds, "train", nodes, rep)
+        Xtr, ytr, _ = c.encode(ds, "train", nodes, rep, float(cfg.get("augment", 0.1)), ctx.seed)
         Xv, yv, _ = c.encode(ds, "val", nodes, rep)
         fit = c.fit_eval(model, params, c.subsample(Xtr, ytr, n_max, ctx.seed), (Xv, yv))
         snr = math.inf if sigma == 0 else 20 * math.log10(signal / sigma)
@@ -86,7 +86,7 @@ def run(ctx: Any) -> dict[str, Any]:
         "model_params": params,
         "max_samples": n_max,
         "threads": threads,
-        "augmentation": "none (sweep)",
+        "augmentation": f"{float(cfg.get('augment', 0.1)):g} x train, as cablefx train",
         "wall_s": time.perf_counter() - t0,
     }
     notes = (

@@ -41,7 +41,8 @@ def run(ctx: Any) -> dict[str, Any]:
     """
     from cablefx.data.load import load_dataset
     from cablefx.estimator.estimator import read_run_config
-    from cablefx.estimator.features import build_xy
+    from cablefx.estimator.feature_path import EPISODE_FEATURES
+    from cablefx.estimator.features import build_run_xy
 
     cfg = ctx.config
     calls = int(cfg.get("repeats", 200))
@@ -49,7 +50,7 @@ def run(ctx: Any) -> dict[str, Any]:
     ds = load_dataset(
         ctx.data_dir,
         seed=ctx.seed,
-        features=["node_pos", "node_vel", "wrench", "clamp_pos", "clamp_quat", "clamp_twist"],
+        features=EPISODE_FEATURES,
     )
     ep = ds.val[0]
     peak = peak_gflops()
@@ -60,7 +61,7 @@ def run(ctx: Any) -> dict[str, Any]:
         if not (run_dir / "config.json").is_file():
             continue
         rc = read_run_config(run_dir)
-        X, _, _ = build_xy([ep], rc["node_indices"], rc["representation"], rc["history"], rc["dt"])
+        X, _, _ = build_run_xy(rc, [ep])
         frames = None if rc["model"] == "rigid" else ep["node_pos"][:200][:, rc["node_indices"]]
         r = bench_run(run_dir, frames, X[:1], calls)
         t, o = r.get("torch", {}), r.get("onnx", {})

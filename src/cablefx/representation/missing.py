@@ -293,7 +293,7 @@ class MissingPointFiller:
         t = self._count * self.dt if t is None else float(t)
         mask = np.all(np.isfinite(p), axis=-1)
         if mask.all():
-            return self._update_measured(p, t)
+            return self.update_measured(p, t)
         self._check_time(t)
         n_meas = int(mask.sum())
         # The weights straight from the cache: interpolation_weights would re-validate the arc
@@ -305,25 +305,37 @@ class MissingPointFiller:
             mu = _mu(t - self._last_t[held], self.tau)[:, None]
             out[held] = (1 - mu) * out[held] + mu * self._last_p[held]
         step = None if self._t_prev is None else t - self._t_prev
-        self._last_p[mask] = p[mask]
-        self._last_t[mask] = t
+        # New arrays, never writes into the old ones: a snapshot() holds plain references.
+        self._last_p = np.where(mask[:, None], p, self._last_p)
+        self._last_t = np.where(mask, t, self._last_t)
         return self._advance(out, t, step)
 
     def _check_time(self, t: float) -> None:
         if self._t_prev is not None and not t > self._t_prev:
             raise DataError(f"frame time {t} s is not after the previous one, {self._t_prev} s")
 
-    def _update_measured(self, p: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+    def update_measured(self, p: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`update` of a frame whose every point is finite, ``p`` float (m, 3), t in s.
 
         Eq. 4 is then the identity (the weights are the unit matrix, nothing is held), so the
-        interpolation is skipped: the real-time estimator calls this directly.
+        interpolation is skipped; the caller vouches that ``p`` is finite and shaped (m, 3).
         """
         self._check_time(t)
         step = None if self._t_prev is None else t - self._t_prev
-        self._last_p[:] = p
-        self._last_t[:] = t
-        return self._advance(p.copy(), t, step)
+        out = p.copy()
+        self._last_p = out
+        self._last_t = np.full(self.m, t)
+        return self._advance(out, t, step)
+
+    def snapshot(self) -> tuple:
+        """The filler's state, for :meth:`restore`: O(1), the state is never written in place."""
+        v = self._velocity
+        return (self._last_p, self._last_t, self._t_prev, self._count, v._last, v._zi)
+
+    def restore(self, state: tuple) -> None:
+        """Return to a :meth:`snapshot` (a refused frame leaves no trace)."""
+        v = self._velocity
+        self._last_p, self._last_t, self._t_prev, self._count, v._last, v._zi = state
 
     def _advance(
         self, out: np.ndarray, t: float, step: float | None

@@ -1,0 +1,369 @@
+"""The one feature path: measurements → model inputs, offline over episodes and streaming.
+
+Training, evaluation, the experiments, the ONNX export check and the real-time estimator all
+turn feature-point *measurements* into model inputs here, so what a controller feeds the model
+is what it was trained and evaluated on (docs/estimator.md, "The feature path").
+
+A measurement is a frame of feature-point positions (m, 3), world frame, m, NaN = missing; its
+time, s; and optionally the gripper twist (6,) ``[v; ω]``, m/s and rad/s, world frame (the robot
+knows it from its encoders). The path
+
+1. checks the frame is a plausible measurement of the cable (:meth:`FeaturePath.plausible`),
+2. fills missing points by Eq. 4 (:class:`~cablefx.representation.MissingPointFiller`),
+3. derives velocities by backward differences over the actual frame times (zero on the first
+   frame of a stream), node 0 from the twist when the run was trained that way,
+4. stacks the ``efm_seq`` history (offline: the first ``history − 1`` frames are dropped for
+   training, or padded with the first frame as a stream would), and
+5. encodes with the run's representation.
+
+:meth:`FeaturePath.states` (whole episode) equals running :meth:`FeaturePath.stream` frame by
+frame, by construction: both fill every frame with the same filler, and the offline mode only
+vectorises the steps that carry no state (the plausibility test and the encoding).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any, Literal
+
+import numpy as np
+
+from cablefx.config.errors import ConfigError, DataError
+from cablefx.representation import MissingPointFiller, get
+
+#: Decay time of Eq. 4 used when filling missing points, s (docs/missing_points.md).
+FILL_TAU = 0.05
+#: Episode features a feature path (and the rigid baseline, the speed bins) reads from a data
+#: set; ``node_vel`` only for Algorithm 1 (``configure``): model velocities are re-derived here.
+EPISODE_FEATURES = ("node_pos", "node_vel", "wrench", "clamp_pos", "clamp_quat", "clamp_twist")
+#: How node 0's (the gripper's) velocity is obtained; recorded in a run's config.json.
+GRIPPER_VELOCITIES = ("difference", "twist")
+#: The default, chosen by measurement (docs/estimator.md, "Node 0's velocity").
+DEFAULT_GRIPPER_VELOCITY = "difference"
+#: Runs saved before ``gripper_velocity`` was recorded: the simulator's node-0 velocity in
+#: training, differences for the others; served as "twist" with the difference as fallback.
+LEGACY_GRIPPER_VELOCITY = "legacy"
+#: A measured coordinate may lie at most this many cable lengths from the world origin.
+COORD_LIMIT_LENGTHS = 100.0
+#: Measured points of one frame may span at most this many cable lengths (the chord between two
+#: points of a cable is at most their arc length; the margin covers stretch and noise).
+SPAN_LIMIT_LENGTHS = 1.5
+#: Measured points of one frame spanning less than this many cable lengths: a collapsed cable.
+COLLAPSE_LENGTHS = 1e-3
+#: Largest plausible gripper speed, m/s, and angular speed, rad/s (the UR5e: 1 m/s, 3 rad/s).
+TWIST_LIMITS = (10.0, 100.0)
+#: Largest plausible feature-point speed, m/s: a faster difference is a glitch, not a motion.
+SPEED_LIMIT = 100.0
+
+Gripper = Literal["difference", "twist", "legacy"]
+
+
+def real_array(name: str, a: Any) -> np.ndarray:
+    """``a`` as float64, refusing every dtype that is not real floating or integer.
+
+    Parameters
+    ----------
+    name : str
+        Named in the error.
+    a : array_like
+
+    Returns
+    -------
+    ndarray, float64
+
+    Raises
+    ------
+    DataError
+        Complex, bool, timedelta64, datetime64, object, string or otherwise non-numeric input.
+    """
+    arr = a if isinstance(a, np.ndarray) else None
+    if arr is None:
+        try:
+            arr = np.asarray(a)
+        except (TypeError, ValueError) as exc:
+            raise DataError(f"{name} must be a numeric array: {exc}") from None
+    if arr.dtype.kind not in "fiu":
+        raise DataError(
+            f"{name} must be a real floating or integer array, got dtype {arr.dtype} "
+            "(complex, bool, timedelta64, datetime64, object and strings are refused)"
+        )
+    if arr.dtype == np.float64:
+        return arr
+    with np.errstate(over="ignore"):
+        out = arr.astype(np.float64)
+    return out
+
+
+def check_twist(twist: Any, n: int | None) -> np.ndarray:
+    """Validated gripper twist(s): (6,) when ``n`` is None, else (n, 6); finite, in range."""
+    tw = real_array("twist", twist)
+    want = (6,) if n is None else (n, 6)
+    if tw.shape != want:
+        raise DataError(f"twist must be shaped {want} ([v; ω], m/s and rad/s), got {tw.shape}")
+    if not np.isfinite(tw).all():
+        raise DataError("twist must be finite (the robot's encoders always know it)")
+    lin = np.linalg.norm(tw[..., :3], axis=-1)
+    ang = np.linalg.norm(tw[..., 3:], axis=-1)
+    if (lin > TWIST_LIMITS[0]).any() or (ang > TWIST_LIMITS[1]).any():
+        raise DataError(
+            f"twist exceeds {TWIST_LIMITS[0]:g} m/s or {TWIST_LIMITS[1]:g} rad/s: not a gripper "
+            "motion (is it in m/s and rad/s?)"
+        )
+    return tw
+
+
+class FeaturePath:
+    """Measurements → model inputs for one run (see the module docstring).
+
+    Parameters
+    ----------
+    representation : str
+        A registered representation name.
+    node_indices : sequence of int
+        The m feature nodes, increasing; 0 is the gripper.
+    dt : float
+        Frame period of the run, s (the nominal rate; differences use the actual times).
+    history : int
+        Frames per ``efm_seq`` sample, 1 otherwise.
+    cable_length : float
+        Length of the cable being measured, m (the plausibility bounds scale with it).
+    gripper_velocity : {"difference", "twist", "legacy"}
+        Node 0's velocity: differenced like the others, or the twist's linear part (the twist is
+        then required); ``"legacy"`` uses the twist when given, else the difference.
+    tau : float
+        Eq. 4 decay time, s.
+    min_points : int
+        Fewest measured points of a usable frame; a frame with both ends missing is never usable.
+    """
+
+    def __init__(
+        self,
+        representation: str,
+        node_indices: Sequence[int],
+        dt: float,
+        *,
+        history: int = 1,
+        cable_length: float = 1.0,
+        gripper_velocity: Gripper = DEFAULT_GRIPPER_VELOCITY,
+        tau: float = FILL_TAU,
+        min_points: int = 2,
+    ) -> None:
+        self.rep = get(representation)
+        self.node_indices = tuple(int(i) for i in node_indices)
+        self.m = len(self.node_indices)
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+            raise ConfigError(f"dt must be a positive finite period in s, got {dt!r}")
+        self.dt = float(dt)
+        self.history = int(history) if self.rep.needs_history else 1
+        if not cable_length > 0 or not math.isfinite(cable_length):
+            raise ConfigError(f"cable_length must be a positive length in m, got {cable_length!r}")
+        self.cable_length = float(cable_length)
+        if gripper_velocity not in (*GRIPPER_VELOCITIES, LEGACY_GRIPPER_VELOCITY):
+            raise ConfigError(
+                f"gripper_velocity must be one of {GRIPPER_VELOCITIES}, got {gripper_velocity!r}"
+            )
+        if gripper_velocity != "difference" and self.node_indices[0] != 0:
+            raise ConfigError("gripper_velocity='twist' needs node 0 (the gripper) as point 0")
+        self.gripper_velocity = gripper_velocity
+        self.tau = float(tau)
+        self.min_points = int(min_points)
+        self.arc = np.asarray(self.node_indices, dtype=float)
+        self.set_length(self.cable_length)
+
+    @property
+    def needs_twist(self) -> bool:
+        """Whether every measurement must come with the gripper twist."""
+        return self.gripper_velocity == "twist"
+
+    def set_length(self, length: float) -> None:
+        """Bounds for a cable of ``length`` m (the estimator's L1 under length scaling)."""
+        self._coord_lim = COORD_LIMIT_LENGTHS * float(length)
+        self._span_hi = SPAN_LIMIT_LENGTHS * float(length)
+        self._span_lo = COLLAPSE_LENGTHS * float(length)
+
+    # Checks -----------------------------------------------------------------------------------
+    def usable(self, measured: np.ndarray) -> np.ndarray:
+        """(…, m) measured mask → (…) whether enough points (and an end) were measured."""
+        ends = measured[..., 0] | measured[..., -1]
+        return (measured.sum(axis=-1) >= self.min_points) & ends
+
+    def plausible(self, p: np.ndarray, measured: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """Whether frames are plausible measurements of the cable, and why not.
+
+        Parameters
+        ----------
+        p : ndarray, shape (T, m, 3)
+            Positions, m (NaN where not measured).
+        measured : ndarray of bool, shape (T, m)
+
+        Returns
+        -------
+        ok : ndarray of bool, shape (T,)
+        reasons : list of str
+            One per refused frame, in order.
+        """
+        q = np.where(measured[..., None], p, 0.0)
+        with np.errstate(invalid="ignore", over="ignore"):
+            far = (np.abs(q) > self._coord_lim).any(axis=(-1, -2))
+            hi = np.where(measured[..., None], q, -np.inf).max(axis=-2)
+            lo = np.where(measured[..., None], q, np.inf).min(axis=-2)
+            span = np.linalg.norm(np.where(np.isfinite(hi - lo), hi - lo, 0.0), axis=-1)
+        wide = ~far & (span > self._span_hi)
+        flat = ~far & (span < self._span_lo) & (measured.sum(axis=-1) >= 2)
+        ok = ~(far | wide | flat)
+        reasons = []
+        for k in np.flatnonzero(~ok):
+            if far[k]:
+                reasons.append(
+                    f"frame {k}: a coordinate beyond {self._coord_lim:g} m "
+                    f"({COORD_LIMIT_LENGTHS:g} cable lengths) from the origin"
+                )
+            elif wide[k]:
+                reasons.append(
+                    f"frame {k}: the points span {span[k]:.3g} m, more than {self._span_hi:.3g} m "
+                    f"({SPAN_LIMIT_LENGTHS:g} cable lengths)"
+                )
+            else:
+                reasons.append(f"frame {k}: the cable collapsed to a point (span {span[k]:.2g} m)")
+        return ok, reasons
+
+    # Offline ----------------------------------------------------------------------------------
+    def states(
+        self,
+        positions: np.ndarray,
+        times: np.ndarray,
+        twist: np.ndarray | None = None,
+        keep: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Filled positions and velocities of one episode, exactly as a fresh stream gives them.
+
+        Parameters
+        ----------
+        positions : ndarray, float64, shape (T, m, 3)
+            m; NaN = missing.
+        times : ndarray, shape (T,)
+            Frame times, s, strictly increasing.
+        twist : ndarray, shape (T, 6), optional
+            Gripper twist per frame (used in twist mode).
+        keep : ndarray of bool, shape (T,), optional
+            Frames the stream would accept; the others are skipped, as a refused ``step`` is.
+
+        Returns
+        -------
+        p, v : ndarray, shape (K, m, 3)
+            For the K kept frames: m and m/s.
+        """
+        rows = np.arange(len(positions)) if keep is None else np.flatnonzero(keep)
+        p = positions[rows]
+        t = np.asarray(times, dtype=np.float64)[rows]
+        if len(t) > 1 and not (np.diff(t) > 0).all():
+            raise DataError("frame times must be strictly increasing")
+        if np.isfinite(p).all():
+            # Nothing missing: Eq. 4 is the identity; the backward differences vectorise.
+            pf = p.copy()
+            vf = np.zeros_like(pf)
+            if len(t) > 1:
+                vf[1:] = np.diff(pf, axis=0) / np.diff(t)[:, None, None]
+        else:
+            filler = MissingPointFiller(self.m, self.dt, tau=self.tau, arc=self.arc)
+            out = [filler.update(p[i], t=float(t[i])) for i in range(len(t))]
+            pf = np.array([o[0] for o in out]).reshape(-1, self.m, 3)
+            vf = np.array([o[1] for o in out]).reshape(-1, self.m, 3)
+        if twist is not None and self.gripper_velocity != "difference":
+            vf[:, 0] = twist[rows, :3]
+        return pf, vf
+
+    def windows(self, p: np.ndarray, v: np.ndarray, pad: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(K, m, 3) states → (K', history, m, 3) histories (``efm_seq``), else unchanged.
+
+        ``pad``: K' = K, earlier history the first frame repeated (a stream's start); otherwise
+        the first ``history − 1`` frames are dropped (training invents no cable at rest).
+        """
+        h = self.history
+        if h == 1:
+            return p, v
+        if pad:
+            idx = np.clip(np.arange(len(p))[:, None] - (h - 1) + np.arange(h), 0, None)
+            return p[idx], v[idx]
+        pw = np.lib.stride_tricks.sliding_window_view(p, h, axis=0)
+        vw = np.lib.stride_tricks.sliding_window_view(v, h, axis=0)
+        return np.moveaxis(pw, -1, 1), np.moveaxis(vw, -1, 1)
+
+    def encode(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Filled states → model input, float32; non-finite (float32 overflow) is refused."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            x = np.ascontiguousarray(self.rep.transform(p, v), dtype=np.float32)
+        if not np.isfinite(x).all():
+            raise DataError("the encoded input is not finite in float32 (absurd velocities?)")
+        return x
+
+    def episode(
+        self,
+        positions: np.ndarray,
+        times: np.ndarray,
+        twist: np.ndarray | None = None,
+        pad: bool = False,
+    ) -> np.ndarray:
+        """Model inputs of one whole episode (training, evaluation): :meth:`states`,
+        :meth:`windows` and :meth:`encode`; frames must all be usable (T, m, 3) → (K', …)."""
+        p, v = self.states(positions, times, twist)
+        p, v = self.windows(p, v, pad)
+        return self.encode(p, v)
+
+    def stream(self) -> FeatureStream:
+        """A fresh streaming state (one per episode / control loop)."""
+        return FeatureStream(self)
+
+
+class FeatureStream:
+    """Streaming mode of a :class:`FeaturePath`: one frame at a time, transactional.
+
+    :meth:`push` computes the new state without keeping it; :meth:`commit` keeps it. A frame
+    refused anywhere between the two (bad input, too few points, non-finite output) is dropped
+    by not committing, so it leaves no trace.
+    """
+
+    def __init__(self, path: FeaturePath) -> None:
+        self.path = path
+        self.filler = MissingPointFiller(path.m, path.dt, tau=path.tau, arc=path.arc)
+        self.hist: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
+        self.frame_time: float | None = None
+        self._pending: Any = None
+
+    def push(
+        self, p: np.ndarray, t: float, complete: bool, twist: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """States (1, m, 3) or (1, history, m, 3) of a new frame at ``t`` s (not yet kept).
+
+        ``p`` is float64 (m, 3) with NaN only for missing points, already found usable and
+        plausible; ``complete`` says nothing is missing.
+        """
+        before = self.filler.snapshot()
+        try:
+            if complete:
+                pf, vf = self.filler.update_measured(p, t)
+            else:
+                pf, vf = self.filler.update(p, t=t)
+            after = self.filler.snapshot()
+        finally:
+            self.filler.restore(before)
+        if twist is not None and self.path.gripper_velocity != "difference":
+            vf = vf.copy()
+            vf[0] = twist[:3]
+        h = self.path.history
+        hist = (*self.hist, (pf, vf))[-h:] if h > 1 else ((pf, vf),)
+        self._pending = (after, hist, t)
+        if h == 1:
+            return pf[None], vf[None]
+        frames = [hist[0]] * (h - len(hist)) + list(hist)
+        return (
+            np.stack([f[0] for f in frames])[None],
+            np.stack([f[1] for f in frames])[None],
+        )
+
+    def commit(self) -> None:
+        """Keep the state of the last :meth:`push`."""
+        after, self.hist, self.frame_time = self._pending
+        self.filler.restore(after)
+        self._pending = None
