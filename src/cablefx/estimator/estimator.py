@@ -15,6 +15,7 @@ import numpy as np
 
 from cablefx.config.errors import ConfigError, DataError
 from cablefx.estimator.feature_path import (
+    DEFAULT_MIN_POINTS,
     FILL_TAU,
     LEGACY_GRIPPER_VELOCITY,
     FeaturePath,
@@ -31,8 +32,6 @@ from cablefx.representation import (
 )
 from cablefx.representation.features import GatherEncoder
 
-#: Fewest measured points of a frame that is still trusted (besides: not both ends missing).
-DEFAULT_MIN_POINTS = 3
 OnInsufficient = Literal["raise", "nan"]
 
 

@@ -44,6 +44,8 @@ DEFAULT_GRIPPER_VELOCITY = "difference"
 #: Runs saved before ``gripper_velocity`` was recorded: the simulator's node-0 velocity in
 #: training, differences for the others; served as "twist" with the difference as fallback.
 LEGACY_GRIPPER_VELOCITY = "legacy"
+#: Fewest measured points of a frame that is still trusted (besides: not both ends missing).
+DEFAULT_MIN_POINTS = 3
 #: A measured coordinate may lie at most this many cable lengths from the world origin.
 COORD_LIMIT_LENGTHS = 100.0
 #: Measured points of one frame may span at most this many cable lengths (the chord between two
@@ -147,7 +149,7 @@ class FeaturePath:
         cable_length: float = 1.0,
         gripper_velocity: Gripper = DEFAULT_GRIPPER_VELOCITY,
         tau: float = FILL_TAU,
-        min_points: int = 2,
+        min_points: int = DEFAULT_MIN_POINTS,
     ) -> None:
         self.rep = get(representation)
         self.node_indices = tuple(int(i) for i in node_indices)
@@ -297,19 +299,6 @@ class FeaturePath:
         if not np.isfinite(x).all():
             raise DataError("the encoded input is not finite in float32 (absurd velocities?)")
         return x
-
-    def episode(
-        self,
-        positions: np.ndarray,
-        times: np.ndarray,
-        twist: np.ndarray | None = None,
-        pad: bool = False,
-    ) -> np.ndarray:
-        """Model inputs of one whole episode (training, evaluation): :meth:`states`,
-        :meth:`windows` and :meth:`encode`; frames must all be usable (T, m, 3) → (K', …)."""
-        p, v = self.states(positions, times, twist)
-        p, v = self.windows(p, v, pad)
-        return self.encode(p, v)
 
     def stream(self) -> FeatureStream:
         """A fresh streaming state (one per episode / control loop)."""

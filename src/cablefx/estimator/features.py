@@ -122,21 +122,19 @@ def encode(
     return rep.transform(positions, velocities)
 
 
-def _episode_inputs(path: FeaturePath, ep: dict, nodes: list[int], k: int) -> np.ndarray:
+def _episode_inputs(path: FeaturePath, ep: dict, nodes: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """One episode's model inputs (K', …) and which of its T frames were usable (T,)."""
     p = np.asarray(ep["node_pos"][:, nodes], dtype=np.float64)
-    usable = path.usable(~np.isnan(p).any(axis=-1))
-    if not usable.all():
-        bad = int(np.argmin(usable))
-        raise DataError(
-            f"episode {k}, frame {bad}: fewer than {path.min_points} feature points measured "
-            "(or both ends missing): the cable is not invented"
-        )
+    keep = path.usable(~np.isnan(p).any(axis=-1))
     twist = None
     if path.gripper_velocity != "difference":
         if "clamp_twist" not in ep:
             raise DataError("gripper_velocity='twist' needs the episodes' clamp_twist")
         twist = ep["clamp_twist"]
-    return path.episode(p, np.asarray(ep["time"], dtype=np.float64), twist)
+    t = np.asarray(ep["time"], dtype=np.float64)
+    pf, vf = path.states(p, t, twist, keep=keep)
+    pf, vf = path.windows(pf, vf, pad=False)
+    return path.encode(pf, vf), keep
 
 
 def build_xy(
@@ -229,25 +227,29 @@ def build_xy(
         if n_t <= first:
             continue
         if representation == RIGID:
-            x = quat_to_matrix(ep["clamp_quat"])
+            x, rows = quat_to_matrix(ep["clamp_quat"]), np.arange(n_t)
         else:
-            x = _episode_inputs(path, ep, nodes, k)
+            x, keep = _episode_inputs(path, ep, nodes)
+            # Frames the estimator would refuse are skipped, as a refused step() is.
+            rows = np.flatnonzero(keep)[first:]
+        if len(x) == 0:
+            continue
         xs.append(np.asarray(x, dtype=np.float32))
-        ys.append(np.asarray(ep["wrench"][first:], dtype=np.float64))
+        ys.append(np.asarray(ep["wrench"][rows], dtype=np.float64))
         meta_speed = None if episode_meta is None else episode_meta[k].get("mean_speed")
         speed = float(meta_speed) if meta_speed is not None else _episode_speed(ep, dt)
-        n = n_t - first
+        n = len(rows)
         infos.append(
             {
                 "episode": np.full(n, k, dtype=np.int64),
-                "frame": np.arange(first, n_t, dtype=np.int64),
-                "time": t[first:],
+                "frame": rows.astype(np.int64),
+                "time": t[rows],
                 "episode_speed": np.full(n, speed),
-                "window_speed": _window_speed(ep, dt)[first:],
+                "window_speed": _window_speed(ep, dt)[rows],
             }
         )
     if not xs:
-        raise DataError(f"no episode is longer than history - 1 = {history - 1} frames")
+        raise DataError(f"no episode has more than history - 1 = {history - 1} usable frames")
     info = {key: np.concatenate([i[key] for i in infos]) for key in infos[0]}
     return np.concatenate(xs), np.concatenate(ys), info
 
