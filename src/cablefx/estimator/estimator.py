@@ -18,6 +18,7 @@ from cablefx.estimator.feature_path import (
     DEFAULT_MIN_POINTS,
     FILL_TAU,
     LEGACY_GRIPPER_VELOCITY,
+    SPEED_LIMIT,
     FeaturePath,
     check_twist,
     real_array,
@@ -444,6 +445,8 @@ class CableEffectEstimator:
         pf, vf = self._fill_frames(p, pm)[usable], self._fill_frames(v, vm)[usable]
         if tw is not None and self.path.gripper_velocity != "difference":
             vf[:, 0] = tw[usable, :3]
+        if (np.abs(vf) > SPEED_LIMIT).any():
+            raise EstimatorInputError(f"predict: velocities given: {_TOO_FAST}")
         if self.history > 1:
             pf, vf = self.path.windows(pf, vf, pad=True)
         w = self._wrench(pf, vf) if usable.any() else np.empty((0, 6))
@@ -461,6 +464,12 @@ class CableEffectEstimator:
                 raise DataError(f"times must be finite and increasing, shape ({len(p)},) s")
         usable = self._screen(p, pm, "predict")
         pf, vf = self.path.states(p, t, tw, keep=usable)
+        fast = (np.abs(vf) > SPEED_LIMIT).any(axis=(-1, -2))
+        if fast.any():
+            if self.on_insufficient == "raise":
+                raise EstimatorInputError(f"predict: {int(fast.sum())} frame(s): {_TOO_FAST}")
+            usable[np.flatnonzero(usable)[fast]] = False
+            pf, vf = pf[~fast], vf[~fast]
         pf, vf = self.path.windows(pf, vf, pad=True)
         w = self._wrench(pf, vf) if usable.any() else np.empty((0, 6))
         return self._checked(w, usable, "predict")
@@ -536,6 +545,12 @@ class CableEffectEstimator:
                 self._record(usable)
                 return np.full(6, np.nan)
         hp, hv = self._stream.push(p, ft, complete, tw)
+        if not float(np.abs(hv).max()) <= SPEED_LIMIT:  # older frames passed already
+            usable = np.zeros(1, dtype=bool)
+            if self.on_insufficient == "raise":
+                raise EstimatorInputError(f"{what}: {_TOO_FAST}")
+            self._record(usable)
+            return np.full(6, np.nan)
         w = self._wrench(hp, hv)
         if not np.isfinite(w).all():
             self._checked(w, np.ones(1, dtype=bool), what)  # raises, or records the refusal
@@ -621,5 +636,9 @@ def _finite32(x: np.ndarray) -> np.ndarray:
     return x
 
 
+_TOO_FAST = (
+    f"a feature point moves faster than {SPEED_LIMIT:g} m/s (frame times too close, or a "
+    "glitch): not a motion of the cable"
+)
 _ONE_TRUE = np.ones(1, dtype=bool)
 _ONE_TRUE.flags.writeable = False
