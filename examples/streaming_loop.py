@@ -26,10 +26,10 @@ def run_loop(run_dir: str, data_dir: str, seconds: float = 1.0) -> np.ndarray:
     for i in range(int(seconds / tick)):
         t = i * tick  # the loop's clock, s (time.monotonic() - t_start on a robot)
         if k < len(stamps) and stamps[k] <= t:
-            # A new frame arrived: pass it with its capture time (and the twist if the run
-            # needs one: est.gripper_velocity == "twist").
-            twist = ep["clamp_twist"][k] if est.gripper_velocity == "twist" else None
-            w = est.step(t, frames[k], twist=twist, frame_time=float(stamps[k]))
+            # A new frame arrived: pass it with its capture time and the gripper twist at that
+            # time (a "twist" run, the default, needs it; a "difference" run ignores it). On a
+            # robot: its reported TCP speed, or cablefx.robot.jacobian(q) @ qd.
+            w = est.step(t, frames[k], twist=ep["clamp_twist"][k], frame_time=float(stamps[k]))
             k += 1
         else:
             w = est.step(t)  # no new frame: the cached estimate, no inference

@@ -44,6 +44,17 @@ def test_train_plsr_with_nodes_and_noise(data, tmp_path, capsys):
     assert main(argv) == 0
     cfg = json.loads((run / "config.json").read_text())
     assert cfg["node_indices"] == [0, 3, 6, 10] and cfg["noise_mm"] == 1.0
+    assert cfg["gripper_velocity"] == "twist"  # the default
+
+
+def test_train_gripper_velocity_difference_is_recorded(data, tmp_path, capsys):
+    run = tmp_path / "diff"
+    argv = ["train", "--data", str(data), "--model", "plsr", "--repr", "rf", "--out", str(run),
+            "--m", "4", "--gripper-velocity", "difference",
+            "--param", "n_components=3"]  # fmt: skip
+    assert main(argv) == 0
+    assert "gripper velocity difference" in capsys.readouterr().out
+    assert json.loads((run / "config.json").read_text())["gripper_velocity"] == "difference"
 
 
 @pytest.mark.parametrize(
@@ -55,6 +66,7 @@ def test_train_plsr_with_nodes_and_noise(data, tmp_path, capsys):
         (["--noise-mm", "-1"], "--noise-mm"),
         (["--epochs", "0"], "--epochs"),
         (["--model", "plsr", "--param", "bogus=1"], "bogus"),
+        (["--gripper-velocity", "simulator"], "--gripper-velocity"),
     ],
 )
 def test_one_line_errors(data, tmp_path, capsys, extra, needle):

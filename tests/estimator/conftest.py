@@ -1,4 +1,9 @@
-"""Tiny data set (fake physics, 11 nodes, 6 episodes × 2 s) and tiny runs, shared by the tests."""
+"""Tiny data set (fake physics, 11 nodes, 6 episodes × 2 s) and tiny runs, shared by the tests.
+
+The runs that test streaming, validation and the fast paths are trained with
+``gripper_velocity="difference"`` so those tests need no twist; ``twist_run`` is the default
+(twist) mode, tested by the equivalence, README and twist-mode tests.
+"""
 
 from __future__ import annotations
 
@@ -32,7 +37,7 @@ def plsr_run(data_dir, tmp_path_factory):
 
     out = tmp_path_factory.mktemp("runs") / "plsr"
     return train(data_dir, out, model="plsr", representation="rf", m=6, progress=False,
-                 n_components=4)  # fmt: skip
+                 n_components=4, gripper_velocity="difference")  # fmt: skip
 
 
 @pytest.fixture(scope="session")
@@ -40,6 +45,15 @@ def rcen_run(data_dir, tmp_path_factory):
     from cablefx.estimator.training import train
 
     out = tmp_path_factory.mktemp("runs") / "rcen"
+    return train(data_dir, out, model="rcen", representation="efm", m=6, progress=False,
+                 threads=1, gripper_velocity="difference", **TINY_RCEN)  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def twist_run(data_dir, tmp_path_factory):
+    from cablefx.estimator.training import train
+
+    out = tmp_path_factory.mktemp("runs") / "twist"
     return train(data_dir, out, model="rcen", representation="efm", m=6, progress=False,
                  threads=1, **TINY_RCEN)  # fmt: skip
 
@@ -50,4 +64,5 @@ def seq_run(data_dir, tmp_path_factory):
 
     out = tmp_path_factory.mktemp("runs") / "seq"
     return train(data_dir, out, model="plsr", representation="efm_seq", history=3,
-                 nodes=[0, 2, 5, 8, 10], progress=False, n_components=4)  # fmt: skip
+                 nodes=[0, 2, 5, 8, 10], progress=False, n_components=4,
+                 gripper_velocity="difference")  # fmt: skip

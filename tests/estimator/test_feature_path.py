@@ -28,7 +28,7 @@ def episode(data_dir):
 CASES = [(0.0, 0.0), (2.0, 0.0), (0.0, 0.15)]  # clean, noise σ = 2 mm, 15 % missing
 
 
-@pytest.mark.parametrize("run_name", ["rcen_run", "seq_run"])
+@pytest.mark.parametrize("run_name", ["twist_run", "rcen_run", "seq_run"])
 @pytest.mark.parametrize(("noise", "missing"), CASES)
 def test_step_reproduces_evaluate_per_frame(request, data_dir, run_name, noise, missing):
     run = request.getfixturevalue(run_name)
@@ -43,7 +43,9 @@ def test_step_reproduces_evaluate_per_frame(request, data_dir, run_name, noise, 
         offline = model.predict(X)
         est.reset()
         p = ep["node_pos"][:, list(est.node_indices)]
-        streamed = np.array([est.step(float(t), f) for t, f in zip(ep["time"], p, strict=True)])
+        tw = ep["clamp_twist"]  # the twist run needs it; the difference runs ignore it
+        t = ep["time"]
+        streamed = np.array([est.step(float(t[k]), f, twist=tw[k]) for k, f in enumerate(p)])
         # Frames the stream refused are NaN there and absent offline; the rest must agree.
         ok = np.isfinite(streamed).all(axis=1)
         assert ok[info["frame"]].all() and (ok.sum() - len(X)) in (0, cfg["history"] - 1)
@@ -106,16 +108,21 @@ def test_twist_modes(data_dir, tmp_path, rcen_run, episode):
     from cablefx.estimator.training import train
 
     run = train(data_dir, tmp_path / "tw", model="plsr", representation="efm", m=6,
-                progress=False, n_components=4, gripper_velocity="twist")  # fmt: skip
+                progress=False, n_components=4)  # fmt: skip
     cfg = json.loads((run / "config.json").read_text())
-    assert cfg["gripper_velocity"] == "twist" and "simulator" not in cfg["velocities"]
+    assert cfg["gripper_velocity"] == "twist" and "simulator" not in cfg["velocities"]  # default
     est = CableEffectEstimator.load(run)
     p = episode["node_pos"][:, list(est.node_indices)]
     tw = episode["clamp_twist"]
-    with pytest.raises(DataError, match="gripper_velocity='twist'"):
+    # The refusal says how to get a twist (the robot's Jacobian) or how to need none.
+    how = r"twist=.*cablefx\.robot\.jacobian\(q\) @ qd.*--gripper-velocity difference"
+    with pytest.raises(DataError, match=how):
         est.predict(p)
-    with pytest.raises(DataError, match="gripper_velocity='twist'"):
+    with pytest.raises(DataError, match=how):
         est.step(0.0, p[0])
+    fresh = CableEffectEstimator.load(run)  # the refused step left no trace
+    first = est.step(0.0, p[0], twist=tw[0])
+    np.testing.assert_array_equal(first, fresh.step(0.0, p[0], twist=tw[0]))
     X, _, _ = build_run_xy(cfg, [episode])
     np.testing.assert_allclose(
         est.predict(p, twist=tw), M.load(run / "model").predict(X), rtol=1e-5, atol=1e-5
@@ -126,6 +133,34 @@ def test_twist_modes(data_dir, tmp_path, rcen_run, episode):
     np.testing.assert_array_equal(diff.predict(pd, twist=tw), diff.predict(pd))
     with pytest.raises(DataError, match="twist must be shaped"):
         diff.predict(pd, twist=tw[:3])
+
+
+def test_twist_training_needs_clamp_twist(data_dir, tmp_path, episode, monkeypatch):
+    import cablefx.data.load as load
+    from cablefx.estimator.features import build_xy
+    from cablefx.estimator.training import train
+
+    no_twist = {k: v for k, v in episode.items() if k != "clamp_twist"}
+    with pytest.raises(DataError, match="--gripper-velocity difference"):
+        build_xy([no_twist], [0, 2, 5, 10], "efm")
+    bad = dict(episode, clamp_twist=np.full_like(episode["clamp_twist"], np.nan))
+    with pytest.raises(DataError, match="finite"):
+        build_xy([bad], [0, 2, 5, 10], "efm")
+    build_xy([no_twist], [0, 2, 5, 10], "efm", gripper_velocity="difference")  # needs none
+
+    real = load.load_dataset
+
+    def without_twist(*args, **kwargs):
+        ds = real(*args, **kwargs)
+        for ep in ds.episodes:
+            ep["clamp_twist"] = np.full_like(ep["clamp_twist"], np.nan)
+        return ds
+
+    monkeypatch.setattr(load, "load_dataset", without_twist)
+    with pytest.raises(DataError, match="no finite clamp_twist.*--gripper-velocity difference"):
+        train(data_dir, tmp_path / "r", model="plsr", representation="efm", m=6,
+              progress=False, n_components=4)  # fmt: skip
+    assert not (tmp_path / "r").exists()
 
 
 def test_legacy_run_loads_and_warns(rcen_run, tmp_path, episode):
@@ -154,9 +189,9 @@ def test_feature_path_refuses_twist_without_node0():
         FeaturePath("efm", [1, 3, 5], 0.05, gripper_velocity="twist")
 
 
-def test_streaming_example_runs(rcen_run, data_dir):
+def test_streaming_example_runs(twist_run, data_dir):
     path = Path(__file__).parents[2] / "examples" / "streaming_loop.py"
     ns = runpy.run_path(str(path))
-    out = ns["run_loop"](str(rcen_run), str(data_dir), seconds=0.3)
+    out = ns["run_loop"](str(twist_run), str(data_dir), seconds=0.3)
     assert out.shape == (300, 6) and np.isfinite(out).all()
     assert (out[1:50] == out[0]).all()  # frames at 20 Hz: the cache between them

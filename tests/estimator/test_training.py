@@ -38,7 +38,7 @@ def test_round_trip_gives_identical_predictions(rcen_run, data_dir):
     cfg = json.loads((rcen_run / "config.json").read_text())
     ds = load_dataset(data_dir)
     ep = ds.episode(cfg["data"]["val_index"][0])
-    X, _, _ = build_xy([ep], cfg["node_indices"], "efm")
+    X, _, _ = build_xy([ep], cfg["node_indices"], "efm", gripper_velocity=cfg["gripper_velocity"])
     model = M.load(rcen_run / "model")
     est = CableEffectEstimator.load(rcen_run)
     nodes = list(est.node_indices)

@@ -183,6 +183,9 @@ def test_budget_validation_and_json_roundtrip(tmp_path):
         ReproduceBudget(preset="x", runs={"mlp": ("mlp", "rf", 10)})
     with pytest.raises(ConfigError, match="unknown budget"):
         ReproduceBudget.from_dict({"preset": "x", "epochs": 3})
+    assert ReproduceBudget(preset="x").gripper_velocity == "twist"
+    with pytest.raises(ConfigError, match="gripper_velocity"):
+        ReproduceBudget(preset="x", gripper_velocity="simulator")
 
 
 def test_default_graph_is_well_formed():

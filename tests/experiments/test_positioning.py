@@ -119,3 +119,26 @@ def test_cable_scene_sags_pid_but_not_drsmc_oracle(cable_bench):
     oracle = cable_bench.run("drsmc-oracle", wrench_filter=0.0, wrench_filter_hold=0.0)
     assert pid > 0.1
     assert oracle.metrics[0]["steady_error_mm"] < 0.01
+
+
+class _TwistEstimator(ConstantEstimator):
+    """A stand-in trained on the twist: ``step`` requires ``twist=`` and records it."""
+
+    gripper_velocity = "twist"
+
+    def step(self, t, positions, *, twist):
+        self.twists.append(np.asarray(twist, float).copy())
+        return super().step(t, positions)
+
+
+def test_twist_run_gets_the_clamp_twist_with_every_frame(cable_bench):
+    est = _TwistEstimator([0.0] * 6, node_indices=(0, 12, 25, 38, 50))
+    est.twists = []
+    run = cable_bench.run("drsmc", estimator=est, seed=3)
+    tw = np.array(est.twists)
+    assert tw.shape == (len(est.calls), 6) and np.isfinite(tw).all()
+    # The linear part is the clamp's velocity: compare with the logged clamp path.
+    ticks = np.round(np.array([c[0] for c in est.calls]) / 0.001).astype(int)[1:-1]
+    v = (run.pos[ticks + 1] - run.pos[ticks - 1]) / 0.002
+    assert np.abs(v).max() > 0.1  # the move is in there
+    np.testing.assert_allclose(tw[1:-1, :3], v, atol=0.02)

@@ -32,6 +32,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--param", action="append", default=[], metavar="KEY=JSON",
         help="model hyperparameter, e.g. --param channels=32 (repeatable)",
     )  # fmt: skip
+    parser.add_argument(
+        "--gripper-velocity", default=None, metavar="{twist,difference}",
+        help="node 0's velocity: the gripper twist (default; predict/step then need twist=) "
+        "or the backward difference of its positions (serving needs no twist)",
+    )  # fmt: skip
     parser.add_argument("--force", action="store_true", help="retrain a finished run")
     parser.add_argument("--no-progress", action="store_true")
 
@@ -64,6 +69,13 @@ def run(args: argparse.Namespace) -> int:
             ) from None
     epochs = parse_int("--epochs", args.epochs, 1)
     threads = parse_int("--threads", args.threads, 1)
+    from cablefx.estimator.feature_path import DEFAULT_GRIPPER_VELOCITY, GRIPPER_VELOCITIES
+
+    gripper = args.gripper_velocity or DEFAULT_GRIPPER_VELOCITY
+    if gripper not in GRIPPER_VELOCITIES:
+        raise ConfigError(
+            f"--gripper-velocity must be one of {GRIPPER_VELOCITIES}, got {gripper!r}"
+        )
     from cablefx.estimator.training import METRICS_FILE, is_complete_run, train
 
     existed = is_complete_run(args.out)
@@ -85,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
         force=args.force,
         nodes=nodes,
         history=parse_int("--history", args.history, 1),
+        gripper_velocity=gripper,
         **_params(args.param),
     )
     if existed and not args.force:
@@ -92,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
     val = json.loads((out / METRICS_FILE).read_text())["val"]
     cfg = json.loads((out / "config.json").read_text())
     print(
-        f"{out}: {cfg['model']} / {cfg['representation']}, nodes {cfg['node_indices']}; "
+        f"{out}: {cfg['model']} / {cfg['representation']}, nodes {cfg['node_indices']}, "
+        f"gripper velocity {cfg.get('gripper_velocity', 'legacy')}; "
         f"val mean |F err| {val['force_mae_N']:.3f} N, |T err| {val['torque_mae_Nm']:.4f} N·m, "
         f"error ratio F {100 * val['force_error_ratio']:.1f} % T "
         f"{100 * val['torque_error_ratio']:.1f} %; {cfg['timing']['wall_s']:.1f} s wall"

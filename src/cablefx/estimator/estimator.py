@@ -19,6 +19,7 @@ from cablefx.estimator.feature_path import (
     FILL_TAU,
     LEGACY_GRIPPER_VELOCITY,
     SPEED_LIMIT,
+    TWIST_HOWTO,
     FeaturePath,
     check_twist,
     real_array,
@@ -309,10 +310,7 @@ class CableEffectEstimator:
         if not derive:
             return None
         if self.path.needs_twist:
-            raise DataError(
-                "this run was trained with gripper_velocity='twist': pass twist=[v; ω] "
-                "(m/s, rad/s, world frame) from the robot's encoders"
-            )
+            raise DataError(f"this run was trained with gripper_velocity='twist': {TWIST_HOWTO}")
         if self.path.gripper_velocity == LEGACY_GRIPPER_VELOCITY and not self._warned:
             self._warned = True
             warnings.warn(

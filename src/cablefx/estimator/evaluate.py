@@ -108,11 +108,13 @@ def latency(
                 if i >= 20:
                     times.append(time.perf_counter() - t0)
             res["predict"] = _percentiles(times)
+            # A twist run's step needs the gripper twist; its value does not change the cost.
+            tw = None if est.gripper_velocity == "difference" else np.zeros(6)
             times = []
             for i in range(calls + 20):
                 p = sample_positions[i % len(sample_positions)]
                 t0 = time.perf_counter()
-                est.step(i * est.dt, p)
+                est.step(i * est.dt, p, twist=tw)
                 if i >= 20:
                     times.append(time.perf_counter() - t0)
             res["step"] = _percentiles(times)

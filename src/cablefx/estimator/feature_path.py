@@ -39,8 +39,17 @@ FILL_TAU = 0.05
 EPISODE_FEATURES = ("node_pos", "node_vel", "wrench", "clamp_pos", "clamp_quat", "clamp_twist")
 #: How node 0's (the gripper's) velocity is obtained; recorded in a run's config.json.
 GRIPPER_VELOCITIES = ("difference", "twist")
-#: The default, chosen by measurement (docs/estimator.md, "Node 0's velocity").
-DEFAULT_GRIPPER_VELOCITY = "difference"
+#: The default, chosen by measurement (docs/estimator.md, "Node 0's velocity"): the twist is
+#: what the robot knows exactly from its encoders, and it beat the difference by 22 %.
+DEFAULT_GRIPPER_VELOCITY = "twist"
+#: How a caller gets the twist a "twist" run needs (named in every refusal).
+TWIST_HOWTO = (
+    "pass twist=[v; ω] (m/s, rad/s, world frame) with every frame: the robot's reported TCP "
+    "speed, or cablefx.robot.jacobian(q) @ qd (base frame: rotate both halves into the world "
+    "frame if the base is not at the world origin); or train the run with "
+    "--gripper-velocity difference (train(..., gripper_velocity='difference')), which needs no "
+    "twist"
+)
 #: Runs saved before ``gripper_velocity`` was recorded: the simulator's node-0 velocity in
 #: training, differences for the others; served as "twist" with the difference as fallback.
 LEGACY_GRIPPER_VELOCITY = "legacy"
@@ -166,7 +175,10 @@ class FeaturePath:
                 f"gripper_velocity must be one of {GRIPPER_VELOCITIES}, got {gripper_velocity!r}"
             )
         if gripper_velocity != "difference" and self.node_indices[0] != 0:
-            raise ConfigError("gripper_velocity='twist' needs node 0 (the gripper) as point 0")
+            raise ConfigError(
+                "gripper_velocity='twist' needs node 0 (the gripper) as feature point 0; add "
+                "node 0 or use gripper_velocity='difference' (--gripper-velocity difference)"
+            )
         self.gripper_velocity = gripper_velocity
         self.tau = float(tau)
         self.min_points = int(min_points)

@@ -129,8 +129,16 @@ def _episode_inputs(path: FeaturePath, ep: dict, nodes: list[int]) -> tuple[np.n
     twist = None
     if path.gripper_velocity != "difference":
         if "clamp_twist" not in ep:
-            raise DataError("gripper_velocity='twist' needs the episodes' clamp_twist")
-        twist = ep["clamp_twist"]
+            raise DataError(
+                "gripper_velocity='twist' needs the episodes' clamp_twist (the recorded gripper "
+                "twist); train with --gripper-velocity difference for a data set without it"
+            )
+        twist = np.asarray(ep["clamp_twist"], dtype=np.float64)
+        if twist.shape != (len(p), 6) or not np.isfinite(twist[keep]).all():
+            raise DataError(
+                "gripper_velocity='twist' needs a finite (T, 6) clamp_twist in every episode; "
+                "train with --gripper-velocity difference for a data set without it"
+            )
     t = np.asarray(ep["time"], dtype=np.float64)
     pf, vf = path.states(p, t, twist, keep=keep)
     pf, vf = path.windows(pf, vf, pad=False)

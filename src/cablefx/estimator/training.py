@@ -164,6 +164,18 @@ def _model_params(model: str, params: dict[str, Any], fixed: dict[str, Any]) -> 
     return out
 
 
+def _check_twists(data_dir: Any, episodes: Sequence[dict[str, np.ndarray]]) -> None:
+    """Refuse a twist run on a data set whose episodes lack a finite ``clamp_twist`` (T, 6)."""
+    for k, ep in enumerate(episodes):
+        tw = ep.get("clamp_twist")
+        if tw is None or np.shape(tw) != (len(ep["time"]), 6) or not np.isfinite(tw).all():
+            raise DataError(
+                f"{data_dir}: episode {k} has no finite clamp_twist (T, 6), which "
+                "gripper_velocity='twist' (the default) trains on; train with "
+                "--gripper-velocity difference"
+            )
+
+
 def train(
     data_dir: str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
@@ -232,9 +244,10 @@ def train(
     val_fraction : float
         Share of episodes held out for validation / early stopping.
     gripper_velocity : {"difference", "twist"}
-        Node 0's velocity in the model inputs: the backward difference of its positions like
-        every other point (default; serving needs no twist), or the gripper twist's linear part
-        (then ``predict``/``step`` need ``twist=``). Recorded in config.json.
+        Node 0's velocity in the model inputs: the gripper twist's linear part (default; the
+        episodes' ``clamp_twist``, and ``predict``/``step`` then need ``twist=``), or the
+        backward difference of its positions like every other point (serving needs no twist).
+        Recorded in config.json.
     **model_params
         Hyperparameters of the model (``channels=32``, ``patience=10``, ...).
 
@@ -286,6 +299,8 @@ def train(
         )
         if not ds.val_index:
             raise DataError(f"{data_dir} has too few episodes for a validation split")
+        if gripper_velocity == "twist" and representation != RIGID:
+            _check_twists(data_dir, [*ds.train, *ds.val])
         dt = 1.0 / ds.fps
         if representation == RIGID and feature_config is None and nodes is None:
             m = "all"  # the rigid baseline reads no feature points: skip Algorithm 1

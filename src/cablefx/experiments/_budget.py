@@ -95,6 +95,9 @@ class ReproduceBudget:
         10k frames the 9×9 EFM, whose first dense layer is 9× wider than the 3×3 FM's, is still
         under-fitted (training loss above FM's), so the table would rank convergence speed,
         not the encodings.
+    gripper_velocity : {"twist", "difference"}
+        Node 0's velocity in the ``train`` stage's runs (``train(..., gripper_velocity=)``,
+        recorded in each run's config.json); "twist" by default, as ``cablefx train``.
     camera_seconds : float
         Seconds recorded per requested speed by the camera experiment (rendered frames cost
         ~0.3 s each on 2 cores, 20 per simulated second).
@@ -121,6 +124,7 @@ class ReproduceBudget:
     estimates: dict[str, float] = field(default_factory=dict)
     camera_seconds: float = 2.5
     table1_headline_budget: bool = False
+    gripper_velocity: str = "twist"
 
     def __post_init__(self) -> None:
         if not isinstance(self.preset, str) or not self.preset:
@@ -143,6 +147,11 @@ class ReproduceBudget:
             raise ConfigError(
                 f"budget table1_headline_budget must be true or false, "
                 f"got {self.table1_headline_budget!r}"
+            )
+        if self.gripper_velocity not in ("twist", "difference"):
+            raise ConfigError(
+                f"budget gripper_velocity must be 'twist' or 'difference', "
+                f"got {self.gripper_velocity!r}"
             )
         for name in ("run_params", "sweep_params"):
             v = getattr(self, name)
@@ -238,6 +247,7 @@ class ReproduceBudget:
             ("noisy training σ (Table 3)", f"{self.noisy_mm:g} mm"),
             ("Table 2 σ levels", ", ".join(f"{s:g}" for s in self.table2_noise_mm) + " mm"),
             ("camera experiment", f"{self.camera_seconds:g} s per speed"),
+            ("gripper (node 0) velocity of the trained runs", self.gripper_velocity),
             ("seed", str(self.seed)),
         ]
         for name, params in self.run_params.items():

@@ -193,7 +193,11 @@ def bench_run(
                     lambda i, e=est, v=vel, n=k: e.predict(frames[i % n], v), calls
                 )
                 est.reset()
-                d["step"] = time_calls(lambda i, e=est, n=k: e.step(i * e.dt, frames[i % n]), calls)
+                # A twist run's step needs the twist; its value does not change the cost.
+                tw = None if est.gripper_velocity == "difference" else np.zeros(6)
+                d["step"] = time_calls(
+                    lambda i, e=est, n=k, w=tw: e.step(i * e.dt, frames[i % n], twist=w), calls
+                )
                 if "net" in d:
                     d["overhead_us"] = {q: d["step"][q] - d["net"][q] for q in ("p50_us", "p99_us")}
     finally:

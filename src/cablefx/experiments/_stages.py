@@ -163,6 +163,7 @@ def run_train(ctx: StageContext) -> dict[str, Any]:
             feature_config=fc if fc.exists() and model != "rigid" else None,
             threads=ctx.workers,
             progress=False,
+            gripper_velocity=b.gripper_velocity,
         )
         # Model hyperparameters go to train's **model_params (they are the model's own names).
         params = {k: v for k, v in b.run_params.get(name, {}).items() if k not in kwargs}
@@ -174,6 +175,7 @@ def run_train(ctx: StageContext) -> dict[str, Any]:
             "m": m,
             "max_epochs": kwargs.get("max_epochs"),
             "n_runs": kwargs.get("n_runs"),
+            "gripper_velocity": kwargs.get("gripper_velocity"),
         }
         timing = json.loads((run_path / "config.json").read_text()).get("timing", {})
         if isinstance(timing.get("wall_s"), (int, float)):
@@ -245,6 +247,7 @@ def run_control(ctx: StageContext) -> dict[str, Any] | None:
             feature_config=ctx.inputs["configure"] / "feature_config.json",
             threads=ctx.workers,
             progress=False,
+            gripper_velocity=b.gripper_velocity,
         )
         params = {k: v for k, v in b.run_params.get("rcen", {}).items() if k not in kwargs}
         run_dir = Path(train(ctx.data_dir, ctx.out_dir / f"rcen_{noise:g}mm", **kwargs, **params))

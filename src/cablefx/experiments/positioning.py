@@ -37,7 +37,12 @@ class Estimator(Protocol):
     node_indices: Any  # cable node indices of the feature points (0 = gripper node)
 
     def step(self, t: float, positions: np.ndarray) -> np.ndarray:
-        """Wrench (6,) the cable exerts on the clamp (world, N, N·m) from positions (m, 3)."""
+        """Wrench (6,) the cable exerts on the clamp (world, N, N·m) from positions (m, 3).
+
+        An estimator whose ``gripper_velocity`` attribute is not ``"difference"`` (a
+        ``CableEffectEstimator`` trained on the twist) is also given ``twist=`` (6,), the
+        clamp twist at ``t`` from the scene, m/s and rad/s, world frame.
+        """
 
 
 @dataclass(frozen=True)
@@ -286,6 +291,9 @@ class PositioningBench:
         clamp = s._clamp_body
         ref = self.ref
         n = len(ref.t)
+        # A twist-trained estimator needs the gripper twist with each frame: the robot's
+        # encoders know it; here the scene's clamp body velocity is that reading.
+        twist_of = getattr(estimator, "gripper_velocity", "difference") != "difference"
         pos, tau_log, q_log = np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 6))
         w_log = np.full((n, 6), np.nan)
         held = np.full(6, np.nan)
@@ -312,7 +320,8 @@ class PositioningBench:
                 if record_measurements:
                     meas.append((tk, pts.copy()))
                 try:
-                    w = np.asarray(estimator.step(tk, pts), float)
+                    kw = {"twist": s.clamp_twist()} if twist_of else {}
+                    w = np.asarray(estimator.step(tk, pts, **kw), float)
                 except DataError:
                     w = np.full(6, np.nan)  # the estimator's "unusable frame"
                 if w.shape != (6,):
