@@ -21,24 +21,28 @@ from cablefx.estimator.feature_path import (
     SPEED_LIMIT,
     TWIST_HOWTO,
     FeaturePath,
-    check_twist,
-    real_array,
 )
 from cablefx.estimator.features import RIGID
 from cablefx.estimator.run_config import read_run_config
-from cablefx.representation import (
-    features_to_reference,
-    get,
-    interpolation_weights,
-    wrench_from_reference,
+from cablefx.estimator.validation import (
+    TOO_FAST,
+    EstimatorInputError,
+    check_twist,
+    fast_frame_ok,
+    fast_twist,
+    fill_frames,
+    finite32,
+    points_array,
+    real_array,
+    scatter_checked,
+    screen,
+    time_value,
 )
+from cablefx.representation import features_to_reference, get, wrench_from_reference
 from cablefx.representation.features import GatherEncoder
 
 OnInsufficient = Literal["raise", "nan"]
-
-
-class EstimatorInputError(DataError):
-    """Too many feature points are missing for a trustworthy estimate."""
+__all__ = ["CableEffectEstimator", "EstimatorInputError"]
 
 
 class CableEffectEstimator:
@@ -247,58 +251,21 @@ class CableEffectEstimator:
         other.reset()
         return other
 
-    # Input checks ----------------------------------------------------------------------------
+    # Input checks (estimator/validation.py) ------------------------------------------------
     def _points(self, name: str, a: Any, ndims: tuple[int, ...]) -> np.ndarray:
-        arr = real_array(name, a)
-        m = self.n_points
-        if arr.ndim not in ndims or arr.shape[-2:] != (m, 3):
-            want = " or ".join("(m, 3)" if n == 2 else "(B, m, 3)" for n in ndims)
-            raise DataError(f"{name} must be shaped {want} with m = {m}, got shape {arr.shape}")
-        if np.isinf(arr).any():
-            where = tuple(int(i) for i in np.argwhere(np.isinf(arr))[0])
-            raise DataError(f"{name} holds an infinite value at index {where} (NaN = missing)")
-        return arr
+        return points_array(name, a, self.n_points, ndims)
 
     def _screen(self, p: np.ndarray, pm: np.ndarray, what: str) -> np.ndarray:
-        """(B, m, 3) positions, (B, m) measured → (B,) usable; raises (default mode) or records
-        NaN rows (``on_insufficient="nan"``). Nothing is recorded when it raises."""
-        enough = self.path.usable(pm)
-        plausible, reasons = self.path.plausible(p, pm)
-        usable = enough & plausible
-        if not usable.all() and self.on_insufficient == "raise":
-            first = int(np.argmin(usable))
-            if not enough[first]:
-                why = (
-                    f"fewer than {self.min_points} of {self.n_points} feature points measured or "
-                    "both cable ends missing; the estimate would be a guess"
-                )
-            else:
-                why = reasons[int(np.flatnonzero(~plausible).tolist().index(first))]
-                why = f"not a measurement of this cable ({why})"
-            raise EstimatorInputError(
-                f"{what}: {int((~usable).sum())} frame(s) refused, first {first}: {why} "
-                "(on_insufficient='nan' returns NaN instead)"
-            )
-        return usable
+        """(B,) usable frames; raises in the default mode (then nothing is recorded)."""
+        return screen(self.path, p, pm, what, self.on_insufficient == "raise")
 
     def _record(self, usable: np.ndarray) -> None:
         self.last_valid = bool(usable.all())
         self.last_valid_mask = usable.copy()
 
     def _checked(self, w: np.ndarray, usable: np.ndarray, what: str) -> np.ndarray:
-        """Scatter the usable rows' wrenches (K, 6) into (B, 6); a non-finite estimate is
-        refused like an unusable frame. Records ``last_valid`` only when it returns."""
-        out = np.full((len(usable), 6), np.nan)
-        out[usable] = w
-        bad = usable & ~np.isfinite(out).all(axis=1)
-        if bad.any():
-            if self.on_insufficient == "raise":
-                raise EstimatorInputError(
-                    f"{what}: the model's estimate is not finite for {int(bad.sum())} frame(s) "
-                    f"(first {int(np.argmax(bad))}); the input lies outside what it can answer"
-                )
-            out[bad] = np.nan
-            usable = usable & ~bad
+        """(B, 6) wrenches, non-finite ones refused; records ``last_valid`` when it returns."""
+        out, usable = scatter_checked(w, usable, what, self.on_insufficient == "raise")
         self._record(usable)
         return out
 
@@ -321,19 +288,6 @@ class CableEffectEstimator:
             )
         return None
 
-    def _fill_frames(self, a: np.ndarray, measured: np.ndarray) -> np.ndarray:
-        """Pure Bézier fill (μ = 0) of independent frames (B, m, 3); unusable rows left as 0."""
-        if measured.all():
-            return a.copy()
-        out = np.where(measured[..., None], a, 0.0)
-        patterns, inverse = np.unique(measured, axis=0, return_inverse=True)
-        for k, pat in enumerate(patterns):
-            if pat.all() or pat.sum() < 2:
-                continue
-            rows = np.flatnonzero(inverse.reshape(-1) == k)
-            out[rows] = interpolation_weights(pat, self._arc) @ out[rows]
-        return out
-
     # Core ------------------------------------------------------------------------------------
     def _wrench(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Filled states (B, m, 3) or (B, T, m, 3) → wrench (B, 6), length scaling included."""
@@ -351,8 +305,8 @@ class CableEffectEstimator:
     def _encode(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """States (B, m, 3) or (B, T, m, 3), m and m/s → model input, float32 (B, *shape)."""
         if self._enc is None:
-            return _finite32(np.ascontiguousarray(self._rep.transform(p, v), dtype=np.float32))
-        return _finite32(self._enc.encode(p, v))
+            return finite32(np.ascontiguousarray(self._rep.transform(p, v), dtype=np.float32))
+        return finite32(self._enc.encode(p, v))
 
     def _infer(self, X: np.ndarray) -> np.ndarray:
         """Model input, float32 (B, *shape) → wrench (B, 6), float64."""
@@ -367,7 +321,7 @@ class CableEffectEstimator:
 
     def _infer1(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """:meth:`_infer` of one state (1, m, 3) or (1, T, m, 3), in the preallocated buffers."""
-        x1 = _finite32(self._enc.encode1(p, v))
+        x1 = finite32(self._enc.encode1(p, v))
         if self._bound is not None:
             return self._bound.run().astype(np.float64)
         if self._xt1 is not None:
@@ -440,11 +394,11 @@ class CableEffectEstimator:
         usable = self._screen(p, pm, "predict") & self.path.usable(vm)
         if not usable.all() and self.on_insufficient == "raise":
             raise EstimatorInputError("predict: a frame has too few measured velocities")
-        pf, vf = self._fill_frames(p, pm)[usable], self._fill_frames(v, vm)[usable]
+        pf, vf = fill_frames(p, pm, self._arc)[usable], fill_frames(v, vm, self._arc)[usable]
         if tw is not None and self.path.gripper_velocity != "difference":
             vf[:, 0] = tw[usable, :3]
         if (np.abs(vf) > SPEED_LIMIT).any():
-            raise EstimatorInputError(f"predict: velocities given: {_TOO_FAST}")
+            raise EstimatorInputError(f"predict: velocities given: {TOO_FAST}")
         if self.history > 1:
             pf, vf = self.path.windows(pf, vf, pad=True)
         w = self._wrench(pf, vf) if usable.any() else np.empty((0, 6))
@@ -465,7 +419,7 @@ class CableEffectEstimator:
         fast = (np.abs(vf) > SPEED_LIMIT).any(axis=(-1, -2))
         if fast.any():
             if self.on_insufficient == "raise":
-                raise EstimatorInputError(f"predict: {int(fast.sum())} frame(s): {_TOO_FAST}")
+                raise EstimatorInputError(f"predict: {int(fast.sum())} frame(s): {TOO_FAST}")
             usable[np.flatnonzero(usable)[fast]] = False
             pf, vf = pf[~fast], vf[~fast]
         pf, vf = self.path.windows(pf, vf, pad=True)
@@ -520,10 +474,10 @@ class CableEffectEstimator:
         DataError
             Bad t, frame time, dtype, shape or twist; the stream is left as it was.
         """
-        t = _time("t", t)
+        t = time_value("t", t)
         if self._t_last is not None and t < self._t_last:
             raise DataError(f"t = {t} s is before the previous call's {self._t_last} s")
-        ft = t if frame_time is None else _time("frame_time", frame_time)
+        ft = t if frame_time is None else time_value("frame_time", frame_time)
         if positions is None or ft == self._stream.frame_time:
             if self._cached is None:
                 return self._no_frame(t)
@@ -534,45 +488,62 @@ class CableEffectEstimator:
         if self._stream.frame_time is not None and not ft > self._stream.frame_time:
             last = self._stream.frame_time
             raise DataError(f"frame_time {ft} s is before the last frame's, {last} s")
-        p, complete = self._frame(positions)
-        tw = self._twist_for(twist, None)
         what = f"step at t={t} s"
-        if not complete or not self._plausible1(p):
+        p = positions
+        if (
+            type(p) is np.ndarray
+            and p.dtype == np.float64
+            and p.shape == self._frame_shape
+            and fast_frame_ok(self.path, p)
+        ):
+            # The usual frame: complete and plausible, found in one fused pass.
+            tw = self._twist1(twist)
+            complete = True
+        else:
+            p, complete = self._frame(positions)  # precise errors for dtype, shape, ±inf
+            tw = self._twist1(twist)
             usable = self._screen(p[None], ~np.isnan(p).any(axis=-1)[None], what)
             if not usable[0]:
                 self._record(usable)
                 return np.full(6, np.nan)
-        hp, hv = self._stream.push(p, ft, complete, tw)
-        if not float(np.abs(hv).max()) <= SPEED_LIMIT:  # older frames passed already
-            usable = np.zeros(1, dtype=bool)
-            if self.on_insufficient == "raise":
-                raise EstimatorInputError(f"{what}: {_TOO_FAST}")
-            self._record(usable)
+        stream = self._stream
+        hp, hv = stream.push(p, ft, complete, tw)
+        try:
+            w = self._estimate(hp, hv, what)
+        except BaseException:
+            stream.rollback()  # a refused frame leaves no trace
+            raise
+        if w is None:
+            stream.rollback()
             return np.full(6, np.nan)
-        w = self._wrench(hp, hv)
-        if not np.isfinite(w).all():
-            self._checked(w, np.ones(1, dtype=bool), what)  # raises, or records the refusal
-            return np.full(6, np.nan)
-        self._stream.commit()
+        stream.commit()
         self._t_last = t
         self._cached = w[0]
         self.last_valid = True
         self.last_valid_mask = _ONE_TRUE
         return w[0].copy()
 
+    def _twist1(self, twist: Any) -> np.ndarray | None:
+        return self._twist_for(None, None) if twist is None else fast_twist(twist)
+
+    def _estimate(self, hp: np.ndarray, hv: np.ndarray, what: str) -> np.ndarray | None:
+        """Wrench (1, 6) of pushed states; None (recorded) or raised when refused."""
+        if not float(np.abs(hv).max()) <= SPEED_LIMIT:  # older frames passed already
+            if self.on_insufficient == "raise":
+                raise EstimatorInputError(f"{what}: {TOO_FAST}")
+            self._record(np.zeros(1, dtype=bool))
+            return None
+        w = self._wrench(hp, hv)
+        if not np.isfinite(w).all():
+            self._checked(w, np.ones(1, dtype=bool), what)  # raises, or records the refusal
+            return None
+        return w
+
     def _no_frame(self, t: float) -> np.ndarray:
         if self.on_insufficient == "raise":
             raise EstimatorInputError(f"step at t={t} s: no camera frame yet, nothing to reuse")
         self._record(np.zeros(1, dtype=bool))
         return np.full(6, np.nan)
-
-    def _plausible1(self, p: np.ndarray) -> bool:
-        """The plausibility test of one complete frame, without building masks (fast path)."""
-        path = self.path
-        if not float(np.abs(p).max()) <= path._coord_lim:
-            return False
-        span = float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
-        return path._span_lo <= span <= path._span_hi
 
     def _frame(self, positions: Any) -> tuple[np.ndarray, bool]:
         """One frame as float64 (m, 3) and whether every point is measured: :meth:`_points`,
@@ -619,24 +590,5 @@ class CableEffectEstimator:
         return w - self.predict(positions, velocities, times=times, twist=twist)
 
 
-def _time(name: str, t: Any) -> float:
-    if isinstance(t, (bool, np.bool_)) or not isinstance(t, (int, float, np.floating, np.integer)):
-        raise DataError(f"{name} must be a real number of seconds, got {type(t).__name__}")
-    if not math.isfinite(t):
-        raise DataError(f"{name} must be a finite time in s, got {t!r}")
-    return float(t)
-
-
-def _finite32(x: np.ndarray) -> np.ndarray:
-    """Refuse a float32 model input that overflowed (or is NaN)."""
-    if not np.isfinite(x).all():
-        raise EstimatorInputError("the encoded input is not finite in float32 (absurd velocities?)")
-    return x
-
-
-_TOO_FAST = (
-    f"a feature point moves faster than {SPEED_LIMIT:g} m/s (frame times too close, or a "
-    "glitch): not a motion of the cable"
-)
 _ONE_TRUE = np.ones(1, dtype=bool)
 _ONE_TRUE.flags.writeable = False

@@ -70,60 +70,6 @@ SPEED_LIMIT = 100.0
 Gripper = Literal["difference", "twist", "legacy"]
 
 
-def real_array(name: str, a: Any) -> np.ndarray:
-    """``a`` as float64, refusing every dtype that is not real floating or integer.
-
-    Parameters
-    ----------
-    name : str
-        Named in the error.
-    a : array_like
-
-    Returns
-    -------
-    ndarray, float64
-
-    Raises
-    ------
-    DataError
-        Complex, bool, timedelta64, datetime64, object, string or otherwise non-numeric input.
-    """
-    arr = a if isinstance(a, np.ndarray) else None
-    if arr is None:
-        try:
-            arr = np.asarray(a)
-        except (TypeError, ValueError) as exc:
-            raise DataError(f"{name} must be a numeric array: {exc}") from None
-    if arr.dtype.kind not in "fiu":
-        raise DataError(
-            f"{name} must be a real floating or integer array, got dtype {arr.dtype} "
-            "(complex, bool, timedelta64, datetime64, object and strings are refused)"
-        )
-    if arr.dtype == np.float64:
-        return arr
-    with np.errstate(over="ignore"):
-        out = arr.astype(np.float64)
-    return out
-
-
-def check_twist(twist: Any, n: int | None) -> np.ndarray:
-    """Validated gripper twist(s): (6,) when ``n`` is None, else (n, 6); finite, in range."""
-    tw = real_array("twist", twist)
-    want = (6,) if n is None else (n, 6)
-    if tw.shape != want:
-        raise DataError(f"twist must be shaped {want} ([v; ω], m/s and rad/s), got {tw.shape}")
-    if not np.isfinite(tw).all():
-        raise DataError("twist must be finite (the robot's encoders always know it)")
-    lin = np.linalg.norm(tw[..., :3], axis=-1)
-    ang = np.linalg.norm(tw[..., 3:], axis=-1)
-    if (lin > TWIST_LIMITS[0]).any() or (ang > TWIST_LIMITS[1]).any():
-        raise DataError(
-            f"twist exceeds {TWIST_LIMITS[0]:g} m/s or {TWIST_LIMITS[1]:g} rad/s: not a gripper "
-            "motion (is it in m/s and rad/s?)"
-        )
-    return tw
-
-
 class FeaturePath:
     """Measurements → model inputs for one run (see the module docstring).
 
@@ -320,9 +266,10 @@ class FeaturePath:
 class FeatureStream:
     """Streaming mode of a :class:`FeaturePath`: one frame at a time, transactional.
 
-    :meth:`push` computes the new state without keeping it; :meth:`commit` keeps it. A frame
-    refused anywhere between the two (bad input, too few points, non-finite output) is dropped
-    by not committing, so it leaves no trace.
+    :meth:`push` advances the filler and returns the new states; :meth:`commit` keeps them,
+    :meth:`rollback` returns to the state before the push. The filler's state is a tuple of
+    arrays that are replaced, never written in place, so the snapshot taken by ``push`` is O(1)
+    and a frame refused anywhere between push and commit leaves no trace.
     """
 
     def __init__(self, path: FeaturePath) -> None:
@@ -330,33 +277,37 @@ class FeatureStream:
         self.filler = MissingPointFiller(path.m, path.dt, tau=path.tau, arc=path.arc)
         self.hist: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
         self.frame_time: float | None = None
+        self._before: Any = None
         self._pending: Any = None
 
     def push(
         self, p: np.ndarray, t: float, complete: bool, twist: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """States (1, m, 3) or (1, history, m, 3) of a new frame at ``t`` s (not yet kept).
+        """States (1, m, 3) or (1, history, m, 3) of a new frame at ``t`` s.
 
         ``p`` is float64 (m, 3) with NaN only for missing points, already found usable and
-        plausible; ``complete`` says nothing is missing.
+        plausible; ``complete`` says nothing is missing. Follow with :meth:`commit` or
+        :meth:`rollback`.
         """
-        before = self.filler.snapshot()
+        filler = self.filler
+        self._before = before = filler.snapshot()
         try:
             if complete:
-                pf, vf = self.filler.update_measured(p, t)
+                pf, vf = filler.update_measured(p, t)
             else:
-                pf, vf = self.filler.update(p, t=t)
-            after = self.filler.snapshot()
-        finally:
-            self.filler.restore(before)
+                pf, vf = filler.update(p, t=t)
+        except BaseException:
+            filler.restore(before)
+            raise
         if twist is not None and self.path.gripper_velocity != "difference":
             vf = vf.copy()
             vf[0] = twist[:3]
         h = self.path.history
-        hist = (*self.hist, (pf, vf))[-h:] if h > 1 else ((pf, vf),)
-        self._pending = (after, hist, t)
         if h == 1:
+            self._pending = (((pf, vf),), t)
             return pf[None], vf[None]
+        hist = (*self.hist, (pf, vf))[-h:]
+        self._pending = (hist, t)
         frames = [hist[0]] * (h - len(hist)) + list(hist)
         return (
             np.stack([f[0] for f in frames])[None],
@@ -365,6 +316,11 @@ class FeatureStream:
 
     def commit(self) -> None:
         """Keep the state of the last :meth:`push`."""
-        after, self.hist, self.frame_time = self._pending
-        self.filler.restore(after)
-        self._pending = None
+        self.hist, self.frame_time = self._pending
+        self._pending = self._before = None
+
+    def rollback(self) -> None:
+        """Forget the last :meth:`push`: the stream is as it was before it."""
+        if self._before is not None:
+            self.filler.restore(self._before)
+        self._pending = self._before = None
