@@ -28,8 +28,9 @@ def test_export_onnx(run, capsys):
     assert "written:" in capsys.readouterr().out and (run / "model.onnx").is_file()
     a = CableEffectEstimator.load(run)
     b = CableEffectEstimator.load(run, onnx=True)
-    p = np.random.default_rng(0).normal(size=(4, 5, 3))
-    np.testing.assert_allclose(b.predict(p), a.predict(p), atol=1e-5)
+    p = 0.1 * np.random.default_rng(0).normal(size=(4, 5, 3))  # within the cable's bounds
+    tw = np.zeros((4, 6))  # a twist run (the default) needs the gripper twist
+    np.testing.assert_allclose(b.predict(p, twist=tw), a.predict(p, twist=tw), atol=1e-5)
 
 
 def test_one_line_errors(run, tmp_path, capsys):

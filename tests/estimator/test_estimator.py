@@ -235,13 +235,13 @@ def test_index_map_encoding_is_bit_identical_to_the_representation(run, request)
     from cablefx.representation import get
 
     est = CableEffectEstimator.load(request.getfixturevalue(run))
-    assert est._enc is not None
+    assert est.runner.enc is not None
     shape = (4, est.history, est.n_points, 3) if est.history > 1 else (4, est.n_points, 3)
     p, v = np.random.default_rng(1).normal(size=(2, *shape))
     want = get(est.representation).transform(p, v).astype(np.float32)
-    np.testing.assert_array_equal(est._encode(p, v), want)
-    est._infer1(p[2:3], v[2:3])  # fills the preallocated batch-1 input
-    np.testing.assert_array_equal(est._enc.x1, want[2:3])
+    np.testing.assert_array_equal(est.runner.encode(p, v), want)
+    est.runner.infer1(p[2:3], v[2:3])  # fills the preallocated batch-1 input
+    np.testing.assert_array_equal(est.runner.enc.x1, want[2:3])
 
 
 def test_onnx_fast_path_matches_session_run(rcen_run, episode, tmp_path):
@@ -255,8 +255,8 @@ def test_onnx_fast_path_matches_session_run(rcen_run, episode, tmp_path):
     ort_est = CableEffectEstimator.load(run, onnx=True)
     torch_est = CableEffectEstimator.load(run)
     p, v = _pv(ort_est, episode)
-    X = ort_est._encode(p, v)
-    ref = ort_est._session.run(None, {"features": X})[0].astype(np.float64)
+    X = ort_est.runner.encode(p, v)
+    ref = ort_est.runner.session.run(None, {"features": X})[0].astype(np.float64)
     single = np.array([ort_est.predict(p[k], v[k]) for k in range(len(p))])
     np.testing.assert_allclose(single, ref, rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(ort_est.predict(p, v), ref, rtol=1e-6, atol=1e-6)

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import copy
 import math
-import warnings
 from pathlib import Path
 from typing import Any, Literal
 
@@ -19,11 +18,11 @@ from cablefx.estimator.feature_path import (
     FILL_TAU,
     LEGACY_GRIPPER_VELOCITY,
     SPEED_LIMIT,
-    TWIST_HOWTO,
     FeaturePath,
 )
 from cablefx.estimator.features import RIGID
-from cablefx.estimator.run_config import read_run_config
+from cablefx.estimator.inference import ModelRunner
+from cablefx.estimator.run_config import read_run, read_run_config
 from cablefx.estimator.validation import (
     TOO_FAST,
     EstimatorInputError,
@@ -31,7 +30,7 @@ from cablefx.estimator.validation import (
     fast_frame_ok,
     fast_twist,
     fill_frames,
-    finite32,
+    missing_twist,
     points_array,
     real_array,
     scatter_checked,
@@ -39,10 +38,10 @@ from cablefx.estimator.validation import (
     time_value,
 )
 from cablefx.representation import features_to_reference, get, wrench_from_reference
-from cablefx.representation.features import GatherEncoder
 
 OnInsufficient = Literal["raise", "nan"]
-__all__ = ["CableEffectEstimator", "EstimatorInputError"]
+# read_run_config: re-exported, callers import it from here.
+__all__ = ["CableEffectEstimator", "EstimatorInputError", "read_run_config"]
 
 
 class CableEffectEstimator:
@@ -126,9 +125,10 @@ class CableEffectEstimator:
         )
         self.gripper_velocity = self.path.gripper_velocity
         self._warned = False
-        self._session = onnx_session
-        self._torch = model.export_module() if hasattr(model, "export_module") else None
-        self._init_fast_path()
+        state = (self.history, self.n_points, 3) if self._rep.needs_history else (self.n_points, 3)
+        #: The model behind one call (estimator/inference.py), with the batch-1 buffers.
+        self.runner = ModelRunner(model, self._rep, state, onnx_session)
+        self._frame_shape = (self.n_points, 3)
         self.length = self.cable_length
         self._lam = 1.0
         if length is not None:
@@ -152,9 +152,7 @@ class CableEffectEstimator:
     ) -> CableEffectEstimator:
         """Load a run directory written by ``cablefx train``.
 
-        Only ``config.json``, ``feature_config.json`` (JSON), ``model/`` (JSON + safetensors,
-        through ``cablefx.models.load``) and, with ``onnx=True``, ``model.onnx`` (a protobuf
-        graph run by ONNX Runtime) are read; nothing from the directory is executed.
+        Read by ``run_config.read_run`` (JSON, safetensors, ONNX; nothing is executed).
 
         Parameters
         ----------
@@ -176,26 +174,8 @@ class CableEffectEstimator:
             Sets torch's intra-op threads for the process (default 1, the real-time setting;
             None leaves it alone).
         """
-        from cablefx.estimator.training import FEATURES_FILE
-        from cablefx.models import load as load_model
-        from cablefx.representation import FeatureConfig
-
         run = Path(run_dir)
-        cfg = read_run_config(run)
-        fc = FeatureConfig.load(run / FEATURES_FILE)
-        if list(fc.node_indices) != list(cfg["node_indices"]):
-            raise ConfigError(f"{run}: feature_config.json and config.json name different nodes")
-        model = load_model(run / "model")
-        if list(getattr(model, "input_shape_", ())) != list(cfg.get("input_shape", [])):
-            raise ConfigError(f"{run}: the model's input shape disagrees with config.json")
-        session = None
-        if onnx:
-            from cablefx.models.onnx_export import onnx_session
-
-            path = run / "model.onnx"
-            if not path.is_file():
-                raise ConfigError(f"{path} not found; run `cablefx export --run {run} --onnx`")
-            session = onnx_session(path, threads=1)
+        cfg, model, session = read_run(run, onnx=onnx)
         if threads is not None and hasattr(model, "export_module"):
             import torch
 
@@ -221,28 +201,6 @@ class CableEffectEstimator:
         # A private copy: with_length's shallow copy must not move the original's bounds.
         self.path = copy.copy(self.path)
         self.path.set_length(self.length)
-
-    def _init_fast_path(self) -> None:
-        """Precompute what every call would otherwise rebuild (see docs/estimator.md).
-
-        The representation becomes two index maps into the flat state ``[p, v, 0]``
-        (``GatherEncoder``; None when it is not of that form, then ``transform`` runs). Batch-1
-        calls encode into its fixed float32 buffer, which the torch input views and ONNX
-        Runtime reads through an IOBinding: one estimator serves one thread at a time.
-        """
-        m = self.n_points
-        state = (self.history, m, 3) if self._rep.needs_history else (m, 3)
-        self._frame_shape = (m, 3)
-        self._enc = GatherEncoder.build(self._rep.transform, state)
-        self._bound = self._xt1 = None
-        if self._enc is not None and self._session is not None:
-            from cablefx.models.onnx_export import BoundSession
-
-            self._bound = BoundSession(self._session, self._enc.x1)
-        elif self._enc is not None and self._torch is not None:
-            import torch
-
-            self._xt1 = torch.from_numpy(self._enc.x1)
 
     def with_length(self, length: float) -> CableEffectEstimator:
         """A copy for a cable of length ``length`` (m), by the length scaling of Eq. 5."""
@@ -270,22 +228,12 @@ class CableEffectEstimator:
         return out
 
     def _twist_for(self, twist: Any, n: int | None, derive: bool = True) -> np.ndarray | None:
-        """The validated twist, or None; raises for a twist run called without one when node
-        0's velocity must be derived (``derive``; not when the caller gave velocities)."""
+        """The validated twist, or None; a twist run without one raises when node 0's velocity
+        must be derived (``derive``; not when the caller gave velocities)."""
         if twist is not None:
             return check_twist(twist, n)
-        if not derive:
-            return None
-        if self.path.needs_twist:
-            raise DataError(f"this run was trained with gripper_velocity='twist': {TWIST_HOWTO}")
-        if self.path.gripper_velocity == LEGACY_GRIPPER_VELOCITY and not self._warned:
-            self._warned = True
-            warnings.warn(
-                "run saved before gripper_velocity was recorded: it was trained on the "
-                "simulator's node-0 velocity; without twist= node 0 is differenced instead "
-                "(docs/estimator.md, 'Runs saved before')",
-                stacklevel=3,
-            )
+        if derive:
+            self._warned = missing_twist(self.path, self._warned)
         return None
 
     # Core ------------------------------------------------------------------------------------
@@ -296,40 +244,8 @@ class CableEffectEstimator:
             c = p[..., -1:, :]
             p0, v = features_to_reference(p - c, v, self._lam, None, self.velocity_exponent)
             p = p0 + c
-        if self._enc is not None and len(p) == 1:
-            w = self._infer1(p, v)
-        else:
-            w = self._infer(self._encode(p, v))
+        w = self.runner(p, v)
         return w if self._lam == 1.0 else wrench_from_reference(w, self._lam)
-
-    def _encode(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """States (B, m, 3) or (B, T, m, 3), m and m/s → model input, float32 (B, *shape)."""
-        if self._enc is None:
-            return finite32(np.ascontiguousarray(self._rep.transform(p, v), dtype=np.float32))
-        return finite32(self._enc.encode(p, v))
-
-    def _infer(self, X: np.ndarray) -> np.ndarray:
-        """Model input, float32 (B, *shape) → wrench (B, 6), float64."""
-        if self._session is not None:
-            return self._session.run(None, {"features": X})[0].astype(np.float64)
-        if self._torch is not None:
-            import torch
-
-            with torch.inference_mode():
-                return self._torch(torch.from_numpy(X)).numpy().astype(np.float64)
-        return self.model.predict(X)
-
-    def _infer1(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """:meth:`_infer` of one state (1, m, 3) or (1, T, m, 3), in the preallocated buffers."""
-        x1 = finite32(self._enc.encode1(p, v))
-        if self._bound is not None:
-            return self._bound.run().astype(np.float64)
-        if self._xt1 is not None:
-            import torch
-
-            with torch.inference_mode():
-                return self._torch(self._xt1).numpy().astype(np.float64)
-        return self.model.predict(x1)
 
     def predict(
         self,
@@ -500,7 +416,8 @@ class CableEffectEstimator:
             tw = self._twist1(twist)
             complete = True
         else:
-            p, complete = self._frame(positions)  # precise errors for dtype, shape, ±inf
+            p = self._points("positions", positions, (2,))  # precise dtype/shape/±inf errors
+            complete = bool(np.isfinite(p).all())
             tw = self._twist1(twist)
             usable = self._screen(p[None], ~np.isnan(p).any(axis=-1)[None], what)
             if not usable[0]:
@@ -544,19 +461,6 @@ class CableEffectEstimator:
             raise EstimatorInputError(f"step at t={t} s: no camera frame yet, nothing to reuse")
         self._record(np.zeros(1, dtype=bool))
         return np.full(6, np.nan)
-
-    def _frame(self, positions: Any) -> tuple[np.ndarray, bool]:
-        """One frame as float64 (m, 3) and whether every point is measured: :meth:`_points`,
-        with one finiteness pass in the usual case and the precise checks only on failure."""
-        if type(positions) is np.ndarray and positions.dtype == np.float64:
-            p = positions
-            if p.shape == self._frame_shape:
-                if np.isfinite(p).all():
-                    return p, True
-                if not np.isinf(p).any():
-                    return p, False  # NaN only: missing points
-        p = self._points("positions", positions, (2,))  # raises the precise error
-        return p, bool(np.isfinite(p).all())
 
     def decouple(
         self,

@@ -58,3 +58,39 @@ def read_run_config(run_dir: str | Path) -> dict[str, Any]:
     ):
         raise ConfigError(f"{path}: node_indices must be increasing node numbers, got {nodes!r}")
     return cfg
+
+
+def read_run(run_dir: Path, onnx: bool = False) -> tuple[dict[str, Any], Any, Any]:
+    """A run's validated config, its model and (``onnx``) its ONNX Runtime session.
+
+    Only ``config.json``, ``feature_config.json`` (JSON), ``model/`` (JSON + safetensors,
+    through ``cablefx.models.load``) and, with ``onnx``, ``model.onnx`` are read; the parts are
+    cross-checked (feature nodes, model input shape).
+
+    Returns
+    -------
+    config : dict
+    model : fitted cablefx model
+    session : onnxruntime.InferenceSession or None
+    """
+    from cablefx.estimator.training import FEATURES_FILE
+    from cablefx.models import load as load_model
+    from cablefx.representation import FeatureConfig
+
+    run = Path(run_dir)
+    cfg = read_run_config(run)
+    fc = FeatureConfig.load(run / FEATURES_FILE)
+    if list(fc.node_indices) != list(cfg["node_indices"]):
+        raise ConfigError(f"{run}: feature_config.json and config.json name different nodes")
+    model = load_model(run / "model")
+    if list(getattr(model, "input_shape_", ())) != list(cfg.get("input_shape", [])):
+        raise ConfigError(f"{run}: the model's input shape disagrees with config.json")
+    session = None
+    if onnx:
+        from cablefx.models.onnx_export import onnx_session
+
+        path = run / "model.onnx"
+        if not path.is_file():
+            raise ConfigError(f"{path} not found; run `cablefx export --run {run} --onnx`")
+        session = onnx_session(path, threads=1)
+    return cfg, model, session

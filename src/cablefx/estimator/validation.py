@@ -9,12 +9,19 @@ back to the precise ones, which name the problem, only when they fail.
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 import numpy as np
 
 from cablefx.config.errors import DataError
-from cablefx.estimator.feature_path import SPEED_LIMIT, TWIST_LIMITS, FeaturePath
+from cablefx.estimator.feature_path import (
+    LEGACY_GRIPPER_VELOCITY,
+    SPEED_LIMIT,
+    TWIST_HOWTO,
+    TWIST_LIMITS,
+    FeaturePath,
+)
 from cablefx.representation import interpolation_weights
 
 
@@ -196,3 +203,20 @@ def finite32(x: np.ndarray) -> np.ndarray:
     if not np.isfinite(x).all():
         raise EstimatorInputError("the encoded input is not finite in float32 (absurd velocities?)")
     return x
+
+
+def missing_twist(path: FeaturePath, warned: bool) -> bool:
+    """No twist given where node 0's velocity is derived: a twist run raises (saying how to get
+    one), a legacy run warns once (returns True once it has warned), a difference run is fine.
+    """
+    if path.needs_twist:
+        raise DataError(f"this run was trained with gripper_velocity='twist': {TWIST_HOWTO}")
+    if path.gripper_velocity == LEGACY_GRIPPER_VELOCITY and not warned:
+        warnings.warn(
+            "run saved before gripper_velocity was recorded: it was trained on the "
+            "simulator's node-0 velocity; without twist= node 0 is differenced instead "
+            "(docs/estimator.md, 'Runs saved before')",
+            stacklevel=4,
+        )
+        return True
+    return warned
