@@ -451,7 +451,7 @@ class CableEffectEstimator:
             self._record(np.zeros(1, dtype=bool))
             return None
         w = self._wrench(hp, hv)
-        if not np.isfinite(w).all():
+        if not all(map(math.isfinite, w.ravel().tolist())):  # 6 scalars: faster than np
             self._checked(w, np.ones(1, dtype=bool), what)  # raises, or records the refusal
             return None
         return w

@@ -78,7 +78,10 @@ class ModelRunner:
 
     def infer1(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """:meth:`infer` of one state (1, m, 3) or (1, T, m, 3), in the preallocated buffers."""
-        x1 = finite32(self.enc.encode1(p, v))
+        # No finiteness pass here: every caller hands finite states bounded by the plausibility
+        # and speed limits, whose gathers and differences cannot overflow float32; the
+        # estimator checks the output instead.
+        x1 = self.enc.encode1(p, v)
         if self.bound is not None:
             return self.bound.run().astype(np.float64)
         if self.xt1 is not None:
