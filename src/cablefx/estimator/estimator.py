@@ -404,7 +404,6 @@ class CableEffectEstimator:
         if self._stream.frame_time is not None and not ft > self._stream.frame_time:
             last = self._stream.frame_time
             raise DataError(f"frame_time {ft} s is before the last frame's, {last} s")
-        what = f"step at t={t} s"
         p = positions
         if (
             type(p) is np.ndarray
@@ -419,14 +418,14 @@ class CableEffectEstimator:
             p = self._points("positions", positions, (2,))  # precise dtype/shape/±inf errors
             complete = bool(np.isfinite(p).all())
             tw = self._twist1(twist)
-            usable = self._screen(p[None], ~np.isnan(p).any(axis=-1)[None], what)
+            usable = self._screen(p[None], ~np.isnan(p).any(axis=-1)[None], f"step at t={t} s")
             if not usable[0]:
                 self._record(usable)
                 return np.full(6, np.nan)
         stream = self._stream
         hp, hv = stream.push(p, ft, complete, tw)
         try:
-            w = self._estimate(hp, hv, what)
+            w = self._estimate(hp, hv, t)
         except BaseException:
             stream.rollback()  # a refused frame leaves no trace
             raise
@@ -443,16 +442,17 @@ class CableEffectEstimator:
     def _twist1(self, twist: Any) -> np.ndarray | None:
         return self._twist_for(None, None) if twist is None else fast_twist(twist)
 
-    def _estimate(self, hp: np.ndarray, hv: np.ndarray, what: str) -> np.ndarray | None:
-        """Wrench (1, 6) of pushed states; None (recorded) or raised when refused."""
-        if not float(np.abs(hv).max()) <= SPEED_LIMIT:  # older frames passed already
+    def _estimate(self, hp: np.ndarray, hv: np.ndarray, t: float) -> np.ndarray | None:
+        """Wrench (1, 6) of the states pushed at ``t`` s; None (recorded) or raised if refused."""
+        # Two reductions and no temporary; NaN fails both comparisons. Older frames passed.
+        if not (hv.max() <= SPEED_LIMIT and hv.min() >= -SPEED_LIMIT):
             if self.on_insufficient == "raise":
-                raise EstimatorInputError(f"{what}: {TOO_FAST}")
+                raise EstimatorInputError(f"step at t={t} s: {TOO_FAST}")
             self._record(np.zeros(1, dtype=bool))
             return None
         w = self._wrench(hp, hv)
         if not all(map(math.isfinite, w.ravel().tolist())):  # 6 scalars: faster than np
-            self._checked(w, np.ones(1, dtype=bool), what)  # raises, or records the refusal
+            self._checked(w, np.ones(1, dtype=bool), f"step at t={t} s")  # raises or records
             return None
         return w
 

@@ -300,8 +300,7 @@ class FeatureStream:
             filler.restore(before)
             raise
         if twist is not None and self.path.gripper_velocity != "difference":
-            vf = vf.copy()
-            vf[0] = twist[:3]
+            vf[0] = twist[:3]  # vf is a fresh array (the filler keeps positions, not it)
         h = self.path.history
         if h == 1:
             self._pending = (((pf, vf),), t)

@@ -266,6 +266,7 @@ class MissingPointFiller:
         """Forget the history (start of a new episode)."""
         self._last_p = np.full((self.m, 3), np.nan)
         self._last_t = np.full(self.m, np.nan)
+        self._ones = np.ones(self.m)  # update_measured's fresh all-equal time row, cheaply
         self._t_prev: float | None = None
         self._count = 0
         self._velocity.reset()
@@ -324,7 +325,7 @@ class MissingPointFiller:
         step = None if self._t_prev is None else t - self._t_prev
         out = p.copy()
         self._last_p = out
-        self._last_t = np.full(self.m, t)
+        self._last_t = self._ones * t  # a new array: snapshots share the old one
         return self._advance(out, t, step)
 
     def snapshot(self) -> tuple:
