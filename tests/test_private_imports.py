@@ -16,14 +16,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src"
 
-# Known and being removed by the estimator engineer in a parallel branch; the lead empties
-# this list at the merge. Nothing else may be added here.
-# Keys: (module, name) for an import, (owning package, attribute) for an attribute.
-PENDING: set[tuple[str, str]] = {
-    ("cablefx.estimator.training", "_LOAD_FEATURES"),
-    ("cablefx.representation", "_update_measured"),  # MissingPointFiller._update_measured
-}
-
 
 def _module_name(path: Path) -> str:
     if path.is_relative_to(SRC):
@@ -147,14 +139,8 @@ def _offenders() -> list[tuple[tuple[str, str], str]]:
 
 
 def test_no_module_imports_another_packages_private_names():
-    offenders = [msg for key, msg in _offenders() if key not in PENDING]
+    offenders = [msg for _, msg in _offenders()]
     assert not offenders, "private names used across packages:\n" + "\n".join(offenders)
-
-
-def test_pending_names_are_still_there():
-    # An entry whose use has gone must leave the list, so that it cannot hide a new one.
-    stale = PENDING - {key for key, _ in _offenders()}
-    assert not stale, f"remove from PENDING, no longer used: {sorted(stale)}"
 
 
 def test_the_check_sees_a_private_import():

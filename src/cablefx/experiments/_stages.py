@@ -74,6 +74,7 @@ def _train(
         feature_config=feature_config,
         threads=ctx.workers,
         progress=False,
+        gripper_velocity=b.gripper_velocity,
     )
     # Model hyperparameters go to train's **model_params (they are the model's own names).
     params = b.run_params.get(name, {})
@@ -207,6 +208,7 @@ def run_train(ctx: StageContext) -> dict[str, Any]:
             "m": m,
             "max_epochs": kwargs.get("max_epochs"),
             "n_runs": kwargs.get("n_runs"),
+            "gripper_velocity": kwargs.get("gripper_velocity"),
         }
         timing = json.loads((run_path / "config.json").read_text()).get("timing", {})
         if isinstance(timing.get("wall_s"), (int, float)):

@@ -83,12 +83,16 @@ def simulate_families(ctx: Any, families: list[str]) -> dict[str, Path]:
 
 
 def _predict(estimator: Any, episodes: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(y, prediction, clamp speed) over episodes, each predicted as one time sequence."""
+    """(y, prediction, clamp speed) over episodes, each predicted as one time sequence.
+
+    The frame times and the gripper twist go with the positions, as a controller passes them
+    (a twist-trained run needs the twist; a "difference" run validates and ignores it)."""
     ys, ps, vs = [], [], []
     nodes = list(estimator.node_indices)
     for ep in episodes:
         estimator.reset()
-        ps.append(np.asarray(estimator.predict(ep["node_pos"][:, nodes]), dtype=float))
+        w = estimator.predict(ep["node_pos"][:, nodes], times=ep["time"], twist=ep["clamp_twist"])
+        ps.append(np.asarray(w, dtype=float))
         ys.append(np.asarray(ep["wrench"], dtype=float))
         vs.append(np.linalg.norm(np.asarray(ep["clamp_twist"])[:, :3], axis=1))
     return np.concatenate(ys), np.concatenate(ps), np.concatenate(vs)

@@ -37,7 +37,12 @@ class Estimator(Protocol):
     node_indices: Any  # cable node indices of the feature points (0 = gripper node)
 
     def step(self, t: float, positions: np.ndarray) -> np.ndarray:
-        """Wrench (6,) the cable exerts on the clamp (world, N, N·m) from positions (m, 3)."""
+        """Wrench (6,) the cable exerts on the clamp (world, N, N·m) from positions (m, 3).
+
+        An estimator whose ``gripper_velocity`` attribute is not ``"difference"`` (a
+        ``CableEffectEstimator`` trained on the twist) is also given ``twist=`` (6,), the
+        clamp twist at ``t`` from the scene, m/s and rad/s, world frame.
+        """
 
 
 @dataclass(frozen=True)
@@ -208,10 +213,16 @@ class Run:
     skipped_estimates: int = 0  # estimator frames that gave no (finite) wrench
 
 
-def _estimate(estimator: Estimator, t: float, points: np.ndarray) -> np.ndarray:
-    """The estimator's wrench (6,) for a camera frame; all NaN for an unusable frame."""
+def _estimate(
+    estimator: Estimator, t: float, points: np.ndarray, twist: np.ndarray | None
+) -> np.ndarray:
+    """The estimator's wrench (6,) for a camera frame; all NaN for an unusable frame.
+
+    ``twist`` (6,), the gripper twist read with the frame, is passed when given (a
+    twist-trained estimator needs it)."""
+    kw = {} if twist is None else {"twist": twist}
     try:
-        w = np.asarray(estimator.step(t, points), float)
+        w = np.asarray(estimator.step(t, points, **kw), float)
     except DataError:
         w = np.full(6, np.nan)  # the estimator's "unusable frame"
     if w.shape != (6,):
@@ -295,6 +306,9 @@ class PositioningBench:
         clamp = s.clamp_body_id
         ref = self.ref
         n = len(ref.t)
+        # A twist-trained estimator needs the gripper twist with each frame: the robot's
+        # encoders know it; here the scene's clamp body velocity is that reading.
+        twist_of = getattr(estimator, "gripper_velocity", "difference") != "difference"
         pos, tau_log, q_log = np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 6))
         w_log = np.full((n, 6), np.nan)
         held = np.full(6, np.nan)
@@ -320,7 +334,7 @@ class PositioningBench:
                 pts = camera.measure(d.xpos[s.node_body_ids])
                 if record_measurements:
                     meas.append((tk, pts.copy()))
-                w = _estimate(estimator, tk, pts)
+                w = _estimate(estimator, tk, pts, s.clamp_twist() if twist_of else None)
                 if np.isfinite(w).all():
                     held = w
                     state["cable_wrench"], state["wrench_time"] = w, tk
