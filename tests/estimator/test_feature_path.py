@@ -195,3 +195,30 @@ def test_streaming_example_runs(twist_run, data_dir):
     out = ns["run_loop"](str(twist_run), str(data_dir), seconds=0.3)
     assert out.shape == (300, 6) and np.isfinite(out).all()
     assert (out[1:50] == out[0]).all()  # frames at 20 Hz: the cache between them
+
+
+@pytest.mark.parametrize("run_name", ["twist_run", "seq_run"])
+def test_camera_frame_times_offline_equals_stream(request, episode, run_name):
+    """Points captured at their own times (a 30 Hz camera read by 20 Hz records, with some
+    frames repeated): offline differences over the capture times and repeats the last new
+    frame's input, exactly as step(t, points, frame_time=) with its cached estimate."""
+    run = request.getfixturevalue(run_name)
+    cfg = json.loads((run / "config.json").read_text())
+    est = CableEffectEstimator.load(run, on_insufficient="nan")
+    t = episode["time"]
+    ft = np.floor((t - 0.01) * 30.0) / 30.0  # the last 30 Hz frame before each record
+    ft[5:8] = ft[4]  # a stalled camera: three records repeat frame 4
+    ep = dict(episode, frame_time=ft)
+    X, _, info = build_run_xy(cfg, [ep])
+    offline = M.load(run / "model").predict(X)
+    p = ep["node_pos"][:, list(est.node_indices)]
+    tw = ep["clamp_twist"]
+    streamed = np.array(
+        [est.step(float(t[k]), p[k], twist=tw[k], frame_time=float(ft[k])) for k in range(len(t))]
+    )
+    np.testing.assert_allclose(streamed[info["frame"]], offline, rtol=1e-4, atol=1e-4)
+    rows = list(info["frame"])
+    assert {5, 6, 7} <= set(rows) and (offline[rows.index(6)] == offline[rows.index(4)]).all()
+    # Differencing over the record times instead would give other inputs: the times matter.
+    X_rec, _, _ = build_run_xy(cfg, [episode])
+    assert not np.allclose(X_rec[: len(X)], X)

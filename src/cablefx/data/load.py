@@ -284,6 +284,8 @@ def apply_camera(ep: dict[str, np.ndarray], camera_nodes: Sequence[int]) -> dict
     cam = ep["camera_pos"]
     pos[:, ~keep] = np.nan
     pos[:, nodes] = cam
+    # The capture time of the measured points: the feature path differences over it.
+    ep["frame_time"] = np.asarray(ep["camera_time"], dtype=np.float64)
     if "node_vel" in ep:
         vel = ep["node_vel"]
         vel[:, ~keep] = np.nan

@@ -122,27 +122,58 @@ def encode(
     return rep.transform(positions, velocities)
 
 
-def _episode_inputs(path: FeaturePath, ep: dict, nodes: list[int]) -> tuple[np.ndarray, np.ndarray]:
-    """One episode's model inputs (K', …) and which of its T frames were usable (T,)."""
+def _fresh(frame_time: np.ndarray) -> np.ndarray:
+    """(T,) whether each record carries a new frame: its capture time advances past every
+    earlier one (a camera slower than the records repeats a frame; NaN = no frame yet)."""
+    ft = np.where(np.isfinite(frame_time), frame_time, -np.inf)
+    fresh = np.isfinite(frame_time)
+    fresh[1:] &= ft[1:] > np.maximum.accumulate(ft)[:-1]
+    return fresh
+
+
+def _episode_twist(path: FeaturePath, ep: dict, keep: np.ndarray) -> np.ndarray | None:
+    """The episode's (T, 6) gripper twist when the path needs it, validated."""
+    if path.gripper_velocity == "difference":
+        return None
+    hint = "train with --gripper-velocity difference for a data set without it"
+    if "clamp_twist" not in ep:
+        raise DataError(
+            f"gripper_velocity='twist' needs the episodes' clamp_twist (the recorded gripper "
+            f"twist); {hint}"
+        )
+    twist = np.asarray(ep["clamp_twist"], dtype=np.float64)
+    if twist.shape != (len(keep), 6) or not np.isfinite(twist[keep]).all():
+        raise DataError(
+            f"gripper_velocity='twist' needs a finite (T, 6) clamp_twist in every episode; {hint}"
+        )
+    return twist
+
+
+def _episode_inputs(
+    path: FeaturePath, ep: dict, nodes: list[int], first: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """One episode's model inputs (K, …) and the frame index (K,) each belongs to.
+
+    The points are differenced over their capture times: ``frame_time`` when the episode has
+    one (camera measurements: the frame's own timestamp, 1/30 or 2/30 s apart at 20 Hz
+    records), else ``time``. A record whose frame is not new gets the input of the last new
+    frame, as ``step(..., frame_time=)`` reuses its estimate; frames the estimator would refuse
+    are skipped, as a refused ``step`` is; the first ``first`` new frames only fill history.
+    """
     p = np.asarray(ep["node_pos"][:, nodes], dtype=np.float64)
     keep = path.usable(~np.isnan(p).any(axis=-1))
-    twist = None
-    if path.gripper_velocity != "difference":
-        if "clamp_twist" not in ep:
-            raise DataError(
-                "gripper_velocity='twist' needs the episodes' clamp_twist (the recorded gripper "
-                "twist); train with --gripper-velocity difference for a data set without it"
-            )
-        twist = np.asarray(ep["clamp_twist"], dtype=np.float64)
-        if twist.shape != (len(p), 6) or not np.isfinite(twist[keep]).all():
-            raise DataError(
-                "gripper_velocity='twist' needs a finite (T, 6) clamp_twist in every episode; "
-                "train with --gripper-velocity difference for a data set without it"
-            )
-    t = np.asarray(ep["time"], dtype=np.float64)
-    pf, vf = path.states(p, t, twist, keep=keep)
+    twist = _episode_twist(path, ep, keep)
+    ft = np.asarray(ep.get("frame_time", ep["time"]), dtype=np.float64)
+    fresh = keep & _fresh(ft)
+    pf, vf = path.states(p, ft, twist, keep=fresh)
     pf, vf = path.windows(pf, vf, pad=False)
-    return path.encode(pf, vf), keep
+    x = path.encode(pf, vf)
+    sources = np.flatnonzero(fresh)[first:]
+    if fresh[keep].all():
+        return x, sources
+    rows = np.flatnonzero(keep)
+    j = np.searchsorted(sources, rows, side="right") - 1
+    return x[j[j >= 0]], rows[j >= 0]
 
 
 def build_xy(
@@ -237,9 +268,7 @@ def build_xy(
         if representation == RIGID:
             x, rows = quat_to_matrix(ep["clamp_quat"]), np.arange(n_t)
         else:
-            x, keep = _episode_inputs(path, ep, nodes)
-            # Frames the estimator would refuse are skipped, as a refused step() is.
-            rows = np.flatnonzero(keep)[first:]
+            x, rows = _episode_inputs(path, ep, nodes, first)
         if len(x) == 0:
             continue
         xs.append(np.asarray(x, dtype=np.float32))
