@@ -35,7 +35,7 @@ def test_configure_prints_and_writes(data, tmp_path, capsys):
     [
         (["--m", "5"], "--data"),
         (["--data", "DATA", "--m", "x"], "--m must be an integer"),
-        (["--data", "DATA", "--m", "1"], "--m must be >= 2"),
+        (["--data", "DATA", "--m", "1"], "--m must be in [2, 10000]"),
         (["--data", "/nonexistent/ds"], "not a cablefx data set"),
     ],
 )

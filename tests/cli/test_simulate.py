@@ -162,5 +162,5 @@ def test_subprocess_bad_argument_is_one_line(tmp_path):
     )
     assert r.returncode == 2
     assert r.stderr.strip().splitlines() == [
-        "cablefx simulate: error: --episodes must be >= 1, got -5"
+        "cablefx simulate: error: --episodes must be in [1, 1000000], got -5"
     ]

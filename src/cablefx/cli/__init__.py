@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+from typing import NoReturn
 
 from cablefx import __version__
 
@@ -24,9 +26,21 @@ COMMANDS: dict[str, str] = {
 }
 
 
+class UsageError(Exception):
+    """A command line argparse cannot parse (unknown option, missing value)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error becomes one line through :func:`main` instead of a usage
+    block and ``SystemExit``."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{message} (see {self.prog} --help)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every sub-command registered."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="cablefx",
         description="Learn and compensate the wrench a heavy cable exerts on a robot.",
     )
@@ -45,20 +59,63 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _os_error(exc: OSError) -> str:
+    """One line for an OSError: what failed, on which file, and why."""
+    why = exc.strerror or type(exc).__name__
+    if exc.filename is not None and exc.filename2 is not None:
+        return f"{why}: {exc.filename} -> {exc.filename2}"
+    if exc.filename is not None:
+        return f"{why}: {exc.filename}"
+    return str(exc) or why
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the process exit code."""
+    """Entry point; returns the process exit code.
+
+    Every failure ends as one line on stderr, ``cablefx COMMAND: error: ...``, and a non-zero
+    code: 2 for an expected failure (a bad argument or input, a ``CablefxError``; an OS error
+    such as an unwritable ``--out`` or a file where a directory is expected; memory
+    exhausted), 130 when interrupted, and 70 for an internal error (a bug: set
+    ``CABLEFX_DEBUG=1`` to see its traceback). See docs/design.md, "Errors".
+    """
     from cablefx.config.errors import CablefxError
 
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        print(f"cablefx: error: {exc}", file=sys.stderr)
+        return 2
+    except SystemExit as exc:  # --help and --version
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     if args.command is None:
         parser.print_help()
         return 2
+    where = f"cablefx {args.command}: error:"
     try:
         return int(args._module.run(args) or 0)
     except CablefxError as exc:
-        print(f"cablefx {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{where} {_one_line(str(exc))}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"{where} {_one_line(_os_error(exc))}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"{where} out of memory (try fewer episodes, a shorter duration or fewer workers)",
+              file=sys.stderr)  # fmt: skip
         return 2
     except KeyboardInterrupt:
         print(f"cablefx {args.command}: interrupted; finished work is kept", file=sys.stderr)
         return 130
+    except Exception as exc:  # noqa: BLE001 - the last resort: one line, never a traceback
+        if os.environ.get("CABLEFX_DEBUG"):
+            raise
+        name = type(exc).__name__
+        print(f"{where} internal error ({name}: {_one_line(str(exc))}); this is a bug, please "
+              "report it (CABLEFX_DEBUG=1 shows the traceback)", file=sys.stderr)  # fmt: skip
+        return 70
+
+
+def _one_line(text: str) -> str:
+    """``text`` on one line (messages that quote a file may hold newlines)."""
+    return " ".join(text.split()) or "(no message)"

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import time
 
+from cablefx.cli.numbers import parse_int, with_range
+from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
 HELP = "Choose m feature points on the cable by Algorithm 1 (PLSR + VIP) on the training episodes."
@@ -13,45 +15,31 @@ HELP = "Choose m feature points on the cable by Algorithm 1 (PLSR + VIP) on the 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the options of ``cablefx configure``."""
     parser.add_argument("--data", metavar="DIR", help="data set directory")
-    parser.add_argument("--m", default="10", metavar="M", help="feature points (default 10)")
+    parser.add_argument(
+        "--m",
+        default="10",
+        metavar="M",
+        help=with_range("feature points (default 10; at most the cable's nodes)", R.FEATURE_POINTS),
+    )
     parser.add_argument("--out", metavar="FILE", help="write the configuration as JSON")
-    parser.add_argument("--seed", default="0", metavar="S", help="split seed (default 0)")
-    parser.add_argument("--segments", default="10", metavar="K", help="PLSR segments (default 10)")
-
-
-def parse_int(name: str, text: str | int | None, minimum: int) -> int | None:
-    """``text`` as an int >= ``minimum`` (None stays None); ConfigError naming ``name`` else."""
-    if text is None:
-        return None
-    try:
-        value = int(text)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be an integer, got {text!r}") from None
-    if value < minimum:
-        raise ConfigError(f"{name} must be >= {minimum}, got {value}")
-    return value
-
-
-def parse_float(name: str, text: str | float | None, minimum: float = 0.0) -> float | None:
-    """``text`` as a finite float >= ``minimum`` (None stays None); ConfigError else."""
-    if text is None:
-        return None
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} must be a number, got {text!r}") from None
-    if not value >= minimum or value == float("inf"):
-        raise ConfigError(f"{name} must be a finite number >= {minimum:g}, got {text}")
-    return value
+    parser.add_argument(
+        "--seed", default="0", metavar="S", help=with_range("split seed (default 0)", R.SEED)
+    )
+    parser.add_argument(
+        "--segments",
+        default="10",
+        metavar="K",
+        help=with_range("PLSR segments (default 10)", R.SEGMENTS),
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``cablefx configure``; prints the nodes, m0 / m1 and the time taken."""
     if not args.data:
         raise ConfigError("--data DIR is required")
-    m = parse_int("--m", args.m, 2)
-    seed = parse_int("--seed", args.seed, 0)
-    segments = parse_int("--segments", args.segments, 1)
+    m = parse_int("--m", args.m, R.FEATURE_POINTS)
+    seed = parse_int("--seed", args.seed, R.SEED)
+    segments = parse_int("--segments", args.segments, R.SEGMENTS)
     from cablefx.data.load import load_dataset
     from cablefx.representation import configure_feature_points
 

@@ -10,6 +10,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from cablefx.cli.numbers import parse_int, with_range
+from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
 HELP = "Positioning benchmark: PID vs DRSMC with the learned cable model, in MuJoCo."
@@ -26,7 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--no-cable", action="store_true", help="only the scene without cable (default: both)"
     )
     parser.add_argument("--out", metavar="DIR", help="output directory (default RUN/control)")
-    parser.add_argument("--seed", default="0", metavar="S", help="measurement noise seed")
+    parser.add_argument(
+        "--seed", default="0", metavar="S", help=with_range("measurement noise seed", R.SEED)
+    )
     parser.add_argument(
         "--estimator",
         default=None,
@@ -52,10 +56,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the benchmark; prints the table and where the files went."""
     if args.controller not in CHOICES:
         raise ConfigError(f"unknown controller {args.controller!r}; valid: {', '.join(CHOICES)}")
-    try:
-        seed = int(args.seed)
-    except ValueError:
-        raise ConfigError(f"--seed must be an integer, got {args.seed!r}") from None
+    seed = parse_int("--seed", args.seed, R.SEED)
     if args.estimator not in (None, "static"):
         raise ConfigError(f"unknown --estimator {args.estimator!r}; valid: static")
     if args.run and args.estimator:

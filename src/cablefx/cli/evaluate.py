@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from cablefx.cli.configure import parse_float, parse_int
+from cablefx.cli.numbers import parse_float, parse_int, with_range
+from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
 HELP = "Evaluate a trained run: loss, force/torque errors, error ratios by speed, latency."
@@ -14,11 +15,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the options of ``cablefx evaluate``."""
     parser.add_argument("--run", metavar="RUN", help="run directory")
     parser.add_argument("--data", metavar="DIR", help="data set directory")
-    parser.add_argument("--noise-mm", default="0", metavar="σ", help="measurement noise, mm")
-    parser.add_argument("--missing", default="0", metavar="P", help="missing-point probability")
+    parser.add_argument(
+        "--noise-mm", default="0", metavar="σ", help=with_range("measurement noise", R.NOISE_MM)
+    )
+    parser.add_argument(
+        "--missing",
+        default="0",
+        metavar="P",
+        help=with_range("missing-point probability", R.PROBABILITY),
+    )
     parser.add_argument("--split", default="val", help="val (default), train or all")
-    parser.add_argument("--seed", default="0", metavar="S", help="noise / missing seed")
-    parser.add_argument("--latency-calls", default="300", metavar="N", help="0 skips latency")
+    parser.add_argument(
+        "--seed", default="0", metavar="S", help=with_range("noise / missing seed", R.SEED)
+    )
+    parser.add_argument(
+        "--latency-calls",
+        default="300",
+        metavar="N",
+        help=with_range("0 skips latency", R.LATENCY_CALLS),
+    )
     parser.add_argument("--out", metavar="DIR", help="report directory (default: the run)")
 
 
@@ -26,20 +41,18 @@ def run(args: argparse.Namespace) -> int:
     """Run ``cablefx evaluate``; prints the Markdown report."""
     if not args.run or not args.data:
         raise ConfigError("--run RUN and --data DIR are required")
-    missing = parse_float("--missing", args.missing)
-    if missing is not None and missing > 1:
-        raise ConfigError(f"--missing must be a probability in [0, 1], got {missing}")
+    missing = parse_float("--missing", args.missing, R.PROBABILITY)
     from cablefx.estimator.evaluate import evaluate, markdown
 
     result = evaluate(
         args.run,
         args.data,
-        noise_mm=parse_float("--noise-mm", args.noise_mm),
+        noise_mm=parse_float("--noise-mm", args.noise_mm, R.NOISE_MM),
         missing=missing,
         split=args.split,
-        seed=parse_int("--seed", args.seed, 0),
+        seed=parse_int("--seed", args.seed, R.SEED),
         out_dir=args.out,
-        latency_calls=parse_int("--latency-calls", args.latency_calls, 0),
+        latency_calls=parse_int("--latency-calls", args.latency_calls, R.LATENCY_CALLS),
     )
     print(markdown(result))
     return 0

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from cablefx.cli.numbers import parse_float, with_range
+from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
 HELP = "Export a run's model to RUN/model.onnx (checked against PyTorch, max |diff| <= 1e-5)."
@@ -13,7 +15,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the options of ``cablefx export``."""
     parser.add_argument("--run", metavar="RUN", help="run directory")
     parser.add_argument("--onnx", action="store_true", help="write RUN/model.onnx")
-    parser.add_argument("--atol", default="1e-5", help="largest allowed difference, N / N·m")
+    parser.add_argument(
+        "--atol",
+        default="1e-5",
+        help=with_range("largest allowed difference, N / N·m", R.ATOL),
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -22,9 +28,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--run RUN is required")
     if not args.onnx:
         raise ConfigError("name a format: --onnx (the only one so far)")
-    from cablefx.cli.configure import parse_float
     from cablefx.estimator.export import export_run_onnx
 
-    path, diff = export_run_onnx(args.run, atol=parse_float("--atol", args.atol))
+    path, diff = export_run_onnx(args.run, atol=parse_float("--atol", args.atol, R.ATOL))
     print(f"written: {path} (max |ONNX − PyTorch| = {diff:.2e} on the check samples)")
     return 0

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from cablefx.cli.numbers import parse_int, with_range
+from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 from cablefx.experiments._budget import STAGE_ORDER
 
@@ -25,7 +27,11 @@ def add_common(parser: argparse.ArgumentParser) -> None:
         choices=STAGE_ORDER,
         help="redo STEP and the stages after it even if cached (repeatable)",
     )
-    parser.add_argument("--workers", metavar="W", help="parallel processes (default: all cores)")
+    parser.add_argument(
+        "--workers",
+        metavar="W",
+        help=with_range("parallel processes (default: all cores)", R.WORKERS),
+    )
     parser.add_argument(
         "--ray",
         nargs="?",
@@ -52,16 +58,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def workers_arg(text: str | None) -> int | None:
-    """``--workers`` as a positive int (None when absent)."""
-    if text is None:
-        return None
-    try:
-        w = int(text)
-    except ValueError:
-        raise ConfigError(f"--workers must be an integer, got {text!r}") from None
-    if w < 1:
-        raise ConfigError(f"--workers must be >= 1, got {w}")
-    return w
+    """``--workers`` as an int in ``ranges.WORKERS`` (None when absent)."""
+    return parse_int("--workers", text, R.WORKERS)
 
 
 def summarize(records: dict, out: str) -> int:

@@ -11,6 +11,8 @@ import dataclasses
 import os
 from typing import Any
 
+from cablefx.cli.numbers import parse_float, parse_int, with_range
+from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
 HELP = "Simulate the UR5e handling the cable and write a data set (resumable)."
@@ -28,17 +30,39 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--preset", default="quick", metavar="NAME", help="quick (default) or paper"
     )
     parser.add_argument("--out", metavar="DIR", help="data set directory (created; resumed)")
-    parser.add_argument("--episodes", metavar="N", help="number of episodes (preset's default)")
-    parser.add_argument("--duration", metavar="S", help="seconds recorded per episode")
+    parser.add_argument(
+        "--episodes",
+        metavar="N",
+        help=with_range("number of episodes (preset's default)", R.N_EPISODES),
+    )
+    parser.add_argument(
+        "--duration",
+        metavar="S",
+        help=with_range(
+            f"seconds recorded per episode (at least {R.MIN_FRAMES} recorded frames)",
+            R.EPISODE_DURATION,
+        ),
+    )
     parser.add_argument(
         "--speed",
         nargs="+",
         metavar="V",
-        help="manipulation speed, m/s: one value, or LOW HIGH to draw each episode's speed "
-        "log-uniformly (preset's default: 0.1 1.0)",
+        help=with_range(
+            "manipulation speed, m/s: one value, or LOW HIGH to draw each episode's speed "
+            "log-uniformly (preset's default: 0.1 1.0)",
+            R.SPEED,
+        ),
     )
-    parser.add_argument("--workers", metavar="W", help="parallel processes (default: all cores)")
-    parser.add_argument("--seed", metavar="S", help="base seed; episode i depends on (seed, i)")
+    parser.add_argument(
+        "--workers",
+        metavar="W",
+        help=with_range("parallel processes (default: all cores)", R.WORKERS),
+    )
+    parser.add_argument(
+        "--seed",
+        metavar="S",
+        help=with_range("base seed; episode i depends on (seed, i)", R.SEED),
+    )
     parser.add_argument(
         "--ray",
         nargs="?",
@@ -61,38 +85,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: the quick configuration's 4 8 12 15 19 23 30 40)",
     )
     parser.add_argument(
-        "--exposure", metavar="S", help="with --camera: exposure time, s (default 0.01)"
+        "--exposure",
+        metavar="S",
+        help=with_range("with --camera: exposure time, s (default 0.01)", R.EXPOSURE),
     )
     parser.add_argument(
         "--subframes",
         metavar="N",
-        help="with --camera: renders averaged per frame for motion blur (default 4)",
+        help=with_range(
+            "with --camera: renders averaged per frame for motion blur (default 4)", R.SUBFRAMES
+        ),
+    )
+    parser.add_argument(
+        "--wait",
+        action="store_true",
+        help="if another simulate is writing into --out, wait for it to finish instead of "
+        "refusing (then resume its data set)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-
-def _int(name: str, text: str | None, minimum: int) -> int | None:
-    if text is None:
-        return None
-    try:
-        value = int(text)
-    except ValueError:
-        raise ConfigError(f"{name} must be an integer, got {text!r}") from None
-    if value < minimum:
-        raise ConfigError(f"{name} must be >= {minimum}, got {value}")
-    return value
-
-
-def _float(name: str, text: str | None, unit: str = "seconds") -> float | None:
-    if text is None:
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise ConfigError(f"{name} must be a number, got {text!r}") from None
-    if not value > 0 or value == float("inf"):
-        raise ConfigError(f"{name} must be a positive finite number of {unit}, got {text}")
-    return value
 
 
 def build_config(args: argparse.Namespace) -> Any:
@@ -101,9 +111,9 @@ def build_config(args: argparse.Namespace) -> Any:
 
     config = get_preset(args.preset)
     changes: dict[str, Any] = {}
-    episodes = _int("--episodes", args.episodes, 1)
-    duration = _float("--duration", args.duration)
-    seed = _int("--seed", args.seed, 0)
+    episodes = parse_int("--episodes", args.episodes, R.N_EPISODES)
+    duration = parse_float("--duration", args.duration, R.EPISODE_DURATION)
+    seed = parse_int("--seed", args.seed, R.SEED)
     if episodes is not None:
         changes["n_episodes"] = episodes
     if duration is not None:
@@ -114,7 +124,7 @@ def build_config(args: argparse.Namespace) -> Any:
     if speed is not None:
         if len(speed) not in (1, 2):
             raise ConfigError(f"--speed takes one value or LOW HIGH (m/s), got {len(speed)} values")
-        lo, hi = (_float("--speed", v, "m/s") for v in (speed[0], speed[-1]))
+        lo, hi = (parse_float("--speed", v, R.SPEED) for v in (speed[0], speed[-1]))
         # TrajectoryConfig validates the order and names the problem if LOW > HIGH.
         changes["trajectory"] = dataclasses.replace(config.trajectory, speed_range=(lo, hi))
     return config.replace(**changes) if changes else config
@@ -136,17 +146,13 @@ def build_camera(args: argparse.Namespace) -> Any:
     if args.feature_config is not None:
         from cablefx.representation import FeatureConfig
 
-        try:
-            fc = FeatureConfig.load(args.feature_config)
-        except OSError as exc:
-            raise ConfigError(
-                f"cannot read --feature-config {args.feature_config}: {exc.strerror}"
-            ) from None
+        # FeatureConfig.load names the file and the problem (missing, not JSON, malformed).
+        fc = FeatureConfig.load(args.feature_config)
         changes["nodes"] = tuple(i for i in fc.node_indices if 0 < i < fc.n_nodes - 1)
-    exposure = _float("--exposure", args.exposure)
+    exposure = parse_float("--exposure", args.exposure, R.EXPOSURE)
     if exposure is not None:
         changes["exposure"] = exposure
-    subframes = _int("--subframes", args.subframes, 1)
+    subframes = parse_int("--subframes", args.subframes, R.SUBFRAMES)
     if subframes is not None:
         changes["subframes"] = subframes
     return CameraConfig(**changes)
@@ -196,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--out DIR is required (the data set directory)")
     config = build_config(args)
     camera = build_camera(args)
-    workers = _int("--workers", args.workers, 1)
+    workers = parse_int("--workers", args.workers, R.WORKERS)
     if args.ray is not None and not args.ray.strip():
         raise ConfigError("--ray ADDRESS must not be empty (omit it to start a local instance)")
 
@@ -215,6 +221,7 @@ def run(args: argparse.Namespace) -> int:
         workers=workers,
         ray_address=args.ray,
         progress=not args.no_progress,
+        **({"wait": True} if getattr(args, "wait", False) else {}),
         **({"camera": camera} if camera is not None else {}),
     )
     if args.no_progress:

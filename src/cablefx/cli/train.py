@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
-from cablefx.cli.configure import parse_float, parse_int
+from cablefx.cli.numbers import parse_float, parse_int, parse_int_list, with_range
+from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
 HELP = "Train a cable effect model (rcen, plsr, ...) on a data set; writes a run directory."
@@ -17,35 +19,65 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="RUN", help="run directory to create")
     parser.add_argument("--model", default="rcen", help="rigid, plsr, mlp, cnn, bilstm, rcen")
     parser.add_argument("--repr", default="efm", help="of, rf, rf_seq, fm, efm, efm_seq")
-    parser.add_argument("--m", default="10", help="feature points by Algorithm 1, or 'all'")
+    parser.add_argument(
+        "--m",
+        default="10",
+        help=with_range("feature points by Algorithm 1, or 'all'", R.FEATURE_POINTS),
+    )
     parser.add_argument("--nodes", metavar="LIST", help="explicit feature nodes, e.g. 0,5,10,50")
     parser.add_argument("--feature-config", metavar="FILE", help="use this configuration")
-    parser.add_argument("--history", default="1", help="frames per efm_seq sample (default 1)")
-    parser.add_argument("--noise-mm", default="0", metavar="σ", help="measurement noise, mm")
-    parser.add_argument("--missing", default="0", metavar="P", help="missing-point probability")
-    parser.add_argument("--augment", default="0.1", help="extra noisy samples (default 0.1)")
-    parser.add_argument("--runs", default="1", metavar="N", help="restarts, best kept")
-    parser.add_argument("--epochs", metavar="E", help="maximum epochs")
-    parser.add_argument("--threads", metavar="T", help="torch threads (default: all cores)")
-    parser.add_argument("--seed", default="0", metavar="S")
+    parser.add_argument(
+        "--history", default="1", help=with_range("frames per efm_seq sample", R.HISTORY)
+    )
+    parser.add_argument(
+        "--noise-mm", default="0", metavar="σ", help=with_range("measurement noise", R.NOISE_MM)
+    )
+    parser.add_argument(
+        "--missing",
+        default="0",
+        metavar="P",
+        help=with_range("missing-point probability", R.PROBABILITY),
+    )
+    parser.add_argument(
+        "--augment", default="0.1", help=with_range("extra noisy samples per sample", R.AUGMENT)
+    )
+    parser.add_argument(
+        "--runs", default="1", metavar="N", help=with_range("restarts, best kept", R.RUNS)
+    )
+    parser.add_argument("--epochs", metavar="E", help=with_range("maximum epochs", R.EPOCHS))
+    parser.add_argument(
+        "--threads", metavar="T", help=with_range("torch threads (default: all cores)", R.WORKERS)
+    )
+    parser.add_argument("--seed", default="0", metavar="S", help=with_range("seed", R.SEED))
     parser.add_argument(
         "--param", action="append", default=[], metavar="KEY=JSON",
-        help="model hyperparameter, e.g. --param channels=32 (repeatable)",
+        help="model hyperparameter, e.g. --param channels=32 (repeatable; the model checks "
+        "its range)",
     )  # fmt: skip
     parser.add_argument("--force", action="store_true", help="retrain a finished run")
     parser.add_argument("--no-progress", action="store_true")
 
 
+def _reject_constant(name: str) -> None:
+    raise ConfigError(f"--param values must be finite, got {name}")
+
+
 def _params(items: list[str]) -> dict:
+    """``--param KEY=JSON`` items as a dict; text that is not JSON stays a string."""
     out = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
             raise ConfigError(f"--param must be KEY=VALUE, got {item!r}")
         try:
-            out[key.strip()] = json.loads(value)
+            parsed = json.loads(value, parse_constant=_reject_constant)
         except ValueError:
-            out[key.strip()] = value
+            parsed = value
+        if isinstance(parsed, str) and parsed.strip().lower() in {"nan", "inf", "-inf", "+inf"}:
+            raise ConfigError(f"--param {key.strip()} must be finite, got {value!r}")
+        if isinstance(parsed, float) and not math.isfinite(parsed):  # 1e999 parses as inf
+            raise ConfigError(f"--param {key.strip()} must be finite, got {value!r}")
+        out[key.strip()] = parsed
     return out
 
 
@@ -53,17 +85,11 @@ def run(args: argparse.Namespace) -> int:
     """Run ``cablefx train``; prints the run directory and its validation figures."""
     if not args.data or not args.out:
         raise ConfigError("--data DIR and --out RUN are required")
-    m = args.m if str(args.m) == "all" else parse_int("--m", args.m, 2)
-    nodes = None
-    if args.nodes:
-        try:
-            nodes = [int(x) for x in args.nodes.split(",")]
-        except ValueError:
-            raise ConfigError(
-                f"--nodes must be comma-separated integers, got {args.nodes!r}"
-            ) from None
-    epochs = parse_int("--epochs", args.epochs, 1)
-    threads = parse_int("--threads", args.threads, 1)
+    m = args.m if str(args.m) == "all" else parse_int("--m", args.m, R.FEATURE_POINTS)
+    nodes = parse_int_list("--nodes", args.nodes, R.Range(0, 10**6, integer=True))
+    epochs = parse_int("--epochs", args.epochs, R.EPOCHS)
+    threads = parse_int("--threads", args.threads, R.WORKERS)
+    params = _params(args.param)
     from cablefx.estimator.training import METRICS_FILE, is_complete_run, train
 
     existed = is_complete_run(args.out)
@@ -74,18 +100,18 @@ def run(args: argparse.Namespace) -> int:
         representation=args.repr,
         m=m,
         feature_config=args.feature_config,
-        noise_mm=parse_float("--noise-mm", args.noise_mm),
-        missing=parse_float("--missing", args.missing),
-        augment=parse_float("--augment", args.augment),
-        n_runs=parse_int("--runs", args.runs, 1),
-        seed=parse_int("--seed", args.seed, 0),
+        noise_mm=parse_float("--noise-mm", args.noise_mm, R.NOISE_MM),
+        missing=parse_float("--missing", args.missing, R.PROBABILITY),
+        augment=parse_float("--augment", args.augment, R.AUGMENT),
+        n_runs=parse_int("--runs", args.runs, R.RUNS),
+        seed=parse_int("--seed", args.seed, R.SEED),
         max_epochs=epochs,
         threads=threads,
         progress=not args.no_progress,
         force=args.force,
         nodes=nodes,
-        history=parse_int("--history", args.history, 1),
-        **_params(args.param),
+        history=parse_int("--history", args.history, R.HISTORY),
+        **params,
     )
     if existed and not args.force:
         print(f"{out}: finished run kept (use --force to retrain)")

@@ -14,14 +14,12 @@ See ``docs/data_format.md`` for the full description.
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import io
 import json
 import math
 import os
 import re
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -29,6 +27,16 @@ from typing import Any
 import numpy as np
 
 from cablefx.config.errors import DataError
+
+# The one JSON sanitiser and atomic writer live in cablefx.config.jsonio; re-exported here
+# because the data layer's callers have always imported them from this module.
+from cablefx.config.jsonio import (  # noqa: F401
+    TMP_SUFFIX,
+    atomic_write_bytes,
+    atomic_write_text,
+    dumps,
+    to_jsonable,
+)
 from cablefx.sim.schema import CAMERA_FEATURES, FEATURES, frame_shape
 
 FORMAT_NAME = "cablefx-dataset"
@@ -40,7 +48,6 @@ DISCARDED_PATH = "meta/discarded.jsonl"
 STATS_PATH = "meta/stats.json"
 DATA_DIR = "data"
 EPISODE_FILE_RE = re.compile(r"^data/episode_(\d{6,})\.parquet$")
-TMP_SUFFIX = ".cablefx-tmp"
 
 # Fixed writer settings: together with the absence of timestamps in Parquet metadata they make
 # the same arrays give the same bytes (one row group per episode; byte-stream-split encoding
@@ -179,28 +186,6 @@ def validate_info(info: Any, where: str = INFO_PATH) -> None:
         raise DataError(f"{where}: 'config' is missing or not an object")
 
 
-def to_jsonable(obj: Any) -> Any:
-    """``obj`` with NumPy scalars/arrays and tuples turned into plain JSON types."""
-    if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None  # strict JSON has no NaN/inf
-    if obj is None or isinstance(obj, (str, int, float, bool)):
-        return obj
-    return str(obj)
-
-
-def dumps(obj: Any, indent: int | None = None) -> str:
-    """Deterministic strict JSON (sorted keys, no NaN)."""
-    return json.dumps(to_jsonable(obj), sort_keys=True, indent=indent, allow_nan=False)
-
-
 def read_json(path: Path, what: str) -> Any:
     """Parse a JSON file, turning every failure into a DataError naming ``what``."""
     try:
@@ -246,52 +231,6 @@ def read_jsonl(path: Path, what: str) -> tuple[list[dict[str, Any]], bool]:
             raise DataError(f"{what} {path} line {no} is not a JSON object")
         records.append(rec)
     return records, torn
-
-
-def _fsync_dir(directory: Path) -> None:
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return  # not supported on this platform (Windows): the file itself is synced
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-@functools.lru_cache(maxsize=1)
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that readers see either the old file or the whole new one."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=TMP_SUFFIX)
-    try:
-        # mkstemp creates 0600; give the file the mode a plain open() would have.
-        os.chmod(tmp, 0o666 & ~_umask())
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    _fsync_dir(path.parent)
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """UTF-8 text version of :func:`atomic_write_bytes`."""
-    atomic_write_bytes(path, text.encode("utf-8"))
 
 
 def append_line(path: Path, record: dict[str, Any]) -> None:

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from cablefx.config.errors import ConfigError, DataError
+from cablefx.config.lock import output_lock
 from cablefx.data import executors
 from cablefx.data.format import (
     DISCARDED_PATH,
@@ -272,6 +273,7 @@ def generate(
     progress: bool = True,
     episode_fn: Callable[[Any, int], Any] | None = None,
     camera: Any = None,
+    wait: bool = False,
 ) -> GenerateSummary:
     """Simulate every episode of ``config`` into the data set at ``out_dir``.
 
@@ -296,6 +298,9 @@ def generate(
     camera : CameraConfig, optional
         Also record the camera measurement (``CAMERA_FEATURES`` columns; the settings go to
         ``info.json["camera"]``, so resuming with other settings is refused).
+    wait : bool
+        When another writer holds ``out_dir`` (its ``.cablefx.lock``), wait for it instead of
+        refusing; the data set it leaves is then resumed.
 
     Returns
     -------
@@ -306,13 +311,10 @@ def generate(
     ------
     ConfigError
         Bad arguments, unwritable ``out_dir``, settings differing from an existing data set,
-        Ray requested but missing.
+        Ray requested but missing, ``out_dir`` in use by another writer.
     DataError
         ``out_dir`` holds something that is not a readable cablefx data set.
     """
-    from tqdm.auto import tqdm
-    from tqdm.contrib.logging import logging_redirect_tqdm
-
     t0 = time.perf_counter()
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)):
         raise ConfigError(f"workers must be an integer >= 1, got {workers!r}")
@@ -320,6 +322,26 @@ def generate(
         raise ConfigError(f"workers must be >= 1, got {workers}")
     out = Path(out_dir)
     prepare_out_dir(out)
+    # One writer per data set: a second run would delete the first's in-flight temporaries
+    # and redo the episodes it is computing (docs/data_format.md, "Concurrent writers").
+    with output_lock(out, "cablefx simulate", wait=wait):
+        return _generate_locked(config, out, workers, ray_address, progress, episode_fn, camera, t0)
+
+
+def _generate_locked(
+    config: Any,
+    out: Path,
+    workers: int | None,
+    ray_address: str | None,
+    progress: bool,
+    episode_fn: Callable[[Any, int], Any] | None,
+    camera: Any,
+    t0: float,
+) -> GenerateSummary:
+    """The body of :func:`generate`, run while holding ``out``'s lock."""
+    from tqdm.auto import tqdm
+    from tqdm.contrib.logging import logging_redirect_tqdm
+
     fn = episode_fn if episode_fn is not None else _default_episode_fn(camera)
     _check_or_write_info(out, build_info(config, camera))
     remove_stale_temporaries(out)

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import json
 import os
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -12,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from cablefx.config.errors import ConfigError
+from cablefx.config.jsonio import atomic_write_text, write_json
 from cablefx.estimator.features import RIGID, build_xy
 
 #: Bin edges of the episode mean speed, m/s (the issue's bins).
@@ -232,27 +231,9 @@ def evaluate(
         )
     dest = Path(out_dir) if out_dir is not None else run
     dest.mkdir(parents=True, exist_ok=True)
-    _atomic_write(dest / EVALUATION_JSON, json.dumps(_clean(result), indent=2) + "\n")
-    _atomic_write(dest / EVALUATION_MD, markdown(result))
+    write_json(dest / EVALUATION_JSON, result, sort_keys=False)
+    atomic_write_text(dest / EVALUATION_MD, markdown(result))
     return result
-
-
-def _clean(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, list):
-        return [_clean(x) for x in v]
-    if isinstance(v, float) and not np.isfinite(v):
-        return None if np.isnan(v) else ("inf" if v > 0 else "-inf")
-    return v
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
 
 
 def _row(name: str, s: dict[str, Any] | None, n: int | None = None) -> str:

@@ -104,8 +104,11 @@ def _window_speed(ep: dict[str, np.ndarray], dt: float) -> np.ndarray:
         return np.asarray(speed, dtype=float)
     kernel = np.ones(2 * half + 1)
     # Normalise by the samples actually inside the window so the edges are not biased low.
-    num = np.convolve(speed, kernel, mode="same")
-    den = np.convolve(np.ones_like(speed), kernel, mode="same")
+    # mode="full" sliced to the centred part is mode="same" for any length: "same" returns
+    # max(len(speed), len(kernel)) samples, too many for episodes shorter than the window.
+    n = len(speed)
+    num = np.convolve(speed, kernel, mode="full")[half : half + n]
+    den = np.convolve(np.ones_like(speed), kernel, mode="full")[half : half + n]
     return num / den
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from cablefx import __version__
 from cablefx.config.errors import ConfigError, DataError
+from cablefx.config.jsonio import write_json
 from cablefx.estimator.features import RIGID, build_xy, check_nodes, representation_names
 
 logger = logging.getLogger("cablefx.estimator")
@@ -353,9 +354,9 @@ def _write_run(
         est.save(tmp / "model")
         fc.save(tmp / FEATURES_FILE)
         for name, data in ((METRICS_FILE, metrics), (HISTORY_FILE, history)):
-            (tmp / name).write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+            write_json(tmp / name, data, sort_keys=False)
         # config.json last: its presence marks the run complete.
-        (tmp / CONFIG_FILE).write_text(json.dumps(_jsonable(config), indent=2) + "\n")
+        write_json(tmp / CONFIG_FILE, config, sort_keys=False)
         os.chmod(tmp, 0o755)
         if out.exists() and force:
             trash = out.with_name(f".{out.name}.old-{os.getpid()}")
@@ -367,17 +368,3 @@ def _write_run(
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, float) and not np.isfinite(v):
-        return None
-    return v

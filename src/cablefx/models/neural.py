@@ -18,6 +18,7 @@ import torch
 from torch import nn
 
 from cablefx.config.errors import ConfigError, DataError
+from cablefx.config.jsonio import to_jsonable
 
 from .architectures import (
     BiLSTMNet,
@@ -57,16 +58,6 @@ def _channel_stats(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             v = x[:, c][:, live]
             mean[c][live], std[c][live] = v.mean(), max(float(v.std()), 1e-12)
     return mean, std
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, float) and not np.isfinite(v):
-        return None
-    if isinstance(v, dict):
-        return {k: _jsonable(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_jsonable(x) for x in v]
-    return v
 
 
 def _array(meta: dict, name: str, shape: tuple[int, ...], positive: bool = False) -> np.ndarray:
@@ -205,7 +196,7 @@ class TorchModel(CableEffectModel):
 
     # Persistence.
     def _state_meta(self) -> dict[str, Any]:
-        return _jsonable(
+        return to_jsonable(
             {
                 "a": float(self.a_),
                 "normalization": {

@@ -32,6 +32,7 @@ import numpy as np
 from sklearn.utils.validation import check_is_fitted
 
 from cablefx import __version__
+from cablefx.config.jsonio import dumps, to_jsonable
 
 from .base import CableEffectModel, ModelFormatError
 from .registry import available, make, model_class, param_names
@@ -48,14 +49,6 @@ _STATE_KEYS = {
     "plsr": {"n_components_"},
     **{n: {"a", "k", "normalization", "training"} for n in ("mlp", "cnn", "bilstm", "rcen")},
 }
-
-
-def _to_json(v: Any) -> Any:
-    if isinstance(v, tuple | list):
-        return [_to_json(x) for x in v]
-    if isinstance(v, np.generic):
-        return v.item()
-    return v
 
 
 def save_model(model: CableEffectModel, directory: str | Path) -> Path:
@@ -93,7 +86,7 @@ def save_model(model: CableEffectModel, directory: str | Path) -> Path:
         "format_version": FORMAT_VERSION,
         "cablefx_version": __version__,
         "model": model.name,
-        "params": {k: _to_json(v) for k, v in model.get_params().items()},
+        "params": to_jsonable(model.get_params()),
         "input_shape": list(model.input_shape_),
         **state,
     }
@@ -101,7 +94,7 @@ def save_model(model: CableEffectModel, directory: str | Path) -> Path:
     # Write-then-rename, so an interrupted save never leaves a half-written pair behind.
     tmp_w, tmp_c = d / (WEIGHTS_NAME + ".tmp"), d / (CONFIG_NAME + ".tmp")
     save_file(tensors, str(tmp_w), metadata={"format": FORMAT})
-    tmp_c.write_text(json.dumps(config, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    tmp_c.write_text(dumps(config, indent=1, sort_keys=False) + "\n", encoding="utf-8")
     os.replace(tmp_w, d / WEIGHTS_NAME)
     os.replace(tmp_c, d / CONFIG_NAME)
     return d

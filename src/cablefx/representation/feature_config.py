@@ -17,6 +17,7 @@ from sklearn.cross_decomposition import PLSRegression
 from threadpoolctl import threadpool_limits
 
 from cablefx.config.errors import ConfigError, DataError
+from cablefx.config.jsonio import write_json
 
 from ._checks import as_points, check_finite, check_int, check_positive
 
@@ -194,6 +195,8 @@ class FeatureConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> FeatureConfig:
         """Inverse of :meth:`to_dict`; raises ConfigError on another format."""
+        if not isinstance(data, dict):
+            raise ConfigError(f"not a feature configuration: a JSON {type(data).__name__}")
         if data.get("format") != _FORMAT:
             raise ConfigError(
                 f"not a feature configuration ({_FORMAT}): format={data.get('format')!r}"
@@ -216,14 +219,31 @@ class FeatureConfig:
 
     def save(self, path: str | Path) -> Path:
         """Write the configuration as JSON; returns the path."""
-        path = Path(path)
-        path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
-        return path
+        return write_json(path, self.to_dict(), sort_keys=False)
 
     @classmethod
     def load(cls, path: str | Path) -> FeatureConfig:
-        """Read a configuration written by :meth:`save`."""
-        return cls.from_dict(json.loads(Path(path).read_text()))
+        """Read a configuration written by :meth:`save`.
+
+        Raises
+        ------
+        ConfigError
+            The file is missing or unreadable, not JSON, or not a valid configuration; the
+            message names the file.
+        """
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise ConfigError(f"feature configuration {path} not found") from None
+        except OSError as exc:
+            raise ConfigError(f"cannot read feature configuration {path}: {exc.strerror}") from None
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"feature configuration {path} is not valid JSON: {exc}") from None
+        try:
+            return cls.from_dict(data)
+        except ConfigError as exc:
+            raise ConfigError(f"{path}: {exc}") from None
 
 
 def configure_feature_points(

@@ -6,6 +6,7 @@ import math
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+from cablefx.config import ranges as R
 from cablefx.config.cable import CableSpec
 from cablefx.config.errors import ConfigError
 
@@ -99,6 +100,10 @@ class SimSettings:
         _finite("settle_time", self.settle_time)
         if self.cable_armature < 0 or self.settle_time < 0:
             raise ConfigError("cable_armature and settle_time must be >= 0")
+        # Documented ranges (docs/ranges.md): bound the cost of a run.
+        R.SETTLE_TIME.check("settle_time (s)", self.settle_time)
+        R.RECORD_HZ.check("record_hz (Hz)", self.record_hz)
+        R.SOLVER_ITERATIONS.check("solver_iterations", self.solver_iterations)
 
     @property
     def steps_per_record(self) -> int:
@@ -164,6 +169,8 @@ class TrajectoryConfig:
             raise ConfigError(
                 f"speed_range must satisfy 0 < low <= high (m/s), got {self.speed_range}"
             )
+        # The planned path is speed x duration long: an upper bound keeps it finite.
+        R.SPEED.check("speed_range high (m/s)", hi)
         positive = (
             "waypoint_spacing",
             "max_joint_velocity",
@@ -215,13 +222,17 @@ class SimConfig:
     preset: str = "custom"
 
     def __post_init__(self) -> None:
-        if not isinstance(self.n_episodes, int) or self.n_episodes < 1:
-            raise ConfigError(f"n_episodes must be an integer >= 1, got {self.n_episodes!r}")
-        _finite("episode_duration", self.episode_duration)
-        if self.episode_duration <= 0:
-            raise ConfigError(f"episode_duration must be > 0 s, got {self.episode_duration}")
-        if not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
+        R.N_EPISODES.check("n_episodes", self.n_episodes)
+        R.EPISODE_DURATION.check("episode_duration (s)", self.episode_duration)
+        R.SEED.check("seed", self.seed)
+        if self.frames_per_episode < R.MIN_FRAMES:
+            # A 0- or 1-frame episode has no velocity and no speed window: refuse it here
+            # rather than write episodes that every consumer would have to special-case.
+            raise ConfigError(
+                f"episode_duration {self.episode_duration:g} s records "
+                f"{self.frames_per_episode} frames at {self.sim.record_hz:g} Hz; at least "
+                f"{R.MIN_FRAMES} are needed (>= {R.MIN_FRAMES / self.sim.record_hz:g} s)"
+            )
 
     @property
     def frames_per_episode(self) -> int:

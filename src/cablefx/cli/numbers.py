@@ -1,0 +1,80 @@
+"""The one number parser of the ``cablefx`` command line.
+
+Numbers are parsed here rather than by argparse so that every bad argument gets the
+dispatcher's one-line error (a ``ConfigError`` naming the option, its range and the text)
+instead of argparse's usage block. The ranges come from :mod:`cablefx.config.ranges`, the same
+ones the config dataclasses enforce, and :func:`with_range` puts them into ``--help``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from cablefx.config.errors import ConfigError
+from cablefx.config.ranges import Range
+
+
+def with_range(text: str, rng: Range) -> str:
+    """``text`` for ``--help`` with the option's allowed range appended."""
+    return f"{text}; range {rng}"
+
+
+def parse_int(name: str, text: str | int | None, rng: Range) -> int | None:
+    """``text`` as an integer inside ``rng`` (None stays None).
+
+    Parameters
+    ----------
+    name : str
+        The option, e.g. ``"--seed"``: named in the error.
+    text : str, int or None
+        The command-line text ("12", " 12 "); floats such as "1.5" or "1e3" are refused.
+    rng : Range
+        Allowed values.
+
+    Raises
+    ------
+    ConfigError
+        Not an integer, or out of range.
+    """
+    if text is None:
+        return None
+    if isinstance(text, bool):
+        raise ConfigError(f"{name} must be an integer in {rng}, got {text!r}")
+    try:
+        value = int(text)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be an integer in {rng}, got {text!r}") from None
+    if not rng.contains(value):
+        raise ConfigError(f"{name} must be in {rng}, got {value}")
+    return value
+
+
+def parse_float(name: str, text: str | float | None, rng: Range) -> float | None:
+    """``text`` as a finite float inside ``rng`` (None stays None).
+
+    Raises
+    ------
+    ConfigError
+        Not a number, NaN or infinite, or out of range.
+    """
+    if text is None:
+        return None
+    if isinstance(text, bool):
+        raise ConfigError(f"{name} must be a number in {rng}, got {text!r}")
+    try:
+        value = float(text)
+    except (TypeError, ValueError, OverflowError):
+        raise ConfigError(f"{name} must be a number in {rng}, got {text!r}") from None
+    if not math.isfinite(value) or not rng.contains(value):
+        raise ConfigError(f"{name} must be a finite number in {rng}, got {text}")
+    return value
+
+
+def parse_int_list(name: str, text: str | None, rng: Range) -> list[int] | None:
+    """Comma-separated integers, each inside ``rng`` (None stays None)."""
+    if text is None:
+        return None
+    items = [t for t in str(text).split(",")]
+    if not items or any(not t.strip() for t in items):
+        raise ConfigError(f"{name} must be comma-separated integers, got {text!r}")
+    return [parse_int(name, t.strip(), rng) for t in items]  # type: ignore[misc]

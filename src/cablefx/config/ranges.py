@@ -1,0 +1,112 @@
+"""Documented ranges of the numeric settings, enforced by the config dataclasses and the CLI.
+
+A value outside its range is refused with a ``ConfigError`` naming the setting, the range and
+the value: a range bounds what a run can cost (``--duration 1e300`` would plan an endless path)
+and rules out values that are physically meaningless. The CLI shows each range in ``--help``.
+See ``docs/ranges.md`` for the reasoning behind each bound.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from cablefx.config.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Range:
+    """A closed (or left-open) interval of allowed values.
+
+    Parameters
+    ----------
+    lo, hi : float
+        Bounds, in ``unit``.
+    unit : str
+        Unit shown in messages and help ("" for counts).
+    lo_open : bool
+        True: ``lo`` itself is excluded (e.g. a duration must be > 0).
+    integer : bool
+        Only integers are allowed (bool is not an integer here).
+    """
+
+    lo: float
+    hi: float
+    unit: str = ""
+    lo_open: bool = False
+    integer: bool = False
+
+    def __str__(self) -> str:
+        lo = f"{self.lo:g}" if not self.integer else str(int(self.lo))
+        hi = f"{self.hi:g}" if not self.integer else str(int(self.hi))
+        text = f"{'(' if self.lo_open else '['}{lo}, {hi}]"
+        return f"{text} {self.unit}".rstrip()
+
+    def contains(self, value: float) -> bool:
+        """True when ``value`` lies inside the range."""
+        above = value > self.lo if self.lo_open else value >= self.lo
+        return bool(above and value <= self.hi)
+
+    def check(self, name: str, value: Any) -> Any:
+        """``value`` unchanged when it is a number (an int for ``integer``) in the range.
+
+        Raises
+        ------
+        ConfigError
+            Not a number, not finite, not an integer where one is needed, or out of range.
+        """
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            kind = "an integer" if self.integer else "a number"
+            raise ConfigError(f"{name} must be {kind} in {self}, got {value!r}")
+        if self.integer and not isinstance(value, int):
+            raise ConfigError(f"{name} must be an integer in {self}, got {value!r}")
+        if not math.isfinite(value) or not self.contains(value):
+            raise ConfigError(f"{name} must be in {self}, got {value!r}")
+        return value
+
+
+#: Episodes per data set: 1e6 x 25 s is ~40x the paper's 1.2 M samples.
+N_EPISODES = Range(1, 1_000_000, integer=True)
+#: Recorded seconds per episode: 10 minutes bounds the planned path (speed x duration) and the
+#: memory of one episode (~12,000 frames at 20 Hz); the paper records 25 s.
+EPISODE_DURATION = Range(0.0, 600.0, "s", lo_open=True)
+#: Fewest recorded frames of an episode: velocities and the speed window need two.
+MIN_FRAMES = 2
+#: Mean Cartesian clamp speed: the UR5e's tool speed limit is ~1 m/s in its default safety
+#: configuration and its joints allow ~2-3 m/s at the tool; the paper goes up to 1 m/s.
+SPEED = Range(0.0, 2.0, "m/s", lo_open=True)
+#: Seeds: NumPy and torch take any non-negative integer; 2**32 - 1 keeps them portable.
+SEED = Range(0, 2**32 - 1, integer=True)
+#: Worker processes / torch threads.
+WORKERS = Range(1, 1024, integer=True)
+#: Settling time before recording, s.
+SETTLE_TIME = Range(0.0, 60.0, "s")
+#: Recording rate, Hz (it must also divide the physics rate, 1 kHz or faster).
+RECORD_HZ = Range(0.0, 1000.0, "Hz", lo_open=True)
+#: Solver iterations per physics step.
+SOLVER_ITERATIONS = Range(1, 10_000, integer=True)
+#: Measurement noise σ, mm: beyond 1 m the positions carry no information about a 1 m cable.
+NOISE_MM = Range(0.0, 1000.0, "mm")
+#: Probability of a missing point.
+PROBABILITY = Range(0.0, 1.0)
+#: Augmented samples per training sample.
+AUGMENT = Range(0.0, 100.0)
+#: Restarts of a network's training, best kept.
+RUNS = Range(1, 1000, integer=True)
+#: Maximum training epochs.
+EPOCHS = Range(1, 1_000_000, integer=True)
+#: Frames per sequential sample.
+HISTORY = Range(1, 1000, integer=True)
+#: Feature points of Algorithm 1 (at most the cable's node count, checked later).
+FEATURE_POINTS = Range(2, 10_000, integer=True)
+#: PLSR segments of Algorithm 1.
+SEGMENTS = Range(1, 100_000, integer=True)
+#: Calls of the latency measurement (0 skips it).
+LATENCY_CALLS = Range(0, 10_000_000, integer=True)
+#: Camera exposure time, s.
+EXPOSURE = Range(0.0, 1.0, "s", lo_open=True)
+#: Renders averaged per camera frame.
+SUBFRAMES = Range(1, 256, integer=True)
+#: Largest allowed ONNX-vs-PyTorch difference, N / N·m.
+ATOL = Range(0.0, 1e3, "N", lo_open=True)
