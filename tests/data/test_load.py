@@ -211,8 +211,25 @@ def test_parquet_with_wrong_schema(dataset_dir, tmp_path, config):
     (dataset_dir / "data/episode_000001.parquet").write_bytes(
         (other / "data/episode_000001.parquet").read_bytes()
     )
+    with pytest.raises(DataError, match="truncated or replaced"):
+        load_dataset(dataset_dir)
+    # With a record that matches the foreign file, the schema check still catches it.
+    _rerecord(dataset_dir, 1)
     with pytest.raises(DataError, match="node_pos"):
         load_dataset(dataset_dir)
+
+
+def _rerecord(root, index):
+    """Make episode ``index``'s record match its (edited) file: size and SHA-256."""
+    from cablefx.data.format import sha256_file
+
+    p = root / "meta/episodes.jsonl"
+    recs = [json.loads(line) for line in p.read_text().splitlines()]
+    for rec in recs:
+        if rec["index"] == index:
+            f = root / rec["file"]
+            rec["bytes"], rec["sha256"] = f.stat().st_size, sha256_file(f)
+    p.write_text("".join(json.dumps(r) + "\n" for r in recs))
 
 
 def test_record_pointing_outside_data_dir(dataset_dir):

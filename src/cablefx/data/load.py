@@ -28,6 +28,7 @@ from cablefx.data.format import (
     read_jsonl,
     validate_info,
 )
+from cablefx.data.integrity import check_episode_values, stats_bounds, verify_episode_file
 from cablefx.sim.config import SimConfig
 from cablefx.sim.schema import CAMERA_FEATURES, FEATURES
 
@@ -310,6 +311,7 @@ def load_dataset(
     velocity_filter: str | None = None,
     features: Sequence[str] | None = None,
     measurement: str = "truth",
+    verify: bool = True,
 ) -> Dataset:
     """Load a data set written by :func:`cablefx.data.generate`.
 
@@ -342,6 +344,11 @@ def load_dataset(
         'camera' (a ``simulate --camera`` data set only): ``node_pos``/``node_vel`` become the
         camera measurement, see :func:`apply_camera`; noise and missing points must then be 0
         (the camera makes its own) and velocity_filter may not be 'simulator'.
+
+    verify : bool
+        Check every episode file's SHA-256 against ``meta/episodes.jsonl`` (default). False
+        skips only the hash (sizes, finiteness and plausibility are always checked); see
+        ``docs/data_format.md`` for what loading refuses and what the hash costs.
 
     Returns
     -------
@@ -399,12 +406,15 @@ def load_dataset(
         logger.warning("%s ends in a cut-off line (interrupted run); it is ignored", EPISODES_PATH)
     episodes, indices, metas = [], [], []
     seen: set[int] = set()
+    bounds = stats_bounds(stats, [r for r in records if isinstance(r.get("n_frames"), int)])
     for rec in sorted(
         records, key=lambda r: r.get("index", -1) if isinstance(r.get("index"), int) else -1
     ):
         _check_record(rec, root, seen)
         seen.add(rec["index"])
+        verify_episode_file(root, rec, verify)
         ep = decode_episode(root / rec["file"], n_nodes, rec["n_frames"], names, n_points)
+        check_episode_values(ep, f"episode {rec['index']} ({root / rec['file']})", config, bounds)
         if measurement == "camera":
             apply_camera(ep, info["camera"]["nodes"])
         elif noise_mm > 0 or missing > 0 or velocity_filter != "simulator":
