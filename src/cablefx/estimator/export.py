@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
 import numpy as np
 
 from cablefx.config.errors import ConfigError
-
-ONNX_FILE = "model.onnx"
+from cablefx.estimator.run_config import ONNX_FILE
 
 
 def export_run_onnx(
@@ -46,7 +46,7 @@ def export_run_onnx(
     from cablefx.models.onnx_export import onnx_session
 
     run = Path(run_dir)
-    cfg = read_run_config(run)
+    cfg = read_run_config(run, check_onnx=False)  # the old model.onnx is being replaced
     model = models.load(run / "model")
     shape = tuple(model.input_shape_)
     rng = np.random.default_rng(seed)
@@ -65,7 +65,20 @@ def export_run_onnx(
         raise ConfigError(f"atol must be > 0, got {atol}")
     path = models.export_onnx(model, run / ONNX_FILE, X, atol=atol)
     got = onnx_session(path).run(None, {"features": X.astype(np.float32)})[0]
+    _record_onnx(run, path)
     return path, float(np.max(np.abs(got - model.predict(X))))
+
+
+def _record_onnx(run: Path, path: Path) -> None:
+    """Add ``model.onnx``'s size and SHA-256 to the run's record (runs that have one)."""
+    from cablefx.config.jsonio import write_json
+    from cablefx.estimator.run_config import file_record
+    from cablefx.estimator.training import CONFIG_FILE
+
+    raw = json.loads((run / CONFIG_FILE).read_text(encoding="utf-8"))
+    if isinstance(raw.get("files"), dict):  # runs written before the record stay unverified
+        raw["files"][ONNX_FILE] = file_record(path)
+        write_json(run / CONFIG_FILE, raw, sort_keys=False)
 
 
 def _data_samples(cfg: dict, n: int) -> np.ndarray | None:

@@ -20,9 +20,10 @@ from typing import Any
 import numpy as np
 
 from cablefx import __version__
-from cablefx.config.errors import ConfigError, DataError
+from cablefx.config.errors import CablefxError, ConfigError, DataError
 from cablefx.config.jsonio import write_json
 from cablefx.estimator.features import RIGID, build_xy, check_nodes, representation_names
+from cablefx.estimator.run_config import record_files
 
 logger = logging.getLogger("cablefx.estimator")
 
@@ -284,9 +285,8 @@ def train(
             model_params,
             {"n_runs": n_runs, "seed": seed, "max_epochs": max_epochs, "progress": progress},
         )
-        est = models.make(model, **params)
         t_fit = time.perf_counter()
-        est.fit(X, y, X_val, y_val)
+        est = _make_and_fit(models, model, params, model_params, (X, y, X_val, y_val))
         fit_s = time.perf_counter() - t_fit
         a = getattr(est, "a_", None)
         metrics = {
@@ -345,6 +345,22 @@ def train(
     return out
 
 
+def _make_and_fit(models: Any, model: str, params: dict, given: dict, data: tuple) -> Any:
+    """The fitted model; a hyperparameter the model cannot use (``channels=-4``, a string
+    where a number belongs) is a ConfigError naming the parameters, not a torch traceback."""
+    try:
+        est = models.make(model, **params)
+        est.fit(*data)
+    except CablefxError:
+        raise
+    except (ValueError, TypeError, RuntimeError, OverflowError, ZeroDivisionError) as exc:
+        shown = ", ".join(f"{k}={v!r}" for k, v in given.items()) or "the defaults"
+        raise ConfigError(
+            f"model {model!r} cannot be trained with {shown}: {type(exc).__name__}: {exc}"
+        ) from exc
+    return est
+
+
 def _write_run(
     out: Path, est: Any, fc: Any, config: dict, metrics: dict, history: dict, force: bool
 ) -> None:
@@ -355,6 +371,8 @@ def _write_run(
         fc.save(tmp / FEATURES_FILE)
         for name, data in ((METRICS_FILE, metrics), (HISTORY_FILE, history)):
             write_json(tmp / name, data, sort_keys=False)
+        # Sizes, hashes and tensor shapes, checked when the run is read (run_config.py).
+        config = {**config, "files": record_files(tmp)}
         # config.json last: its presence marks the run complete.
         write_json(tmp / CONFIG_FILE, config, sort_keys=False)
         os.chmod(tmp, 0o755)
