@@ -10,6 +10,7 @@ import argparse
 import importlib
 import os
 import sys
+from pathlib import Path
 from typing import NoReturn
 
 from cablefx import __version__
@@ -62,6 +63,13 @@ def build_parser() -> argparse.ArgumentParser:
 def _os_error(exc: OSError) -> str:
     """One line for an OSError: what failed, on which file, and why."""
     why = exc.strerror or type(exc).__name__
+    name = exc.filename
+    if isinstance(exc, (FileExistsError, NotADirectoryError)) and name is not None:
+        # mkdir(exist_ok=True) and open() below a file: a file sits where a directory belongs.
+        here = Path(os.fsdecode(name))
+        for p in (here, *here.parents):
+            if p.exists() and not p.is_dir():
+                return f"{p} is a file where a directory is expected ({why})"
     if exc.filename is not None and exc.filename2 is not None:
         return f"{why}: {exc.filename} -> {exc.filename2}"
     if exc.filename is not None:
