@@ -1,3 +1,21 @@
 import os
+import tempfile
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# Hypothesis keeps its files (example database, caches) under this directory: never the
+# repository (the fuzz tests also pass database=None).
+os.environ.setdefault(
+    "HYPOTHESIS_STORAGE_DIRECTORY", os.path.join(tempfile.gettempdir(), "cablefx-hypothesis")
+)
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Print the fuzz tests' case counts (tests/fuzz_support.py)."""
+    import sys
+
+    mod = sys.modules.get("tests.fuzz_support")
+    lines = mod.summary() if mod is not None else []
+    if lines:
+        terminalreporter.section("fuzz cases")
+        for line in lines:
+            terminalreporter.write_line(line)

@@ -92,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
     except UsageError as exc:
-        print(f"cablefx: error: {exc}", file=sys.stderr)
+        print(f"cablefx: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
     except SystemExit as exc:  # --help and --version
         return int(exc.code or 0) if not isinstance(exc.code, str) else 2
@@ -100,6 +100,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     where = f"cablefx {args.command}: error:"
+    blank = _blank_option(args)
+    if blank is not None:
+        # An empty path or number is never meant: "--run ''" used to mean "no run" and start
+        # the whole benchmark.
+        print(f"{where} {_one_line(blank)} must not be empty", file=sys.stderr)
+        return 2
     try:
         return int(args._module.run(args) or 0)
     except CablefxError as exc:
@@ -124,6 +130,20 @@ def main(argv: list[str] | None = None) -> int:
         return 70
 
 
+def _blank_option(args: argparse.Namespace) -> str | None:
+    """The first option given an empty (or all-blank) value, as ``--name``; None if none."""
+    for dest, value in vars(args).items():
+        values = value if isinstance(value, list) else [value]
+        if dest not in ("command", "_module") and any(
+            isinstance(v, str) and not v.strip() for v in values
+        ):
+            return "NAME" if dest == "name" else "--" + dest.replace("_", "-")
+    return None
+
+
 def _one_line(text: str) -> str:
-    """``text`` on one line (messages that quote a file may hold newlines)."""
-    return " ".join(text.split()) or "(no message)"
+    """``text`` on one line: messages that quote a file may hold newlines, and arguments may
+    hold control characters (shown escaped, e.g. ``\\x1e``, which would break the line)."""
+    text = " ".join(text.replace("\t", " ").replace("\r", " ").split("\n"))
+    shown = "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in text)
+    return " ".join(shown.split(" ")).strip() or "(no message)"

@@ -464,11 +464,14 @@ def reproduce(
 
     Returns the per-stage records of this run; the report is ``results_dir/report.html``.
     """
+    from cablefx.config.lock import output_lock
     from cablefx.experiments._stages import default_stages
 
     budget = budget or get_budget(preset)
     pipe = Pipeline(default_stages(budget), results_dir, budget, workers, ray_address, stream)
-    return pipe.run(force=force, only=only, targets=targets)
+    # One pipeline per results folder: two would overwrite each other's stage records.
+    with output_lock(results_dir, "cablefx reproduce"):
+        return pipe.run(force=force, only=only, targets=targets)
 
 
 __all__ = [
