@@ -49,5 +49,5 @@ def all_finite_or_camera(ds) -> bool:
     """True when every loaded simulator column is finite (the oracle of the fuzz tests)."""
     from cablefx.sim.schema import CAMERA_FEATURES
 
-    eps = ds.episodes
-    return all(np.isfinite(a).all() for ep in eps for k, a in ep.items() if k not in CAMERA_FEATURES)
+    cols = [a for ep in ds.episodes for k, a in ep.items() if k not in CAMERA_FEATURES]
+    return all(np.isfinite(a).all() for a in cols)

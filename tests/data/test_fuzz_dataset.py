@@ -30,8 +30,9 @@ COLUMNS = ["time", "node_pos", "node_vel", "wrench", "fixture_wrench", "wrist_wr
            "clamp_pos", "clamp_quat", "clamp_twist", "q", "qd", "tau", "q_ref"]  # fmt: skip
 JSON_VALUES = st.recursive(
     st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=5),
-    lambda kids: st.lists(kids, max_size=3)
-    | st.dictionaries(st.text(max_size=3), kids, max_size=3),
+    lambda kids: (
+        st.lists(kids, max_size=3) | st.dictionaries(st.text(max_size=3), kids, max_size=3)
+    ),
     max_leaves=5,
 )
 
