@@ -127,14 +127,23 @@ def check_episode_values(
         From :func:`stats_bounds`.
     """
     for name, a in ep.items():
-        bad = np.isinf(a) if name in CAMERA_FEATURES else ~np.isfinite(a)
-        if bad.any():
-            frame = int(np.argwhere(bad)[0][0])
+        if name in CAMERA_FEATURES:  # NaN allowed (not detected), infinity never
+            if np.isinf(a).any():
+                raise DataError(
+                    f"{where}: column {name!r} holds non-finite values (an infinity; only NaN, "
+                    "a point not detected, is allowed there)"
+                )
+            continue
+        # Per-element min and max: NaN and infinities show up in them (two passes instead of
+        # isfinite plus two comparisons), and they are what the recorded range is checked on.
+        lo_a, hi_a = a.min(axis=0), a.max(axis=0)
+        if not (np.isfinite(lo_a).all() and np.isfinite(hi_a).all()):
+            frame = int(np.argwhere(~np.isfinite(a))[0][0])
             raise DataError(f"{where}: column {name!r} holds non-finite values (frame {frame})")
         if name in bounds:
             lo, hi = bounds[name]
             slack = STATS_SLACK * (1.0 + np.maximum(np.abs(lo), np.abs(hi)))
-            if lo.shape == a.shape[1:] and ((a < lo - slack).any() or (a > hi + slack).any()):
+            if lo.shape == lo_a.shape and ((lo_a < lo - slack).any() or (hi_a > hi + slack).any()):
                 raise DataError(
                     f"{where}: column {name!r} holds values outside the range recorded in "
                     "meta/stats.json: the data were changed after they were written"
@@ -161,7 +170,7 @@ def _check_physical(ep: dict[str, np.ndarray], where: str, config: Any) -> None:
             )
     if "node_pos" in ep:
         p = ep["node_pos"]
-        d = np.linalg.norm(p - p[:, :1], axis=2).max(initial=0.0)
+        d = float(np.sqrt(np.square(p - p[:, :1]).sum(axis=2).max(initial=0.0)))
         if d > STRETCH * length:
             raise DataError(
                 f"{where}: a cable node lies {d:.4g} m from the clamp node, more than "
