@@ -86,3 +86,17 @@ def test_reproduce_refuses_a_busy_results_folder(tmp_path, capsys):
     finally:
         p.kill()
         p.wait()
+
+
+def test_simulate_wait_resumes_after_the_other_writer(tmp_path, capsys, monkeypatch):
+    import functools
+
+    import cablefx.data.generate as gen
+
+    monkeypatch.setattr(gen, "generate", functools.partial(gen.generate, episode_fn=FakeEpisode()))
+    p = _holder(tmp_path / "ds", 1.0)
+    rc = main(["simulate", "--out", str(tmp_path / "ds"), "--episodes", "1", "--duration", "0.2",
+               "--workers", "1", "--no-progress", "--wait"])  # fmt: skip
+    p.wait()
+    assert rc == 0 and "waiting" in capsys.readouterr().err
+    assert len(load_dataset(tmp_path / "ds")) == 1

@@ -48,7 +48,14 @@ _LOAD_FEATURES = ("node_pos", "node_vel", "wrench", "clamp_pos", "clamp_quat", "
 def info_hash(data_dir: str | os.PathLike[str]) -> str:
     """SHA-256 (hex) of the data set's ``meta/info.json`` with its totals, which a resumed
     generation rewrites, left out: it identifies the configuration the episodes came from."""
-    info = json.loads((Path(data_dir) / "meta" / "info.json").read_text())
+    from cablefx.data.format import INFO_PATH, read_json
+
+    root = Path(data_dir)
+    if not (root / INFO_PATH).is_file():
+        raise DataError(f"{root} is not a cablefx data set (no {INFO_PATH})")
+    info = read_json(root / INFO_PATH, "data set description")
+    if not isinstance(info, dict):
+        raise DataError(f"{root / INFO_PATH} is not a JSON object")
     for key in ("total_episodes", "total_frames", "total_discarded"):
         info.pop(key, None)
     return hashlib.sha256(json.dumps(info, sort_keys=True).encode()).hexdigest()
