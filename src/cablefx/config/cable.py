@@ -10,6 +10,7 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
+from . import ranges as R
 from .errors import ConfigError
 
 
@@ -72,6 +73,11 @@ class CableSpec:
         if self.axial_stiffness is not None:
             _check_positive("axial_stiffness EA (N)", self.axial_stiffness)
         _check_positive("damping (s)", self.damping, allow_zero=True)
+        # Documented upper bounds (docs/ranges.md).
+        R.CABLE_LENGTH.check("length (m)", self.length)
+        R.CABLE_MASS.check("mass (kg)", self.mass)
+        R.CABLE_RADIUS.check("radius (m)", self.radius)
+        R.N_SEGMENTS.check("n_segments", self.n_segments)
 
     @property
     def segment_length(self) -> float:

@@ -110,3 +110,25 @@ EXPOSURE = Range(0.0, 1.0, "s", lo_open=True)
 SUBFRAMES = Range(1, 256, integer=True)
 #: Largest allowed ONNX-vs-PyTorch difference, N / N·m.
 ATOL = Range(0.0, 1e3, "N", lo_open=True)
+
+# Cable and physics settings (config/cable.py, sim/config.py).
+#: Cable length: the paper's cable is 1.1 m; Eq. 5 scaling goes to 10x.
+CABLE_LENGTH = Range(0.0, 100.0, "m", lo_open=True)
+#: Cable mass.
+CABLE_MASS = Range(0.0, 1000.0, "kg", lo_open=True)
+#: Cable radius.
+CABLE_RADIUS = Range(0.0, 1.0, "m", lo_open=True)
+#: Rigid segments: every one is a body with 2-3 joints; 2000 is ~40x the default 50.
+N_SEGMENTS = Range(2, 2000, integer=True)
+#: Kinematic sub-chains and the twist-hinge stride.
+N_SUBCHAINS = Range(1, 2000, integer=True)
+TWIST_STRIDE = Range(1, 2000, integer=True)
+#: Armature of every cable joint, kg·m².
+CABLE_ARMATURE = Range(0.0, 1.0, "kg·m²")
+#: Waypoint spacing along the chaotic orbit: the number of waypoints is path / spacing, so a
+#: spacing below the 1 cm path grid would plan without end.
+WAYPOINT_SPACING = Range(0.01, 10.0, "m")
+#: Tool tilt away from straight down.
+TILT = Range(0.0, 1.5707963267948966, "rad")
+#: Cruise-speed factor over the mean speed.
+CRUISE_RATIO = Range(1.0, 10.0)

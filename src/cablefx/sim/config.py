@@ -104,6 +104,9 @@ class SimSettings:
         R.SETTLE_TIME.check("settle_time (s)", self.settle_time)
         R.RECORD_HZ.check("record_hz (Hz)", self.record_hz)
         R.SOLVER_ITERATIONS.check("solver_iterations", self.solver_iterations)
+        R.N_SUBCHAINS.check("n_subchains", self.n_subchains)
+        R.TWIST_STRIDE.check("twist_stride", self.twist_stride)
+        R.CABLE_ARMATURE.check("cable_armature (kg·m²)", self.cable_armature)
 
     @property
     def steps_per_record(self) -> int:
@@ -171,6 +174,9 @@ class TrajectoryConfig:
             )
         # The planned path is speed x duration long: an upper bound keeps it finite.
         R.SPEED.check("speed_range high (m/s)", hi)
+        R.WAYPOINT_SPACING.check("waypoint_spacing (m)", self.waypoint_spacing)
+        R.TILT.check("tilt (rad)", self.tilt)
+        R.CRUISE_RATIO.check("max_cruise_ratio", self.max_cruise_ratio)
         positive = (
             "waypoint_spacing",
             "max_joint_velocity",
