@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from cablefx.config.errors import ConfigError
+from cablefx.config.jsonio import write_json
 
 #: Stage names in execution order (the report is always last).
 STAGE_ORDER: tuple[str, ...] = (
@@ -199,8 +200,7 @@ class ReproduceBudget:
     def save(self, path: str | Path) -> Path:
         """Write as JSON (``results/budget.json``)."""
         path = Path(path)
-        path.write_text(json.dumps(self.to_dict(), indent=2, sort_keys=True) + "\n")
-        return path
+        return write_json(path, self.to_dict())
 
     def rows(self) -> list[tuple[str, str]]:
         """(budget, value) rows for the report, every field that decides the amount of work."""

@@ -9,7 +9,6 @@ so that Table 1 compares every representation with the same convolutional networ
 from __future__ import annotations
 
 import csv
-import json
 import os
 import time
 from collections.abc import Sequence
@@ -17,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from cablefx.config.jsonio import write_json
 
 #: Columns of the per-split loss / error summaries written by the sweeps.
 SUMMARY_KEYS = ("loss", "force_mae_N", "torque_mae_Nm", "force_error_ratio", "torque_error_ratio")
@@ -163,7 +164,7 @@ def result(
         "notes": notes,
         "budget": budget,
     }
-    (out / "result.json").write_text(json.dumps(res, indent=2, default=str) + "\n")
+    write_json(out / "result.json", res, sort_keys=False)
     return res
 
 

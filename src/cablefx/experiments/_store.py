@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import sys
 from pathlib import Path
 from typing import Any
+
+from cablefx.config.jsonio import write_json
 
 #: Every stage folder's own record; excluded from its output hash.
 STAGE_FILE = "stage.json"
@@ -72,9 +73,7 @@ def _read_json(path: Path) -> dict[str, Any] | None:
 
 
 def _write_json_atomic(path: Path, obj: Any) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n")
-    os.replace(tmp, path)
+    write_json(path, obj)
 
 
 def _module_missing(modname: str) -> str | None:

@@ -7,7 +7,6 @@ plots; see ``docs/drsmc.md``, "Positioning benchmark".
 from __future__ import annotations
 
 import csv
-import json
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -17,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from cablefx.config.errors import ConfigError
+from cablefx.config.jsonio import write_json
 from cablefx.control import CONTROLLERS
 from cablefx.experiments.positioning import Estimator, PositioningBench, PositioningTask, Run
 
@@ -159,16 +159,9 @@ def write_table(result: BenchmarkResult, out: Path) -> list[Path]:
         w.writeheader()
         w.writerows({c: r[c] for c in COLUMNS} for r in result.rows)
     path_json = out / "positioning.json"
-    clean = [
-        {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in r.items()}
-        for r in result.rows
-    ]
-    path_json.write_text(
-        json.dumps(
-            {"rows": clean, "wall_s": result.wall_s, "cpu_s": result.cpu_s, **result.config},
-            indent=2,
-        )
-    )
+    # NaN (a controller that never settles) becomes null: the one JSON writer's rule.
+    doc = {"rows": result.rows, "wall_s": result.wall_s, "cpu_s": result.cpu_s, **result.config}
+    write_json(path_json, doc, sort_keys=False)
     return [md, path_csv, path_json]
 
 
