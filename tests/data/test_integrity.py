@@ -138,3 +138,12 @@ def test_camera_nan_is_allowed_but_inf_is_not(tmp_path):
     rerecord(out, 0)
     with pytest.raises(DataError, match="non-finite"):
         load_dataset(out, features=["node_pos", "camera_pos"])
+
+
+@pytest.mark.parametrize("key", ["index", "n_frames"])
+def test_boolean_is_not_an_integer_in_the_episode_index(dataset_dir, key):
+    recs = records(dataset_dir)
+    recs[1][key] = True  # json true: Python's bool is an int, the format's is not
+    write_records(dataset_dir, recs)
+    with pytest.raises(DataError, match="valid episode index|invalid n_frames"):
+        load_dataset(dataset_dir)

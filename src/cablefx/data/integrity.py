@@ -68,7 +68,11 @@ def verify_episode_file(root: Path, rec: dict[str, Any], verify: bool) -> None:
     except OSError as exc:
         raise DataError(f"cannot read {where}: {exc.strerror}") from None
     want_size, want_sha = rec.get("bytes"), rec.get("sha256")
-    if not isinstance(want_size, int) or not isinstance(want_sha, str):
+    if (
+        isinstance(want_size, bool)
+        or not isinstance(want_size, int)
+        or not isinstance(want_sha, str)
+    ):
         logger.warning("%s has no recorded size/hash in episodes.jsonl: unverified", where)
         return
     if size != want_size:

@@ -446,7 +446,7 @@ def load_dataset(
 def _check_record(rec: dict[str, Any], root: Path, seen: set[int]) -> None:
     where = f"{root / EPISODES_PATH}"
     index, file, n_frames = rec.get("index"), rec.get("file"), rec.get("n_frames")
-    if not isinstance(index, int) or index < 0:
+    if isinstance(index, bool) or not isinstance(index, int) or index < 0:
         raise DataError(f"{where}: record without a valid episode index: {rec!r:.200}")
     if index in seen:
         raise DataError(f"{where}: episode {index} is listed twice")
@@ -454,5 +454,5 @@ def _check_record(rec: dict[str, Any], root: Path, seen: set[int]) -> None:
     m = EPISODE_FILE_RE.match(file) if isinstance(file, str) else None
     if m is None or int(m.group(1)) != index:
         raise DataError(f"{where}: episode {index} has an invalid file name {file!r}")
-    if not isinstance(n_frames, int) or n_frames < 0:
+    if isinstance(n_frames, bool) or not isinstance(n_frames, int) or n_frames < 0:
         raise DataError(f"{where}: episode {index} has an invalid n_frames {n_frames!r}")
