@@ -146,4 +146,4 @@ def _one_line(text: str) -> str:
     hold control characters (shown escaped, e.g. ``\\x1e``, which would break the line)."""
     text = " ".join(text.replace("\t", " ").replace("\r", " ").split("\n"))
     shown = "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in text)
-    return " ".join(shown.split(" ")).strip() or "(no message)"
+    return " ".join(shown.split()) or "(no message)"
