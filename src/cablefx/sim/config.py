@@ -21,6 +21,13 @@ def _finite(name: str, *values: float) -> None:
             raise ConfigError(f"{name} must be a finite number, got {v!r}")
 
 
+def _vec3(name: str, value: Any) -> None:
+    """ConfigError unless ``value`` is a sequence of 3 finite numbers (m)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
+        raise ConfigError(f"{name} must have 3 values (m), got {value!r}")
+    _finite(name, *value)
+
+
 def _from_dict(cls: type, d: dict[str, Any]) -> Any:
     known = {f.name for f in fields(cls)}
     unknown = set(d) - known
@@ -160,13 +167,14 @@ class TrajectoryConfig:
             raise ConfigError(
                 f"unknown chaotic system {self.system!r}; valid: {list(CHAOTIC_SYSTEMS)}"
             )
-        if len(self.center) != 3 or len(self.half_size) != 3:
-            raise ConfigError("center and half_size must have 3 values (m)")
-        _finite("center", *self.center)
-        _finite("half_size", *self.half_size)
+        _vec3("center", self.center)
+        _vec3("half_size", self.half_size)
         if min(self.half_size) < 0:
             raise ConfigError(f"half_size must be >= 0, got {self.half_size}")
-        lo, hi = self.speed_range
+        sr = self.speed_range
+        if isinstance(sr, (str, bytes)) or not hasattr(sr, "__len__") or len(sr) != 2:
+            raise ConfigError(f"speed_range must be (low, high) in m/s, got {sr!r}")
+        lo, hi = sr
         _finite("speed_range", lo, hi)
         if not 0 < lo <= hi:
             raise ConfigError(
@@ -207,10 +215,8 @@ class FixtureConfig:
     twist_range: float = 0.3
 
     def __post_init__(self) -> None:
-        if len(self.center) != 3 or len(self.half_size) != 3:
-            raise ConfigError("fixture center and half_size must have 3 values (m)")
-        _finite("fixture center", *self.center)
-        _finite("fixture half_size", *self.half_size)
+        _vec3("fixture center", self.center)
+        _vec3("fixture half_size", self.half_size)
         _finite("twist_range", self.twist_range)
 
 
