@@ -49,6 +49,12 @@ def _edit_config(run, **changes):
     p.write_text(json.dumps(cfg))
 
 
+def _edit_json(path, **changes):
+    doc = json.loads(path.read_text())
+    doc.update(changes)
+    path.write_text(json.dumps(doc))
+
+
 def test_run_records_sizes_hashes_and_shapes(exported):
     files = json.loads((exported / "config.json").read_text())["files"]
     assert set(files) == {*RECORDED_FILES, "model.onnx"}
@@ -107,6 +113,7 @@ def test_edited_config(plsr_run, tmp_path, changes, needle):
         (lambda r: (r / "feature_config.json").unlink(), "feature_config.json not found"),
         (lambda r: (r / "feature_config.json").write_text("{garbage"), "not valid JSON"),
         (lambda r: (r / "feature_config.json").write_text("[1, 2]"), "not a feature config"),
+        (lambda r: _edit_json(r / "feature_config.json", n_per_half=""), "malformed"),
         (lambda r: (r / "model/weights.safetensors").write_bytes(b"\0" * 10), "weights"),
         (lambda r: (r / "model/config.json").write_text("{}"), "model/config.json differs"),
     ],

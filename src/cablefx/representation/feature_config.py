@@ -214,7 +214,8 @@ class FeatureConfig:
                 node_vip=tuple(float(v) for v in d["node_vip"]),
                 settings=dict(d.get("settings", {})),
             )
-        except (KeyError, TypeError, ValueError) as err:
+        except (KeyError, TypeError, ValueError, IndexError, OverflowError) as err:
+            # IndexError: e.g. "n_per_half": "" (found by the run-directory fuzz test).
             raise ConfigError(f"feature configuration is incomplete or malformed: {err}") from err
 
     def save(self, path: str | Path) -> Path:
