@@ -96,6 +96,7 @@ def test_onnx_copied_into_a_run_that_never_exported(plsr_run, other, tmp_path):
         ({"representation": "nope"}, "unknown representation"),
         ({"dt": 0.5}, "frame period"),
         ({"input_shape": [7]}, "does not fit"),
+        ({"input_shape": None}, "'input_shape' must be"),
         ({"files": "x"}, "'files' must be"),
     ],
 )

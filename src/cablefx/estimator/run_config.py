@@ -131,7 +131,7 @@ def _check_keys(cfg: Any, path: Path) -> None:
     ):
         raise ConfigError(f"{path}: node_indices must be increasing node numbers, got {nodes!r}")
     shape = cfg.get("input_shape")
-    if shape is not None and (
+    if (
         not isinstance(shape, list)
         or not 1 <= len(shape) <= 4
         or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 1 for s in shape)
@@ -141,7 +141,7 @@ def _check_keys(cfg: Any, path: Path) -> None:
 
 def _check_semantics(cfg: dict[str, Any], path: Path) -> None:
     """Model and representation registered, input shape and dt consistent with the rest."""
-    from cablefx.estimator.features import RIGID, representation_names
+    from cablefx.estimator.features import representation_names
     from cablefx.models import available
 
     if cfg["model"] not in available():
@@ -153,23 +153,14 @@ def _check_semantics(cfg: dict[str, Any], path: Path) -> None:
         raise ConfigError(
             f"{path}: unknown representation {rep!r}; valid: {', '.join(representation_names())}"
         )
-    shape = cfg.get("input_shape")
-    if shape is not None:
-        if rep == RIGID:
-            want: tuple[int, ...] = (3, 3)
-        else:
-            from cablefx.representation import get
-
-            r = get(rep)
-            kw = {"history": cfg["history"]} if r.needs_history else {}
-            want = tuple(r.output_shape(len(cfg["node_indices"]), **kw))
-        # A model may reshape its input (bilstm: (sequence, features)); the size must agree.
-        if math.prod(shape) != math.prod(want):
-            raise ConfigError(
-                f"{path}: input_shape {shape} does not fit representation {rep!r} with "
-                f"{len(cfg['node_indices'])} points (it gives {list(want)}): config.json and "
-                "the model disagree"
-            )
+    shape, want = cfg["input_shape"], _representation_shape(cfg)
+    # A model may reshape its input (bilstm: (sequence, features)); the size must agree.
+    if math.prod(shape) != math.prod(want):
+        raise ConfigError(
+            f"{path}: input_shape {shape} does not fit representation {rep!r} with "
+            f"{len(cfg['node_indices'])} points (it gives {list(want)}): config.json and "
+            "the model disagree"
+        )
     fps = cfg.get("data", {}).get("fps") if isinstance(cfg.get("data"), dict) else None
     if isinstance(fps, (int, float)) and not isinstance(fps, bool) and fps > 0:
         if abs(cfg["dt"] * fps - 1.0) > DT_RTOL:
@@ -177,6 +168,18 @@ def _check_semantics(cfg: dict[str, Any], path: Path) -> None:
                 f"{path}: dt {cfg['dt']!r} s is not the data's frame period 1/{fps:g} Hz = "
                 f"{1 / fps:g} s"
             )
+
+
+def _representation_shape(cfg: dict[str, Any]) -> tuple[int, ...]:
+    """The sample shape the run's representation gives for its nodes (and history)."""
+    from cablefx.estimator.features import RIGID
+    from cablefx.representation import get
+
+    if cfg["representation"] == RIGID:
+        return (3, 3)  # the clamp rotation matrix
+    rep = get(cfg["representation"])
+    kw = {"history": cfg["history"]} if rep.needs_history else {}
+    return tuple(rep.output_shape(len(cfg["node_indices"]), **kw))
 
 
 def _check_feature_config(run: Path, cfg: dict[str, Any]) -> None:
@@ -234,9 +237,7 @@ def _check_one(run: Path, name: str, rec: Any) -> None:
 
 def check_onnx_shape(path: Path, cfg: dict[str, Any]) -> None:
     """Refuse an ONNX graph whose input is not ``(N, *cfg["input_shape"])``."""
-    shape = cfg.get("input_shape")
-    if shape is None:
-        return
+    shape = cfg["input_shape"]
     try:
         import onnx
 
