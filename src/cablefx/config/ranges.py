@@ -83,7 +83,7 @@ WORKERS = Range(1, 1024, integer=True)
 #: Settling time before recording, s.
 SETTLE_TIME = Range(0.0, 60.0, "s")
 #: Recording rate, Hz (it must also divide the physics rate, 1 kHz or faster).
-RECORD_HZ = Range(0.0, 1000.0, "Hz", lo_open=True)
+RECORD_HZ = Range(1e-3, 1000.0, "Hz")
 #: Solver iterations per physics step.
 SOLVER_ITERATIONS = Range(1, 10_000, integer=True)
 #: Measurement noise σ, mm: beyond 1 m the positions carry no information about a 1 m cable.
@@ -132,3 +132,5 @@ WAYPOINT_SPACING = Range(0.01, 10.0, "m")
 TILT = Range(0.0, 1.5707963267948966, "rad")
 #: Cruise-speed factor over the mean speed.
 CRUISE_RATIO = Range(1.0, 10.0)
+#: Physics step: 1 kHz or faster, and no faster than 100 kHz (100x the default's cost).
+TIMESTEP = Range(1e-5, 1e-3, "s")

@@ -84,7 +84,10 @@ class SimSettings:
             raise ConfigError(
                 f"timestep must be in (0, 0.001] s (1 kHz or faster), got {self.timestep}"
             )
+        # A denormal step made 1 / (timestep x record_hz) overflow (found by the fuzz test).
+        R.TIMESTEP.check("timestep (s)", self.timestep)
         _finite("record_hz", self.record_hz)
+        R.RECORD_HZ.check("record_hz (Hz)", self.record_hz)  # before dividing by it
         ratio = 1.0 / (self.timestep * self.record_hz) if self.record_hz > 0 else -1
         if self.record_hz <= 0 or abs(ratio - round(ratio)) > 1e-6:
             raise ConfigError(
@@ -109,7 +112,6 @@ class SimSettings:
             raise ConfigError("cable_armature and settle_time must be >= 0")
         # Documented ranges (docs/ranges.md): bound the cost of a run.
         R.SETTLE_TIME.check("settle_time (s)", self.settle_time)
-        R.RECORD_HZ.check("record_hz (Hz)", self.record_hz)
         R.SOLVER_ITERATIONS.check("solver_iterations", self.solver_iterations)
         R.N_SUBCHAINS.check("n_subchains", self.n_subchains)
         R.TWIST_STRIDE.check("twist_stride", self.twist_stride)
