@@ -25,7 +25,9 @@ except ImportError:  # hypothesis is a test extra; its tests are skipped without
 else:
     from hypothesis.configuration import set_hypothesis_home_dir
 
-    settings.register_profile("cablefx", database=InMemoryExampleDatabase())
+    # No per-example deadline: the 2-core CI host runs other work beside the tests, and a slow
+    # example is not a failure (the fuzz tests time every case themselves).
+    settings.register_profile("cablefx", database=InMemoryExampleDatabase(), deadline=None)
     settings.load_profile("cablefx")
     _home = tempfile.mkdtemp(prefix="cablefx-hypothesis-")
     set_hypothesis_home_dir(_home)
@@ -41,3 +43,15 @@ def _scratch_working_directory(tmp_path_factory):
         yield
     finally:
         os.chdir(before)
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Print the fuzz tests' case counts (tests/fuzz_support.py)."""
+    import sys
+
+    mod = sys.modules.get("tests.fuzz_support")
+    lines = mod.summary() if mod is not None else []
+    if lines:
+        terminalreporter.section("fuzz cases")
+        for line in lines:
+            terminalreporter.write_line(line)

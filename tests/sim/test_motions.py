@@ -173,7 +173,7 @@ def test_legacy_episode_draws_exactly_what_the_old_episode_did():
     "bad, match",
     [
         ({"orientation": "random"}, "unknown orientation"),
-        ({"tilt": 1.7}, "tilt must be in"),
+        ({"tilt": 1.7}, r"tilt \(rad\) must be in"),
         ({"yaw": -0.1}, "yaw"),
         ({"tilt_floor": 1.0}, "tilt_floor"),
         ({"orientation_spacing": 0.0}, "orientation_spacing"),

@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 
 from cablefx import __version__
-from cablefx.config.errors import ConfigError, DataError
+from cablefx.config.errors import CablefxError, ConfigError, DataError
+from cablefx.config.jsonio import write_json
 from cablefx.estimator.feature_path import (
     DEFAULT_GRIPPER_VELOCITY,
     EPISODE_FEATURES,
@@ -28,6 +29,7 @@ from cablefx.estimator.feature_path import (
     GRIPPER_VELOCITIES,
 )
 from cablefx.estimator.features import RIGID, build_xy, check_nodes, representation_names
+from cablefx.estimator.run_config import record_files
 
 logger = logging.getLogger("cablefx.estimator")
 
@@ -51,7 +53,14 @@ _AUGMENT_STREAM = 7
 def info_hash(data_dir: str | os.PathLike[str]) -> str:
     """SHA-256 (hex) of the data set's ``meta/info.json`` with its totals, which a resumed
     generation rewrites, left out: it identifies the configuration the episodes came from."""
-    info = json.loads((Path(data_dir) / "meta" / "info.json").read_text())
+    from cablefx.data.format import INFO_PATH, read_json
+
+    root = Path(data_dir)
+    if not (root / INFO_PATH).is_file():
+        raise DataError(f"{root} is not a cablefx data set (no {INFO_PATH})")
+    info = read_json(root / INFO_PATH, "data set description")
+    if not isinstance(info, dict):
+        raise DataError(f"{root / INFO_PATH} is not a JSON object")
     for key in ("total_episodes", "total_frames", "total_discarded"):
         info.pop(key, None)
     return hashlib.sha256(json.dumps(info, sort_keys=True).encode()).hexdigest()
@@ -340,9 +349,8 @@ def train(
             model_params,
             {"n_runs": n_runs, "seed": seed, "max_epochs": max_epochs, "progress": progress},
         )
-        est = models.make(model, **params)
         t_fit = time.perf_counter()
-        est.fit(X, y, X_val, y_val)
+        est = _make_and_fit(models, model, params, model_params, (X, y, X_val, y_val))
         fit_s = time.perf_counter() - t_fit
         a = getattr(est, "a_", None)
         metrics = {
@@ -402,6 +410,22 @@ def train(
     return out
 
 
+def _make_and_fit(models: Any, model: str, params: dict, given: dict, data: tuple) -> Any:
+    """The fitted model; a hyperparameter the model cannot use (``channels=-4``, a string
+    where a number belongs) is a ConfigError naming the parameters, not a torch traceback."""
+    try:
+        est = models.make(model, **params)
+        est.fit(*data)
+    except CablefxError:
+        raise
+    except (ValueError, TypeError, RuntimeError, OverflowError, ZeroDivisionError) as exc:
+        shown = ", ".join(f"{k}={v!r}" for k, v in given.items()) or "the defaults"
+        raise ConfigError(
+            f"model {model!r} cannot be trained with {shown}: {type(exc).__name__}: {exc}"
+        ) from exc
+    return est
+
+
 def _write_run(
     out: Path, est: Any, fc: Any, config: dict, metrics: dict, history: dict, force: bool
 ) -> None:
@@ -411,9 +435,11 @@ def _write_run(
         est.save(tmp / "model")
         fc.save(tmp / FEATURES_FILE)
         for name, data in ((METRICS_FILE, metrics), (HISTORY_FILE, history)):
-            (tmp / name).write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+            write_json(tmp / name, data, sort_keys=False)
+        # Sizes, hashes and tensor shapes, checked when the run is read (run_config.py).
+        config = {**config, "files": record_files(tmp)}
         # config.json last: its presence marks the run complete.
-        (tmp / CONFIG_FILE).write_text(json.dumps(_jsonable(config), indent=2) + "\n")
+        write_json(tmp / CONFIG_FILE, config, sort_keys=False)
         os.chmod(tmp, 0o755)
         if out.exists() and force:
             trash = out.with_name(f".{out.name}.old-{os.getpid()}")
@@ -425,17 +451,3 @@ def _write_run(
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, float) and not np.isfinite(v):
-        return None
-    return v

@@ -459,12 +459,15 @@ def reproduce(
     ``finish`` adds stages after the experiments (``cablefx.report.reproduce`` adds the
     report this way). Returns the per-stage records of this run.
     """
+    from cablefx.config.lock import output_lock
     from cablefx.experiments._stages import default_stages
 
     budget = budget or get_budget(preset)
     stages = default_stages(budget, tuple(finish))
     pipe = Pipeline(stages, results_dir, budget, workers, ray_address, stream)
-    return pipe.run(force=force, only=only, targets=targets)
+    # One pipeline per results folder: two would overwrite each other's stage records.
+    with output_lock(results_dir, "cablefx reproduce"):
+        return pipe.run(force=force, only=only, targets=targets)
 
 
 __all__ = [

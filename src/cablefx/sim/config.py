@@ -6,6 +6,7 @@ import math
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+from cablefx.config import ranges as R
 from cablefx.config.cable import CableSpec
 from cablefx.config.errors import ConfigError
 
@@ -26,6 +27,13 @@ def _finite(name: str, *values: float) -> None:
     for v in values:
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
             raise ConfigError(f"{name} must be a finite number, got {v!r}")
+
+
+def _vec3(name: str, value: Any) -> None:
+    """ConfigError unless ``value`` is a sequence of 3 finite numbers (m)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
+        raise ConfigError(f"{name} must have 3 values (m), got {value!r}")
+    _finite(name, *value)
 
 
 def _from_dict(cls: type, d: dict[str, Any]) -> Any:
@@ -92,7 +100,10 @@ class SimSettings:
             raise ConfigError(
                 f"timestep must be in (0, 0.001] s (1 kHz or faster), got {self.timestep}"
             )
+        # A denormal step made 1 / (timestep x record_hz) overflow (found by the fuzz test).
+        R.TIMESTEP.check("timestep (s)", self.timestep)
         _finite("record_hz", self.record_hz)
+        R.RECORD_HZ.check("record_hz (Hz)", self.record_hz)  # before dividing by it
         ratio = 1.0 / (self.timestep * self.record_hz) if self.record_hz > 0 else -1
         if self.record_hz <= 0 or abs(ratio - round(ratio)) > 1e-6:
             raise ConfigError(
@@ -119,6 +130,12 @@ class SimSettings:
         _finite("settle_time", self.settle_time)
         if self.cable_armature < 0 or self.settle_time < 0:
             raise ConfigError("cable_armature and settle_time must be >= 0")
+        # Documented ranges (docs/ranges.md): bound the cost of a run.
+        R.SETTLE_TIME.check("settle_time (s)", self.settle_time)
+        R.SOLVER_ITERATIONS.check("solver_iterations", self.solver_iterations)
+        R.N_SUBCHAINS.check("n_subchains", self.n_subchains)
+        R.TWIST_STRIDE.check("twist_stride", self.twist_stride)
+        R.CABLE_ARMATURE.check("cable_armature (kg·m²)", self.cable_armature)
 
     @property
     def steps_per_record(self) -> int:
@@ -196,18 +213,24 @@ class TrajectoryConfig:
             raise ConfigError(
                 f"unknown chaotic system {self.system!r}; valid: {list(CHAOTIC_SYSTEMS)}"
             )
-        if len(self.center) != 3 or len(self.half_size) != 3:
-            raise ConfigError("center and half_size must have 3 values (m)")
-        _finite("center", *self.center)
-        _finite("half_size", *self.half_size)
+        _vec3("center", self.center)
+        _vec3("half_size", self.half_size)
         if min(self.half_size) < 0:
             raise ConfigError(f"half_size must be >= 0, got {self.half_size}")
-        lo, hi = self.speed_range
+        sr = self.speed_range
+        if isinstance(sr, (str, bytes)) or not hasattr(sr, "__len__") or len(sr) != 2:
+            raise ConfigError(f"speed_range must be (low, high) in m/s, got {sr!r}")
+        lo, hi = sr
         _finite("speed_range", lo, hi)
         if not 0 < lo <= hi:
             raise ConfigError(
                 f"speed_range must satisfy 0 < low <= high (m/s), got {self.speed_range}"
             )
+        # The planned path is speed x duration long: an upper bound keeps it finite.
+        R.SPEED.check("speed_range high (m/s)", hi)
+        R.WAYPOINT_SPACING.check("waypoint_spacing (m)", self.waypoint_spacing)
+        R.TILT.check("tilt (rad)", self.tilt)
+        R.CRUISE_RATIO.check("max_cruise_ratio", self.max_cruise_ratio)
         positive = (
             "waypoint_spacing",
             "max_joint_velocity",
@@ -281,12 +304,8 @@ class FixtureConfig:
     twist_range: float = 0.3
 
     def __post_init__(self) -> None:
-        if len(self.center) != 3 or len(self.half_size) != 3:
-            raise ConfigError("fixture center and half_size must have 3 values (m)")
-        _finite("fixture center", *self.center)
-        _finite("fixture half_size", *self.half_size)
-        if min(self.half_size) < 0:
-            raise ConfigError(f"fixture half_size must be >= 0 m, got {self.half_size}")
+        _vec3("fixture center", self.center)
+        _vec3("fixture half_size", self.half_size)
         _finite("twist_range", self.twist_range)
 
 
@@ -304,13 +323,17 @@ class SimConfig:
     preset: str = "custom"
 
     def __post_init__(self) -> None:
-        if not isinstance(self.n_episodes, int) or self.n_episodes < 1:
-            raise ConfigError(f"n_episodes must be an integer >= 1, got {self.n_episodes!r}")
-        _finite("episode_duration", self.episode_duration)
-        if self.episode_duration <= 0:
-            raise ConfigError(f"episode_duration must be > 0 s, got {self.episode_duration}")
-        if not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
+        R.N_EPISODES.check("n_episodes", self.n_episodes)
+        R.EPISODE_DURATION.check("episode_duration (s)", self.episode_duration)
+        R.SEED.check("seed", self.seed)
+        if self.frames_per_episode < R.MIN_FRAMES:
+            # A 0- or 1-frame episode has no velocity and no speed window: refuse it here
+            # rather than write episodes that every consumer would have to special-case.
+            raise ConfigError(
+                f"episode_duration {self.episode_duration:g} s records "
+                f"{self.frames_per_episode} frames at {self.sim.record_hz:g} Hz; at least "
+                f"{R.MIN_FRAMES} are needed (>= {R.MIN_FRAMES / self.sim.record_hz:g} s)"
+            )
 
     @property
     def frames_per_episode(self) -> int:
