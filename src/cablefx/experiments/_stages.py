@@ -345,6 +345,10 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
         "camera": {
             "speeds": [0.1, 0.25, 0.5, 1.0],
             "seconds": b.camera_seconds,
+            # Speed is the experiment's one axis: the chaotic family with its orbit-coupled
+            # tilt (within ~9 deg), as before the training mix; the mix's independent tilts
+            # and yaw cost the markers much more (docs/experiments.md, "Camera ... speed").
+            "trajectory": camera_trajectory(),
             "camera": camera_settings(),
             "run": "rcen",
         },
@@ -358,6 +362,13 @@ def generalization_config(b: ReproduceBudget) -> dict[str, Any]:
 
     seconds = min(10.0, b.episode_duration)
     return {"families": list(FAMILIES), "episodes": 2, "seconds": seconds, "runs": "all"}
+
+
+def camera_trajectory() -> dict[str, Any]:
+    """TrajectoryConfig overrides of the camera experiment (JSON): the legacy chaotic motion."""
+    from cablefx.sim.config import LEGACY_TRAJECTORY
+
+    return {k: [list(m) for m in v] if k == "motions" else v for k, v in LEGACY_TRAJECTORY.items()}
 
 
 def camera_settings() -> dict[str, Any]:

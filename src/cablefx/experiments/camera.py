@@ -37,8 +37,13 @@ def _generate_one(config: Any, out: str, camera: Any) -> str:
     return out
 
 
-def simulate_speeds(ctx: Any, speeds: list[float], seconds: float, camera: Any) -> list[Path]:
+def simulate_speeds(
+    ctx: Any, speeds: list[float], seconds: float, camera: Any, trajectory: dict | None = None
+) -> list[Path]:
     """One ``seconds``-long camera episode per requested speed, over the stage's cores.
+
+    ``trajectory``: ``TrajectoryConfig`` field overrides (e.g. the motion family and the
+    orientation rule), applied before the speed.
 
     Returns
     -------
@@ -54,7 +59,9 @@ def simulate_speeds(ctx: Any, speeds: list[float], seconds: float, camera: Any) 
     dirs = [_speed_dir(Path(ctx.out_dir), s) for s in speeds]
     jobs = []
     for s, d in zip(speeds, dirs, strict=True):
-        traj = dataclasses.replace(base.trajectory, speed_range=(float(s), float(s)))
+        traj = dataclasses.replace(
+            base.trajectory, **(trajectory or {}), speed_range=(float(s), float(s))
+        )
         cfg = base.replace(n_episodes=1, episode_duration=float(seconds), trajectory=traj)
         jobs.append((cfg, str(d), camera))
     workers = max(1, min(len(jobs), int(ctx.workers or 0) or _cpu_count()))
@@ -156,7 +163,9 @@ def run(ctx: Any) -> dict[str, Any]:
     Parameters
     ----------
     ctx : StageContext
-        ``ctx.config``: ``speeds`` (requested mean clamp speeds, m/s), ``seconds`` (recorded
+        ``ctx.config``: ``trajectory`` (optional ``TrajectoryConfig`` overrides: the reproduce
+        uses the legacy chaotic motion, so that speed is the only axis), ``speeds`` (requested
+        mean clamp speeds, m/s), ``seconds`` (recorded
         per speed, s), ``camera`` (``CameraConfig`` fields but ``nodes``: the cubes go on the
         configure stage's interior points), ``run`` (the train stage's run, default rcen).
 
@@ -175,7 +184,7 @@ def run(ctx: Any) -> dict[str, Any]:
     nodes = [i for i in fc.node_indices if 0 < i < fc.n_nodes - 1]
     camera = CameraConfig.from_dict({**cfg.get("camera", {}), "nodes": nodes})
     c.set_threads(ctx)
-    dirs = simulate_speeds(ctx, speeds, float(cfg["seconds"]), camera)
+    dirs = simulate_speeds(ctx, speeds, float(cfg["seconds"]), camera, cfg.get("trajectory"))
     run_dir = ctx.run_dir(cfg.get("run", "rcen"))
 
     rows, per, all_err, cost, dropped = [], [], [], [], []
@@ -245,7 +254,12 @@ def run(ctx: Any) -> dict[str, Any]:
         + (f" Discarded: {'; '.join(dropped)}." if dropped else "")
         + _capped(per)
     )
-    budget = {"speeds": speeds, "seconds": cfg["seconds"], "camera": camera.to_dict()}
+    budget = {
+        "speeds": speeds,
+        "seconds": cfg["seconds"],
+        "camera": camera.to_dict(),
+        "trajectory": cfg.get("trajectory", {}),
+    }
     return c.result(
         ctx, "Camera measurement against manipulation speed", COLUMNS, rows, metrics, budget, notes
     )
