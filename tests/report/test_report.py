@@ -111,7 +111,7 @@ def test_realistic_report_reads_cleanly(tmp_path):
     from realistic import realistic_results
 
     root = realistic_results(tmp_path / "results")
-    new = root / "generalization"  # a stage this report has never heard of
+    new = root / "other_cables"  # a stage this report has never heard of
     new.mkdir()
     (new / "stage.json").write_text(json.dumps({"status": "done"}))
     (new / "result.json").write_text(

@@ -87,7 +87,10 @@ def _train(
 
 
 def _write_result(ctx: StageContext, result: dict[str, Any]) -> dict[str, Any]:
-    (ctx.out_dir / RESULT_FILE).write_text(json.dumps(result, indent=2, default=str) + "\n")
+    from cablefx.config.jsonio import write_json
+
+    # The one JSON writer: strict JSON (NaN -> null), atomic.
+    write_json(ctx.out_dir / RESULT_FILE, result, sort_keys=False)
     return result
 
 

@@ -16,6 +16,7 @@ import re
 from pathlib import Path
 from typing import Any
 
+from cablefx.config.jsonio import write_json
 from cablefx.report.claims import MET, evaluate
 
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
@@ -131,7 +132,7 @@ def update_readme(
     snap_path = snapshot_path or readme.parent / SNAPSHOT
     snap = snapshot(results_dir)
     snap_path.parent.mkdir(parents=True, exist_ok=True)
-    snap_path.write_text(json.dumps(snap, indent=2, sort_keys=True) + "\n")
+    write_json(snap_path, snap)
     # render from what was written, so that the test's re-rendering of the file agrees exactly
     snap = json.loads(snap_path.read_text())
     text = readme.read_text()
