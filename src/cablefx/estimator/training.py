@@ -14,6 +14,7 @@ import shutil
 import tempfile
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -268,8 +269,6 @@ def train(
         The run directory.
     """
     import cablefx.models as models
-    from cablefx.data.load import load_dataset
-    from cablefx.models.metrics import summary
 
     if isinstance(model, models.CableEffectModel):  # an instance: its class's name, its params
         model, model_params = model.name, {**model.get_params(), **model_params}
@@ -279,6 +278,83 @@ def train(
             logger.info("%s is a finished run; not retrained (force=True to redo it)", out)
             return out
         raise ConfigError(f"{out} exists and is not a finished cablefx run; choose another --out")
+    representation = _checked_representation(model, representation, gripper_velocity, augment)
+    s = _Settings(data_dir, representation, noise_mm, missing, augment, seed, history,
+                  val_fraction, gripper_velocity)  # fmt: skip
+
+    t_wall, t_cpu = time.perf_counter(), time.process_time()
+    import torch
+
+    n_threads = int(threads or os.cpu_count() or 1)
+    if n_threads < 1:
+        raise ConfigError(f"threads must be >= 1, got {threads!r}")
+    prev_threads = torch.get_num_threads()
+    torch.set_num_threads(n_threads)
+    try:
+        ds, fc = _load_split(s, m, feature_config, nodes)
+        t_features = time.perf_counter() - t_wall
+        xy = _samples(s, ds, fc)
+        params = _model_params(
+            model,
+            model_params,
+            {"n_runs": n_runs, "seed": seed, "max_epochs": max_epochs, "progress": progress},
+        )
+        t_fit = time.perf_counter()
+        est = _make_and_fit(models, model, params, model_params, (xy.X, xy.y, xy.X_val, xy.y_val))
+        fit_s = time.perf_counter() - t_fit
+        metrics = _fit_metrics(est, xy)
+        timing = {
+            "wall_s": time.perf_counter() - t_wall,
+            "cpu_s": time.process_time() - t_cpu,
+            "fit_wall_s": fit_s,
+            "feature_config_wall_s": t_features,
+            "threads": n_threads,
+        }
+        config = _run_record(s, ds, fc, xy, model, params, est, timing)
+        history_data = getattr(est, "history_", {"train_loss": [], "val_loss": []})
+        _write_run(out, est, fc, config, metrics, history_data, force)
+    finally:
+        torch.set_num_threads(prev_threads)
+    return out
+
+
+@dataclass(frozen=True)
+class _Settings:
+    """The settings of one training call that shape its samples and its record, as given:
+    the loader and ``build_xy`` validate them, the record converts them."""
+
+    data_dir: str | os.PathLike[str]
+    representation: str
+    noise_mm: float  # mm
+    missing: float
+    augment: float
+    seed: int
+    history: int
+    val_fraction: float
+    gripper_velocity: str
+
+
+@dataclass(frozen=True)
+class _Samples:
+    """Training and validation samples; the first ``n_train`` of ``X``/``y`` are the
+    encoded training frames, the ``n_aug`` after them the augmentation."""
+
+    X: np.ndarray
+    y: np.ndarray
+    X_val: np.ndarray
+    y_val: np.ndarray
+    n_train: int
+    n_aug: int
+    aug_noise: float
+
+
+def _checked_representation(
+    model: str, representation: str, gripper_velocity: str, augment: float
+) -> str:
+    """The representation to train on (``rigid`` for the rigid model), after refusing an
+    unknown model, representation, gripper velocity or augmentation before any loading."""
+    import cablefx.models as models
+
     models.model_class(model)  # an unknown name fails before any loading
     if model == RIGID:
         representation = RIGID
@@ -292,122 +368,128 @@ def train(
         )
     if not 0 <= augment <= 1:
         raise ConfigError(f"augment must be a fraction in [0, 1], got {augment!r}")
+    return representation
 
-    t_wall, t_cpu = time.perf_counter(), time.process_time()
-    import torch
 
-    n_threads = int(threads or os.cpu_count() or 1)
-    if n_threads < 1:
-        raise ConfigError(f"threads must be >= 1, got {threads!r}")
-    prev_threads = torch.get_num_threads()
-    torch.set_num_threads(n_threads)
-    try:
-        ds = load_dataset(
-            data_dir,
-            noise_mm=noise_mm,
-            missing=missing,
-            seed=seed,
-            val_fraction=val_fraction,
-            features=EPISODE_FEATURES,
+def _load_split(
+    s: _Settings, m: int | str, feature_config: Any, nodes: Sequence[int] | None
+) -> tuple[Any, Any]:
+    """The data set, measured and split as ``s`` says, and its feature configuration."""
+    from cablefx.data.load import load_dataset
+
+    ds = load_dataset(
+        s.data_dir,
+        noise_mm=s.noise_mm,
+        missing=s.missing,
+        seed=s.seed,
+        val_fraction=s.val_fraction,
+        features=EPISODE_FEATURES,
+    )
+    if not ds.val_index:
+        raise DataError(f"{s.data_dir} has too few episodes for a validation split")
+    if s.gripper_velocity == "twist" and s.representation != RIGID:
+        _check_twists(s.data_dir, [*ds.train, *ds.val])
+    if s.representation == RIGID and feature_config is None and nodes is None:
+        m = "all"  # the rigid baseline reads no feature points: skip Algorithm 1
+    return ds, _feature_config(ds, m, feature_config, nodes)
+
+
+def _samples(s: _Settings, ds: Any, fc: Any) -> _Samples:
+    """X/y of the training and validation episodes through the feature path, with the
+    augmentation (re-encoded from the clean positions) appended to the training samples."""
+    from cablefx.data.load import load_dataset
+
+    dt = 1.0 / ds.fps
+    meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
+
+    def build(eps: list[dict[str, np.ndarray]], idx: Sequence[int] | None = None) -> Any:
+        meta = None if idx is None else [meta_of[i] for i in idx]
+        return build_xy(
+            eps, fc.node_indices, s.representation, s.history, dt, meta,
+            gripper_velocity=s.gripper_velocity,
+        )  # fmt: skip
+
+    X, y, _ = build(ds.train, ds.train_index)
+    X_val, y_val, _ = build(ds.val, ds.val_index)
+    n_train = len(y)
+    aug_noise = float(s.noise_mm) if s.noise_mm > 0 else CLEAN_AUGMENT_NOISE_MM
+    n_aug = 0
+    if s.augment > 0 and s.representation != RIGID:
+        clean = (
+            ds.train
+            if s.noise_mm == 0 and s.missing == 0
+            else load_dataset(
+                s.data_dir, seed=s.seed, val_fraction=s.val_fraction, features=EPISODE_FEATURES
+            ).train
         )
-        if not ds.val_index:
-            raise DataError(f"{data_dir} has too few episodes for a validation split")
-        if gripper_velocity == "twist" and representation != RIGID:
-            _check_twists(data_dir, [*ds.train, *ds.val])
-        dt = 1.0 / ds.fps
-        if representation == RIGID and feature_config is None and nodes is None:
-            m = "all"  # the rigid baseline reads no feature points: skip Algorithm 1
-        fc = _feature_config(ds, m, feature_config, nodes)
-        meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
-        t_features = time.perf_counter() - t_wall
+        Xa, ya, n_aug = augment_samples(clean, ds.train_index, aug_noise, s.augment, s.seed, build)
+        X, y = np.concatenate([X, Xa]), np.concatenate([y, ya])
+    return _Samples(X, y, X_val, y_val, n_train, n_aug, aug_noise)
 
-        def build(eps: list[dict[str, np.ndarray]], idx: Sequence[int] | None = None) -> Any:
-            meta = None if idx is None else [meta_of[i] for i in idx]
-            return build_xy(
-                eps, fc.node_indices, representation, history, dt, meta,
-                gripper_velocity=gripper_velocity,
-            )  # fmt: skip
 
-        X, y, _ = build(ds.train, ds.train_index)
-        X_val, y_val, _ = build(ds.val, ds.val_index)
-        n_train = len(y)
-        aug_noise = float(noise_mm) if noise_mm > 0 else CLEAN_AUGMENT_NOISE_MM
-        n_aug = 0
-        if augment > 0 and representation != RIGID:
-            clean = (
-                ds.train
-                if noise_mm == 0 and missing == 0
-                else load_dataset(
-                    data_dir, seed=seed, val_fraction=val_fraction, features=EPISODE_FEATURES
-                ).train
-            )
-            Xa, ya, n_aug = augment_samples(clean, ds.train_index, aug_noise, augment, seed, build)
-            X, y = np.concatenate([X, Xa]), np.concatenate([y, ya])
+def _fit_metrics(est: Any, xy: _Samples) -> dict[str, Any]:
+    """Summaries of the fitted model on its training frames (augmentation left out) and on
+    the validation frames."""
+    from cablefx.models.metrics import summary
 
-        params = _model_params(
-            model,
-            model_params,
-            {"n_runs": n_runs, "seed": seed, "max_epochs": max_epochs, "progress": progress},
-        )
-        t_fit = time.perf_counter()
-        est = _make_and_fit(models, model, params, model_params, (X, y, X_val, y_val))
-        fit_s = time.perf_counter() - t_fit
-        a = getattr(est, "a_", None)
-        metrics = {
-            "train": summary(y[:n_train], est.predict(X[:n_train]), a=a),
-            "val": summary(y_val, est.predict(X_val), a=a),
-        }
-        timing = {
-            "wall_s": time.perf_counter() - t_wall,
-            "cpu_s": time.process_time() - t_cpu,
-            "fit_wall_s": fit_s,
-            "feature_config_wall_s": t_features,
-            "threads": n_threads,
-        }
-        config = {
-            "format": RUN_FORMAT,
-            "format_version": RUN_FORMAT_VERSION,
-            "cablefx_version": __version__,
-            "created_unix": time.time(),
-            "data": {
-                "path": str(Path(data_dir).resolve()),
-                "info_hash": info_hash(data_dir),
-                "n_episodes": len(ds.episodes),
-                "train_index": list(ds.train_index),
-                "val_index": list(ds.val_index),
-                "val_fraction": val_fraction,
-                "fps": ds.fps,
-            },
-            "model": model,
-            "model_params": params,
-            "representation": representation,
-            "history": int(history),
-            "dt": dt,
-            "cable_length": float(ds.config.cable.length),
-            "n_nodes": int(ds.config.cable.n_nodes),
-            "node_indices": list(fc.node_indices),
-            "m": len(fc.node_indices),
-            "input_shape": list(est.input_shape_),
-            "noise_mm": float(noise_mm),
-            "missing": float(missing),
-            "augment": float(augment),
-            "augment_noise_mm": aug_noise if n_aug else 0.0,
-            "seed": int(seed),
-            "n_train_samples": n_train,
-            "n_augmented_samples": n_aug,
-            "n_val_samples": len(y_val),
-            # The truth: every velocity is re-derived from the (noisy) positions by the feature
-            # path; node 0 from the twist only in "twist" mode.
-            "velocities": "backward difference of the measured positions over the frame times",
-            "gripper_velocity": gripper_velocity,
-            "fill_tau_s": FILL_TAU,
-            "timing": timing,
-        }
-        history_data = getattr(est, "history_", {"train_loss": [], "val_loss": []})
-        _write_run(out, est, fc, config, metrics, history_data, force)
-    finally:
-        torch.set_num_threads(prev_threads)
-    return out
+    a = getattr(est, "a_", None)
+    n = xy.n_train
+    return {
+        "train": summary(xy.y[:n], est.predict(xy.X[:n]), a=a),
+        "val": summary(xy.y_val, est.predict(xy.X_val), a=a),
+    }
+
+
+def _run_record(
+    s: _Settings,
+    ds: Any,
+    fc: Any,
+    xy: _Samples,
+    model: str,
+    params: dict[str, Any],
+    est: Any,
+    timing: dict[str, Any],
+) -> dict[str, Any]:
+    """The run's ``config.json`` (less its ``files``, which ``_write_run`` adds)."""
+    return {
+        "format": RUN_FORMAT,
+        "format_version": RUN_FORMAT_VERSION,
+        "cablefx_version": __version__,
+        "created_unix": time.time(),
+        "data": {
+            "path": str(Path(s.data_dir).resolve()),
+            "info_hash": info_hash(s.data_dir),
+            "n_episodes": len(ds.episodes),
+            "train_index": list(ds.train_index),
+            "val_index": list(ds.val_index),
+            "val_fraction": s.val_fraction,
+            "fps": ds.fps,
+        },
+        "model": model,
+        "model_params": params,
+        "representation": s.representation,
+        "history": int(s.history),
+        "dt": 1.0 / ds.fps,
+        "cable_length": float(ds.config.cable.length),
+        "n_nodes": int(ds.config.cable.n_nodes),
+        "node_indices": list(fc.node_indices),
+        "m": len(fc.node_indices),
+        "input_shape": list(est.input_shape_),
+        "noise_mm": float(s.noise_mm),
+        "missing": float(s.missing),
+        "augment": float(s.augment),
+        "augment_noise_mm": xy.aug_noise if xy.n_aug else 0.0,
+        "seed": int(s.seed),
+        "n_train_samples": xy.n_train,
+        "n_augmented_samples": xy.n_aug,
+        "n_val_samples": len(xy.y_val),
+        # The truth: every velocity is re-derived from the (noisy) positions by the feature
+        # path; node 0 from the twist only in "twist" mode.
+        "velocities": "backward difference of the measured positions over the frame times",
+        "gripper_velocity": s.gripper_velocity,
+        "fill_tau_s": FILL_TAU,
+        "timing": timing,
+    }
 
 
 def _make_and_fit(models: Any, model: str, params: dict, given: dict, data: tuple) -> Any:
