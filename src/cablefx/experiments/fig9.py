@@ -15,6 +15,21 @@ import numpy as np
 from cablefx.experiments import _common as c
 from cablefx.experiments._headline import predict_val
 
+#: Columns of the table: one row per window-speed bin.
+COLUMNS = [
+    "speed",
+    "bin_m_s",
+    "n_samples",
+    "force_err_mean",
+    "force_err_std",
+    "torque_err_mean",
+    "torque_err_std",
+    "error_ratio_force",
+    "error_ratio_torque",
+    "accuracy_force",
+    "accuracy_torque",
+]
+
 
 def run(ctx: Any) -> dict[str, Any]:
     """Error vs speed table (per speed bin) and figure; accuracy at the top speed bin.
@@ -30,16 +45,43 @@ def run(ctx: Any) -> dict[str, Any]:
         The result.json dict (with table.md/csv and fig9.png).
     """
     from cablefx.estimator.evaluate import WINDOW_SPEED_BINS
-    from cablefx.models.metrics import summary
 
     cfg = ctx.config
     run_name = cfg.get("run", "rcen")
     edges = [float(e) for e in cfg.get("bins", WINDOW_SPEED_BINS)]
     c.set_threads(ctx)
     p = predict_val(ctx.run_dir(run_name), ctx.data_dir, seed=ctx.seed)
+    y, pred = p["y"], p["pred"]
+    fe = np.linalg.norm(y[:, :3] - pred[:, :3], axis=1)  # (N,) ‖F err‖, N
+    te = np.linalg.norm(y[:, 3:] - pred[:, 3:], axis=1)  # (N,) ‖T err‖, N·m
+    episodes = _episode_errors(p, fe, te)
+    rows = _bin_rows(p, fe, te, edges)
+    metrics = _metrics(p, episodes, rows)
+    _figure(ctx, episodes, rows)
+    (ctx.out_dir / "episodes.json").write_text(__import__("json").dumps(episodes, indent=2))
+    notes = (
+        "speed = mean clamp speed in each ±0.5 s window bin, m/s; low_speed_* = windows "
+        "≤ 0.25 m/s, low_episode_speed_* = episodes with mean speed ≤ 0.25 m/s; "
+        "episodes.json has the per-episode mean ± std."
+    )
+    budget = {"run": run_name, "bins": edges, "n_val_episodes": len(episodes)}
+    return c.result(
+        ctx,
+        "Fig. 9: error vs manipulation speed (held-out episodes)",
+        COLUMNS,
+        rows,
+        metrics,
+        budget,
+        notes,
+    )
+
+
+def _episode_errors(p: dict, fe: np.ndarray, te: np.ndarray) -> list[dict[str, Any]]:
+    """Per validation episode: its mean speed (m/s), mean ± std of ‖F err‖ (N) and ‖T err‖
+    (N·m) over its frames, and its force/torque accuracies (``predict_val``'s ``p``)."""
+    from cablefx.models.metrics import summary
+
     y, pred, info = p["y"], p["pred"], p["info"]
-    fe = np.linalg.norm(y[:, :3] - pred[:, :3], axis=1)
-    te = np.linalg.norm(y[:, 3:] - pred[:, 3:], axis=1)
     episodes = []
     for k, idx in enumerate(p["episodes"]):
         sel = info["episode"] == k
@@ -56,8 +98,16 @@ def run(ctx: Any) -> dict[str, Any]:
                 "acc_t": s["torque_accuracy"],
             }
         )
+    return episodes
+
+
+def _bin_rows(p: dict, fe: np.ndarray, te: np.ndarray, edges: list[float]) -> list[list[Any]]:
+    """One :data:`COLUMNS` row per non-empty window-speed bin (``edges`` in m/s; a bin is
+    (lo, hi], the first [0, hi])."""
+    from cablefx.models.metrics import summary
+
+    y, pred, ws = p["y"], p["pred"], p["info"]["window_speed"]
     rows = []
-    ws = info["window_speed"]
     for lo, hi in zip(edges[:-1], edges[1:], strict=True):
         sel = (ws > lo) & (ws <= hi) if lo > 0 else ws <= hi
         if not sel.any():
@@ -78,6 +128,16 @@ def run(ctx: Any) -> dict[str, Any]:
                 s["torque_accuracy"],
             ]
         )
+    return rows
+
+
+def _metrics(p: dict, episodes: list[dict], rows: list[list[Any]]) -> dict[str, Any]:
+    """The top bin's accuracy, the fastest speeds, the low-speed error ratios (windows and
+    episodes ≤ 0.25 m/s) and the episode speed / force error correlation."""
+    from cablefx.models.metrics import summary
+
+    y, pred, info = p["y"], p["pred"], p["info"]
+    ws = info["window_speed"]
     top = rows[-1]
     low = ws <= 0.25
     s_low = summary(y[low], pred[low], a=p["a"]) if low.any() else None
@@ -86,7 +146,7 @@ def run(ctx: Any) -> dict[str, Any]:
     sp_f = np.array([[e["speed"], e["f_mean"]] for e in episodes])
     # Pearson r of episode speed vs mean force error (None when it is undefined).
     corr = float(np.corrcoef(sp_f.T)[0, 1]) if len(sp_f) > 2 and sp_f.std(0).all() else None
-    metrics = {
+    return {
         "top_bin_mean_speed": top[0],
         "top_bin_accuracy_force": top[9],
         "top_bin_accuracy_torque": top[10],
@@ -98,36 +158,6 @@ def run(ctx: Any) -> dict[str, Any]:
         "low_episode_speed_error_ratio_torque": s_eplow["torque_error_ratio"] if s_eplow else None,
         "corr_episode_speed_force_error": corr,
     }
-    columns = [
-        "speed",
-        "bin_m_s",
-        "n_samples",
-        "force_err_mean",
-        "force_err_std",
-        "torque_err_mean",
-        "torque_err_std",
-        "error_ratio_force",
-        "error_ratio_torque",
-        "accuracy_force",
-        "accuracy_torque",
-    ]
-    _figure(ctx, episodes, rows)
-    (ctx.out_dir / "episodes.json").write_text(__import__("json").dumps(episodes, indent=2))
-    notes = (
-        "speed = mean clamp speed in each ±0.5 s window bin, m/s; low_speed_* = windows "
-        "≤ 0.25 m/s, low_episode_speed_* = episodes with mean speed ≤ 0.25 m/s; "
-        "episodes.json has the per-episode mean ± std."
-    )
-    budget = {"run": run_name, "bins": edges, "n_val_episodes": len(episodes)}
-    return c.result(
-        ctx,
-        "Fig. 9: error vs manipulation speed (held-out episodes)",
-        columns,
-        rows,
-        metrics,
-        budget,
-        notes,
-    )
 
 
 def _figure(ctx: Any, episodes: list[dict], rows: list[list[Any]]) -> None:
