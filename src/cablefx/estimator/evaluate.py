@@ -164,10 +164,8 @@ def evaluate(
         ``latency``, and the settings.
     """
     import cablefx.models as models
-    from cablefx.data.load import load_dataset
     from cablefx.estimator.estimator import read_run_config
     from cablefx.estimator.training import info_hash
-    from cablefx.models.metrics import summary
 
     run = Path(run_dir)
     cfg = read_run_config(run)
@@ -180,6 +178,52 @@ def evaluate(
             f"{data_dir} is not the data set {run} was trained on (info hash differs): only "
             "split='all' is meaningful there"
         )
+    indices, eps, meta = _episodes(cfg, data_dir, same, split, noise_mm, missing, seed)
+    # The feature path's offline mode: by construction the inputs step() computes (tested).
+    X, y, info = build_run_xy(cfg, eps, meta)
+    t0 = time.perf_counter()
+    pred = model.predict(X)
+    batch_s = time.perf_counter() - t0
+    result: dict[str, Any] = {
+        "run": str(run.resolve()),
+        "data": str(Path(data_dir).resolve()),
+        "model": cfg["model"],
+        "representation": cfg["representation"],
+        "m": len(cfg["node_indices"]),
+        "split": split,
+        "episodes": indices,
+        "noise_mm": float(noise_mm),
+        "missing": float(missing),
+        "seed": int(seed),
+        **_scores(y, pred, info, getattr(model, "a_", None)),
+        "batch_predict_s": batch_s,
+    }
+    if latency_calls > 0:
+        result["latency"] = _latency(run, cfg, eps[0], X, model, latency_calls)
+    dest = Path(out_dir) if out_dir is not None else run
+    dest.mkdir(parents=True, exist_ok=True)
+    write_json(dest / EVALUATION_JSON, result, sort_keys=False)
+    atomic_write_text(dest / EVALUATION_MD, markdown(result))
+    return result
+
+
+def _episodes(
+    cfg: dict[str, Any],
+    data_dir: str | os.PathLike[str],
+    same: bool,
+    split: str,
+    noise_mm: float,
+    missing: float,
+    seed: int,
+) -> tuple[list[int], list[dict[str, np.ndarray]], list[dict[str, Any]]]:
+    """The evaluated episodes' indices, episode dicts and metadata, measured at load time.
+
+    The run's own data set (``same``) is split with the run's validation fraction, so its
+    recorded train/val indices name the same episodes; another data set is split at the
+    default 0.2 (only ``split="all"`` is evaluated there).
+    """
+    from cablefx.data.load import load_dataset
+
     ds = load_dataset(
         data_dir,
         noise_mm=noise_mm,
@@ -193,51 +237,38 @@ def evaluate(
     else:
         indices = [int(i) for i in cfg["data"][f"{split}_index"]]
     meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
-    eps = [ds.episode(i) for i in indices]
-    rep, nodes = cfg["representation"], cfg["node_indices"]
-    # The feature path's offline mode: by construction the inputs step() computes (tested).
-    X, y, info = build_run_xy(cfg, eps, [meta_of[i] for i in indices])
-    t0 = time.perf_counter()
-    pred = model.predict(X)
-    batch_s = time.perf_counter() - t0
-    a = getattr(model, "a_", None)
+    return indices, [ds.episode(i) for i in indices], [meta_of[i] for i in indices]
+
+
+def _scores(
+    y: np.ndarray, pred: np.ndarray, info: dict[str, np.ndarray], a: float | None
+) -> dict[str, Any]:
+    """``overall``, ``low_speed`` (episodes ≤ 0.25 m/s, None if there are none) and the two
+    speed breakdowns of predictions ``pred`` against targets ``y`` (N, 6), N and N·m."""
+    from cablefx.models.metrics import summary
+
     low = info["episode_speed"] <= 0.25
-    result: dict[str, Any] = {
-        "run": str(run.resolve()),
-        "data": str(Path(data_dir).resolve()),
-        "model": cfg["model"],
-        "representation": rep,
-        "m": len(nodes),
-        "split": split,
-        "episodes": indices,
-        "noise_mm": float(noise_mm),
-        "missing": float(missing),
-        "seed": int(seed),
+    return {
         "overall": summary(y, pred, a=a),
         "low_speed": summary(y[low], pred[low], a=a) if low.any() else None,
         "by_episode_speed": _breakdown(y, pred, info["episode_speed"], EPISODE_SPEED_BINS, a),
         "by_window_speed": _breakdown(y, pred, info["window_speed"], WINDOW_SPEED_BINS, a),
-        "batch_predict_s": batch_s,
     }
-    if latency_calls > 0:
-        frames = None
-        if rep != RIGID:
-            ep = eps[0]
-            frames = ep["node_pos"][: min(len(ep["node_pos"]), 200)][:, nodes]
-            # Latency is that of usable frames; drop those with missing points.
-            frames = frames[~np.isnan(frames).any(axis=(1, 2))]
-            if len(frames) == 0:
-                frames = None
-        result["latency"] = (
-            latency(run, frames, X[:1], model, latency_calls)
-            if (frames is not None or rep == RIGID)
-            else {}
-        )
-    dest = Path(out_dir) if out_dir is not None else run
-    dest.mkdir(parents=True, exist_ok=True)
-    write_json(dest / EVALUATION_JSON, result, sort_keys=False)
-    atomic_write_text(dest / EVALUATION_MD, markdown(result))
-    return result
+
+
+def _latency(
+    run: Path, cfg: dict[str, Any], ep: dict[str, np.ndarray], X: np.ndarray, model: Any, calls: int
+) -> dict[str, Any]:
+    """:func:`latency` on the first evaluated episode's first (≤ 200) complete frames; ``{}``
+    when it has none (a rigid run times ``model.predict`` on ``X[:1]`` instead)."""
+    if cfg["representation"] == RIGID:
+        return latency(run, None, X[:1], model, calls)
+    frames = ep["node_pos"][: min(len(ep["node_pos"]), 200)][:, cfg["node_indices"]]
+    # Latency is that of usable frames; drop those with missing points.
+    frames = frames[~np.isnan(frames).any(axis=(1, 2))]
+    if len(frames) == 0:
+        return {}
+    return latency(run, frames, X[:1], model, calls)
 
 
 def _row(name: str, s: dict[str, Any] | None, n: int | None = None) -> str:
