@@ -228,6 +228,36 @@ def build_xy(
         ``time`` (s), ``episode_speed`` (m/s, the episode's mean speed) and ``window_speed``
         (m/s, clamp speed averaged over ±``SPEED_WINDOW_S``).
     """
+    nodes, path, first = _checked_path(
+        episodes, node_indices, representation, history, dt, episode_meta, arc, gripper_velocity
+    )
+    xs, ys, infos = [], [], []
+    for k, ep in enumerate(episodes):
+        meta = None if episode_meta is None else episode_meta[k]
+        samples = _episode_samples(k, ep, path, nodes, first, dt, meta)
+        if samples is not None:
+            xs.append(samples[0])
+            ys.append(samples[1])
+            infos.append(samples[2])
+    if not xs:
+        raise DataError(f"no episode has more than history - 1 = {history - 1} usable frames")
+    info = {key: np.concatenate([i[key] for i in infos]) for key in infos[0]}
+    return np.concatenate(xs), np.concatenate(ys), info
+
+
+def _checked_path(
+    episodes: Sequence[dict[str, np.ndarray]],
+    node_indices: Sequence[int],
+    representation: str,
+    history: int,
+    dt: float,
+    episode_meta: Sequence[dict[str, Any]] | None,
+    arc: np.ndarray | None,
+    gripper_velocity: str,
+) -> tuple[list[int], FeaturePath | None, int]:
+    """``build_xy``'s arguments checked (ConfigError / DataError naming the problem): the
+    feature nodes, the :class:`FeaturePath` (None for ``rigid``) and the number of leading
+    frames of an episode that only fill the history (``history − 1`` for ``efm_seq``)."""
     if representation not in representation_names():
         get(representation)  # raises ConfigError listing the names
     if isinstance(history, bool) or not isinstance(history, (int, np.integer)) or history < 1:
@@ -247,51 +277,55 @@ def build_xy(
     nodes = list(check_nodes(node_indices, n_nodes))
     if arc is not None and not np.allclose(np.asarray(arc, dtype=float), nodes):
         raise ConfigError("build_xy fills on the node indices' arc; a custom arc is not served")
-    path = (
-        None
-        if representation == RIGID
-        else FeaturePath(
-            representation, nodes, dt, history=history, gripper_velocity=gripper_velocity
-        )
+    first = history - 1 if seq else 0
+    if representation == RIGID:
+        return nodes, None, first
+    path = FeaturePath(
+        representation, nodes, dt, history=history, gripper_velocity=gripper_velocity
     )
+    return nodes, path, first
 
-    xs, ys, infos = [], [], []
-    for k, ep in enumerate(episodes):
-        t = np.asarray(ep["time"], dtype=float)
-        n_t = len(t)
-        if n_t > 1:
-            frame_dt = float(np.median(np.diff(t)))
-            if abs(frame_dt - dt) > 0.01 * dt:
-                raise ConfigError(
-                    f"dt={dt} s disagrees with episode {k}'s frame period {frame_dt} s"
-                )
-        first = history - 1 if seq else 0
-        if n_t <= first:
-            continue
-        if representation == RIGID:
-            x, rows = quat_to_matrix(ep["clamp_quat"]), np.arange(n_t)
-        else:
-            x, rows = _episode_inputs(path, ep, nodes, first)
-        if len(x) == 0:
-            continue
-        xs.append(np.asarray(x, dtype=np.float32))
-        ys.append(np.asarray(ep["wrench"][rows], dtype=np.float64))
-        meta_speed = None if episode_meta is None else episode_meta[k].get("mean_speed")
-        speed = float(meta_speed) if meta_speed is not None else _episode_speed(ep, dt)
-        n = len(rows)
-        infos.append(
-            {
-                "episode": np.full(n, k, dtype=np.int64),
-                "frame": rows.astype(np.int64),
-                "time": t[rows],
-                "episode_speed": np.full(n, speed),
-                "window_speed": _window_speed(ep, dt)[rows],
-            }
-        )
-    if not xs:
-        raise DataError(f"no episode has more than history - 1 = {history - 1} usable frames")
-    info = {key: np.concatenate([i[key] for i in infos]) for key in infos[0]}
-    return np.concatenate(xs), np.concatenate(ys), info
+
+def _episode_samples(
+    k: int,
+    ep: dict[str, np.ndarray],
+    path: FeaturePath | None,
+    nodes: list[int],
+    first: int,
+    dt: float,
+    meta: dict[str, Any] | None,
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]] | None:
+    """Episode ``k``'s X (K, …) float32, y (K, 6) and per-sample info (``build_xy``'s), or
+    None when it yields no sample (``first`` frames or fewer, or none usable).
+
+    ``path`` None is the rigid baseline: X is the clamp rotation of every frame.
+    """
+    t = np.asarray(ep["time"], dtype=float)
+    n_t = len(t)
+    if n_t > 1:
+        frame_dt = float(np.median(np.diff(t)))
+        if abs(frame_dt - dt) > 0.01 * dt:
+            raise ConfigError(f"dt={dt} s disagrees with episode {k}'s frame period {frame_dt} s")
+    if n_t <= first:
+        return None
+    if path is None:
+        x, rows = quat_to_matrix(ep["clamp_quat"]), np.arange(n_t)
+    else:
+        x, rows = _episode_inputs(path, ep, nodes, first)
+    if len(x) == 0:
+        return None
+    meta_speed = None if meta is None else meta.get("mean_speed")
+    speed = float(meta_speed) if meta_speed is not None else _episode_speed(ep, dt)
+    n = len(rows)
+    info = {
+        "episode": np.full(n, k, dtype=np.int64),
+        "frame": rows.astype(np.int64),
+        "time": t[rows],
+        "episode_speed": np.full(n, speed),
+        "window_speed": _window_speed(ep, dt)[rows],
+    }
+    x = np.asarray(x, dtype=np.float32)
+    return x, np.asarray(ep["wrench"][rows], dtype=np.float64), info
 
 
 def build_run_xy(
