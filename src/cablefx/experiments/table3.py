@@ -27,6 +27,22 @@ LABELS = {
     "rcen": "RCEN",
 }
 ORDER = ("rigid", "plsr0", "plsr1", "mlp", "cnn", "bilstm", "rcen")
+#: Columns of the table: one row per method and noise level.
+COLUMNS = [
+    "method",
+    "noise",
+    "representation",
+    "m",
+    "train",
+    "test",
+    "train_force_mae_N",
+    "mean_force_error",
+    "mean_torque_error",
+    "error_ratio_force",
+    "error_ratio_torque",
+    "source",
+    "fit_s",
+]
 
 
 def _nodes(ctx: Any, m: int) -> list[int]:
@@ -111,12 +127,58 @@ def run(ctx: Any) -> dict[str, Any]:
     names = [n for n in ORDER if n in specs] + [n for n in specs if n not in ORDER]
     sigma = float(cfg["noisy_mm"])
     t0 = time.perf_counter()
+    results = _collect(ctx, names, specs, sigma)
+    rows, metrics = _rows_and_metrics(results, names, specs, sigma)
+    _figure(ctx, rows, sigma)
+    b = ctx.budget
+    budget = {
+        "noisy_mm": sigma,
+        "noisy_runs": "estimator.training.train with the train stage's budget",
+        "headline_max_epochs": b.headline_max_epochs,
+        "model_max_epochs": b.model_max_epochs,
+        "n_runs": [b.headline_runs, b.model_runs],
+        "run_params": cfg.get("run_params", b.run_params),
+        "threads": threads,
+        "wall_s": time.perf_counter() - t0,
+    }
+    notes = (
+        "noise = σ (mm) on the measured positions in training and test data (velocities "
+        "re-derived); clean rows reuse the train stage's runs, noisy rows are trained here "
+        "with the same budget. mean_force_error = mean ‖F_err‖ on held-out episodes, N."
+    )
+    return c.result(
+        ctx,
+        "Table 3 / Fig. 6: estimation performance of the methods",
+        COLUMNS,
+        rows,
+        metrics,
+        budget,
+        notes,
+    )
+
+
+def _collect(
+    ctx: Any, names: list[str], specs: dict[str, Any], sigma: float
+) -> dict[tuple[str, float], dict[str, Any]]:
+    """Every run's train/val summaries keyed by (name, σ mm): the clean ones from the train
+    stage where it left them, the rest trained here (clean first, then noisy)."""
     results: dict[tuple[str, float], dict[str, Any]] = {}
     steps = [(n, s) for s in (0.0, sigma) for n in names]
     for k, (name, s) in enumerate(steps):
         ctx.progress(k / len(steps), f"{name} σ={s:g}")
         reused = _clean_from_train(ctx, name) if s == 0.0 else None
         results[(name, s)] = reused or _train_run(ctx, name, specs[name], s)
+    return results
+
+
+def _rows_and_metrics(
+    results: dict[tuple[str, float], dict[str, Any]],
+    names: list[str],
+    specs: dict[str, Any],
+    sigma: float,
+) -> tuple[list[list[Any]], dict[str, Any]]:
+    """The :data:`COLUMNS` rows (clean block, then noisy) and the metrics: each run's held-out
+    mean force error (N) and RCEN's reduction of it against PLSR1, clean and noisy."""
     rows, metrics = [], {}
     for s in (0.0, sigma):
         for name in names:
@@ -148,47 +210,7 @@ def run(ctx: Any) -> dict[str, Any]:
         )
         if p1 and rc is not None:
             metrics[f"rcen_vs_plsr1_force_error_reduction_{tag}"] = 1 - rc / p1
-    columns = [
-        "method",
-        "noise",
-        "representation",
-        "m",
-        "train",
-        "test",
-        "train_force_mae_N",
-        "mean_force_error",
-        "mean_torque_error",
-        "error_ratio_force",
-        "error_ratio_torque",
-        "source",
-        "fit_s",
-    ]
-    _figure(ctx, rows, sigma)
-    b = ctx.budget
-    budget = {
-        "noisy_mm": sigma,
-        "noisy_runs": "estimator.training.train with the train stage's budget",
-        "headline_max_epochs": b.headline_max_epochs,
-        "model_max_epochs": b.model_max_epochs,
-        "n_runs": [b.headline_runs, b.model_runs],
-        "run_params": cfg.get("run_params", b.run_params),
-        "threads": threads,
-        "wall_s": time.perf_counter() - t0,
-    }
-    notes = (
-        "noise = σ (mm) on the measured positions in training and test data (velocities "
-        "re-derived); clean rows reuse the train stage's runs, noisy rows are trained here "
-        "with the same budget. mean_force_error = mean ‖F_err‖ on held-out episodes, N."
-    )
-    return c.result(
-        ctx,
-        "Table 3 / Fig. 6: estimation performance of the methods",
-        columns,
-        rows,
-        metrics,
-        budget,
-        notes,
-    )
+    return rows, metrics
 
 
 def _figure(ctx: Any, rows: list[list[Any]], sigma: float) -> None:
