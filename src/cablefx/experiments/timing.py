@@ -24,6 +24,21 @@ PAPER_US = {
     "rcen": 34000.0,
 }
 ORDER = ("rigid", "plsr0", "plsr1", "mlp", "cnn", "bilstm", "rcen")
+#: Columns of the table: one row per timed run; times in µs per batch-1 call.
+COLUMNS = [
+    "method",
+    "p50",
+    "p99",
+    "torch_model_p50_us",
+    "torch_predict_p50_us",
+    "onnx_model_p50_us",
+    "onnx_predict_p50_us",
+    "onnx_step_p50_us",
+    "onnx_step_p99_us",
+    "flops",
+    "peak_fraction_onnx_model",
+    "paper_us",
+]
 
 
 def run(ctx: Any) -> dict[str, Any]:
@@ -64,47 +79,12 @@ def run(ctx: Any) -> dict[str, Any]:
         X, _, _ = build_run_xy(rc, [ep])
         frames = None if rc["model"] == "rigid" else ep["node_pos"][:200][:, rc["node_indices"]]
         r = bench_run(run_dir, frames, X[:1], calls)
+        rows.append(_row(name, r, peak))
         t, o = r.get("torch", {}), r.get("onnx", {})
-
-        def g(d: dict, key: str, q: str = "p50_us") -> float | None:
-            return d.get(key, {}).get(q)
-
-        p50 = g(t, "step") or g(t, "model")
-        flops = r["flops"]
-        rows.append(
-            [
-                name,
-                p50,
-                g(t, "step", "p99_us") or g(t, "model", "p99_us"),
-                g(t, "model"),
-                g(t, "predict"),
-                g(o, "model"),
-                g(o, "predict"),
-                g(o, "step"),
-                g(o, "step", "p99_us"),
-                flops,
-                flops / (g(o, "model") or g(t, "model")) / 1e3 / peak if flops else None,
-                PAPER_US.get(name),
-            ]
-        )
-        metrics[f"{name}_step_p99_us_onnx"] = g(o, "step", "p99_us")
-        metrics[f"{name}_step_p99_us_torch"] = g(t, "step", "p99_us")
+        metrics[f"{name}_step_p99_us_onnx"] = _us(o, "step", "p99_us")
+        metrics[f"{name}_step_p99_us_torch"] = _us(t, "step", "p99_us")
         if "onnx_error" in r:
             metrics[f"{name}_onnx_error"] = r["onnx_error"]
-    columns = [
-        "method",
-        "p50",
-        "p99",
-        "torch_model_p50_us",
-        "torch_predict_p50_us",
-        "onnx_model_p50_us",
-        "onnx_predict_p50_us",
-        "onnx_step_p50_us",
-        "onnx_step_p99_us",
-        "flops",
-        "peak_fraction_onnx_model",
-        "paper_us",
-    ]
     _figure(ctx, rows)
     notes = (
         "µs per batch-1 call on one thread of this CPU. p50/p99 = torch CableEffectEstimator"
@@ -116,12 +96,39 @@ def run(ctx: Any) -> dict[str, Any]:
     return c.result(
         ctx,
         "Computing time per method (batch 1, one thread)",
-        columns,
+        COLUMNS,
         rows,
         metrics,
         budget,
         notes,
     )
+
+
+def _us(d: dict, key: str, q: str = "p50_us") -> float | None:
+    """Percentile ``q`` (µs) of call ``key`` in one path's ``bench_run`` timings, or None."""
+    return d.get(key, {}).get(q)
+
+
+def _row(name: str, r: dict[str, Any], peak: float) -> list[Any]:
+    """The :data:`COLUMNS` row of run ``name`` from its ``bench_run`` result ``r``; ``peak``
+    is the one-thread float32 matmul rate, GFLOP/s. p50/p99 are torch ``step`` (the bare
+    model for a run the estimator does not serve)."""
+    t, o = r.get("torch", {}), r.get("onnx", {})
+    flops = r["flops"]
+    return [
+        name,
+        _us(t, "step") or _us(t, "model"),
+        _us(t, "step", "p99_us") or _us(t, "model", "p99_us"),
+        _us(t, "model"),
+        _us(t, "predict"),
+        _us(o, "model"),
+        _us(o, "predict"),
+        _us(o, "step"),
+        _us(o, "step", "p99_us"),
+        flops,
+        flops / (_us(o, "model") or _us(t, "model")) / 1e3 / peak if flops else None,
+        PAPER_US.get(name),
+    ]
 
 
 def _figure(ctx: Any, rows: list[list[Any]]) -> None:
