@@ -174,7 +174,6 @@ def run(ctx: Any) -> dict[str, Any]:
     dict
         The result.json dict; metrics per speed and the rendering cost.
     """
-    from cablefx.data.load import load_dataset
     from cablefx.representation import FeatureConfig
     from cablefx.sim.camera import CameraConfig
 
@@ -189,56 +188,93 @@ def run(ctx: Any) -> dict[str, Any]:
 
     rows, per, all_err, cost, dropped = [], [], [], [], []
     for s, d in zip(speeds, dirs, strict=True):
-        if (
-            not (d / "meta" / "episodes.jsonl").is_file()
-            or not (d / "meta" / "episodes.jsonl").read_text().strip()
-        ):
+        why = _refused(d)
+        if why is not None:
             # The physics or the trajectory refused this speed: say so, never fill in a number.
-            why = (
-                (d / "meta" / "discarded.jsonl").read_text().strip()
-                if (d / "meta" / "discarded.jsonl").is_file()
-                else "no episode"
-            )
             dropped.append(f"{s:g} m/s: {why}")
             continue
-        ds = load_dataset(d, velocity_filter="simulator", val_fraction=0.0)
-        ep, meta = ds.episodes[0], ds.episode_meta[0]
-        p = perception_metrics(ep, nodes)
-        all_err.append(p.pop("_errors"))
-        r = rcen_metrics(run_dir, d)
-        p.update(
-            requested_speed=s,
-            clamp_speed=float(meta["mean_speed"]),
-            rcen_force_truth=r["truth"]["force_mae_N"],
-            rcen_force_camera=r["camera"]["force_mae_N"],
-            rcen_torque_truth=r["truth"]["torque_mae_Nm"],
-            rcen_torque_camera=r["camera"]["torque_mae_Nm"],
-            rcen_ratio_force_truth=r["truth"]["force_error_ratio"],
-            rcen_ratio_force_camera=r["camera"]["force_error_ratio"],
-        )
+        p, err, meta = _measure(d, s, nodes, run_dir)
+        all_err.append(err)
         per.append(p)
         cost.append(meta)
-        rows.append(
-            [
-                s,
-                p["clamp_speed"],
-                p["point_speed"],
-                p["frames"],
-                p["missing_rate"],
-                p["error_mean_mm"],
-                p["error_p95_mm"],
-                p["error_vs_record_mm"],
-                p["rcen_force_truth"],
-                p["rcen_force_camera"],
-                p["rcen_torque_truth"],
-                p["rcen_torque_camera"],
-            ]
-        )
+        rows.append([s, *(p[k] for k in _ROW_KEYS)])
     if not per:
         raise RuntimeError(f"no camera episode could be simulated: {'; '.join(dropped)}")
     metrics = _metrics(per, all_err, cost, float(cfg["seconds"]))
     _figure(ctx, per)
-    notes = (
+    notes = _notes(cfg, speeds, nodes, camera, metrics) + (
+        f" Discarded: {'; '.join(dropped)}." if dropped else ""
+    )
+    budget = {
+        "speeds": speeds,
+        "seconds": cfg["seconds"],
+        "camera": camera.to_dict(),
+        "trajectory": cfg.get("trajectory", {}),
+    }
+    return c.result(
+        ctx,
+        "Camera measurement against manipulation speed",
+        COLUMNS,
+        rows,
+        metrics,
+        budget,
+        notes + _capped(per),
+    )
+
+
+#: Keys of a speed's measurements in the order of :data:`COLUMNS` after the requested speed.
+_ROW_KEYS = (
+    "clamp_speed",
+    "point_speed",
+    "frames",
+    "missing_rate",
+    "error_mean_mm",
+    "error_p95_mm",
+    "error_vs_record_mm",
+    "rcen_force_truth",
+    "rcen_force_camera",
+    "rcen_torque_truth",
+    "rcen_torque_camera",
+)
+
+
+def _refused(d: Path) -> str | None:
+    """Why the speed's data set ``d`` holds no episode (its discard record), or None."""
+    episodes = d / "meta" / "episodes.jsonl"
+    if episodes.is_file() and episodes.read_text().strip():
+        return None
+    discarded = d / "meta" / "discarded.jsonl"
+    return discarded.read_text().strip() if discarded.is_file() else "no episode"
+
+
+def _measure(
+    d: Path, speed: float, nodes: list[int], run_dir: Path
+) -> tuple[dict[str, Any], np.ndarray, dict[str, Any]]:
+    """One speed's measurements: perception (mm, m/s) and RCEN errors (N, N·m) as a dict,
+    the detected points' position errors (mm) and the episode's metadata (rendering cost)."""
+    from cablefx.data.load import load_dataset
+
+    ds = load_dataset(d, velocity_filter="simulator", val_fraction=0.0)
+    ep, meta = ds.episodes[0], ds.episode_meta[0]
+    p = perception_metrics(ep, nodes)
+    err = p.pop("_errors")
+    r = rcen_metrics(run_dir, d)
+    p.update(
+        requested_speed=speed,
+        clamp_speed=float(meta["mean_speed"]),
+        rcen_force_truth=r["truth"]["force_mae_N"],
+        rcen_force_camera=r["camera"]["force_mae_N"],
+        rcen_torque_truth=r["truth"]["torque_mae_Nm"],
+        rcen_torque_camera=r["camera"]["torque_mae_Nm"],
+        rcen_ratio_force_truth=r["truth"]["force_error_ratio"],
+        rcen_ratio_force_camera=r["camera"]["force_error_ratio"],
+    )
+    return p, err, meta
+
+
+def _notes(cfg: dict, speeds: list[float], nodes: list[int], camera: Any, metrics: dict) -> str:
+    """The result's notes: what was simulated, measured and compared, and what it cost."""
+    return (
         f"{len(speeds)} episodes of {float(cfg['seconds']):g} s (after 1 s settling), one per "
         f"requested mean clamp speed; {len(nodes)} marker cubes ({camera.cube_size * 1e3:g} mm, "
         f"{camera.cube_mass * 1e3:g} g each, on the cable) at the configured points "
@@ -251,17 +287,6 @@ def run(ctx: Any) -> dict[str, Any]:
         "true feature points versus camera ones (missing points filled by Eq. 4). Rendering: "
         f"{metrics['render_ms']:.0f} ms per sub-frame, {metrics['detect_ms']:.0f} ms detection "
         "per frame (software OpenGL, shared cores)."
-        + (f" Discarded: {'; '.join(dropped)}." if dropped else "")
-        + _capped(per)
-    )
-    budget = {
-        "speeds": speeds,
-        "seconds": cfg["seconds"],
-        "camera": camera.to_dict(),
-        "trajectory": cfg.get("trajectory", {}),
-    }
-    return c.result(
-        ctx, "Camera measurement against manipulation speed", COLUMNS, rows, metrics, budget, notes
     )
 
 
