@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     torch.set_num_threads(1)
-    from cablefx.estimator.training import is_complete_run
+    from cablefx.estimator.run_files import is_complete_run
     from cablefx.experiments.latency import bench_run, peak_gflops
 
     scratch = tempfile.TemporaryDirectory(prefix="cablefx-bench-runs-")

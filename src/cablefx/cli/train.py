@@ -102,7 +102,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(
             f"--gripper-velocity must be one of {GRIPPER_VELOCITIES}, got {gripper!r}"
         )
-    from cablefx.estimator.training import METRICS_FILE, is_complete_run, train
+    from cablefx.estimator.run_files import METRICS_FILE, is_complete_run
+    from cablefx.estimator.training import train
 
     existed = is_complete_run(args.out)
     out = train(

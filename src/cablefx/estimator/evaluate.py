@@ -165,7 +165,7 @@ def evaluate(
     """
     import cablefx.models as models
     from cablefx.estimator.estimator import read_run_config
-    from cablefx.estimator.training import info_hash
+    from cablefx.estimator.run_files import info_hash
 
     run = Path(run_dir)
     cfg = read_run_config(run)

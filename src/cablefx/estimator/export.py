@@ -73,7 +73,7 @@ def _record_onnx(run: Path, path: Path) -> None:
     """Add ``model.onnx``'s size and SHA-256 to the run's record (runs that have one)."""
     from cablefx.config.jsonio import write_json
     from cablefx.estimator.run_config import file_record
-    from cablefx.estimator.training import CONFIG_FILE
+    from cablefx.estimator.run_files import CONFIG_FILE
 
     raw = json.loads((run / CONFIG_FILE).read_text(encoding="utf-8"))
     if isinstance(raw.get("files"), dict):  # runs written before the record stay unverified
@@ -86,7 +86,7 @@ def _data_samples(cfg: dict, n: int) -> np.ndarray | None:
     from cablefx.data.load import load_dataset
     from cablefx.estimator.feature_path import EPISODE_FEATURES
     from cablefx.estimator.features import build_run_xy
-    from cablefx.estimator.training import info_hash
+    from cablefx.estimator.run_files import info_hash
 
     data = cfg.get("data", {})
     try:

@@ -83,7 +83,7 @@ def read_run_config(
         the data's frame period, a missing or garbage ``feature_config.json`` or one naming
         other nodes, a file that differs from its record.
     """
-    from cablefx.estimator.training import CONFIG_FILE
+    from cablefx.estimator.run_files import CONFIG_FILE
 
     run = Path(run_dir)
     path = run / CONFIG_FILE
@@ -102,7 +102,7 @@ def read_run_config(
 
 
 def _check_keys(cfg: Any, path: Path) -> None:
-    from cablefx.estimator.training import RUN_FORMAT, RUN_FORMAT_VERSION
+    from cablefx.estimator.run_files import RUN_FORMAT, RUN_FORMAT_VERSION
 
     if not isinstance(cfg, dict) or cfg.get("format") != RUN_FORMAT:
         raise ConfigError(f"{path} is not a cablefx run config (format {RUN_FORMAT!r})")
@@ -183,7 +183,7 @@ def _representation_shape(cfg: dict[str, Any]) -> tuple[int, ...]:
 
 
 def _check_feature_config(run: Path, cfg: dict[str, Any]) -> None:
-    from cablefx.estimator.training import FEATURES_FILE
+    from cablefx.estimator.run_files import FEATURES_FILE
     from cablefx.representation import FeatureConfig
 
     fc = FeatureConfig.load(run / FEATURES_FILE)  # ConfigError naming the file

@@ -6,12 +6,8 @@ complete or not at all; an existing complete run is returned as is unless ``forc
 
 from __future__ import annotations
 
-import hashlib
-import json
 import logging
 import os
-import shutil
-import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -22,7 +18,6 @@ import numpy as np
 
 from cablefx import __version__
 from cablefx.config.errors import CablefxError, ConfigError, DataError
-from cablefx.config.jsonio import write_json
 from cablefx.estimator.feature_path import (
     DEFAULT_GRIPPER_VELOCITY,
     EPISODE_FEATURES,
@@ -30,51 +25,22 @@ from cablefx.estimator.feature_path import (
     GRIPPER_VELOCITIES,
 )
 from cablefx.estimator.features import RIGID, build_xy, check_nodes, representation_names
-from cablefx.estimator.run_config import record_files
+from cablefx.estimator.run_files import (  # the run's files; re-exported for their callers
+    RUN_FORMAT,
+    RUN_FORMAT_VERSION,
+    info_hash,
+    is_complete_run,
+    write_run,
+)
 
 logger = logging.getLogger("cablefx.estimator")
 
-RUN_FORMAT = "cablefx.run"
-RUN_FORMAT_VERSION = 1
-#: Files of a finished run directory (besides ``model/`` and the optional ``model.onnx``).
-CONFIG_FILE, FEATURES_FILE, METRICS_FILE, HISTORY_FILE = (
-    "config.json",
-    "feature_config.json",
-    "metrics.json",
-    "history.json",
-)
 #: Noise of the augmented samples when training on clean data, mm: the paper generates them "at
 #: the same noise level of measurement", which clean data do not have; 1 mm is the order of a
 #: good stereo camera's error at 1 m and of Table 2's middle rows.
 CLEAN_AUGMENT_NOISE_MM = 1.0
 #: Seed stream of the augmentation noise, apart from the loader's streams (0, 1, 2).
 _AUGMENT_STREAM = 7
-
-
-def info_hash(data_dir: str | os.PathLike[str]) -> str:
-    """SHA-256 (hex) of the data set's ``meta/info.json`` with its totals, which a resumed
-    generation rewrites, left out: it identifies the configuration the episodes came from."""
-    from cablefx.data.format import INFO_PATH, read_json
-
-    root = Path(data_dir)
-    if not (root / INFO_PATH).is_file():
-        raise DataError(f"{root} is not a cablefx data set (no {INFO_PATH})")
-    info = read_json(root / INFO_PATH, "data set description")
-    if not isinstance(info, dict):
-        raise DataError(f"{root / INFO_PATH} is not a JSON object")
-    for key in ("total_episodes", "total_frames", "total_discarded"):
-        info.pop(key, None)
-    return hashlib.sha256(json.dumps(info, sort_keys=True).encode()).hexdigest()
-
-
-def is_complete_run(run_dir: str | os.PathLike[str]) -> bool:
-    """True when ``run_dir`` holds a finished run (its ``config.json`` says so)."""
-    cfg = Path(run_dir) / CONFIG_FILE
-    try:
-        data = json.loads(cfg.read_text())
-    except (OSError, ValueError):
-        return False
-    return isinstance(data, dict) and data.get("format") == RUN_FORMAT
 
 
 def _feature_config(ds: Any, m: int | str, feature_config: Any, nodes: Sequence[int] | None) -> Any:
@@ -312,7 +278,7 @@ def train(
         }
         config = _run_record(s, ds, fc, xy, model, params, est, timing)
         history_data = getattr(est, "history_", {"train_loss": [], "val_loss": []})
-        _write_run(out, est, fc, config, metrics, history_data, force)
+        write_run(out, est, fc, config, metrics, history_data, force)
     finally:
         torch.set_num_threads(prev_threads)
     return out
@@ -450,7 +416,7 @@ def _run_record(
     est: Any,
     timing: dict[str, Any],
 ) -> dict[str, Any]:
-    """The run's ``config.json`` (less its ``files``, which ``_write_run`` adds)."""
+    """The run's ``config.json`` (less its ``files``, which ``run_files.write_run`` adds)."""
     return {
         "format": RUN_FORMAT,
         "format_version": RUN_FORMAT_VERSION,
@@ -506,30 +472,3 @@ def _make_and_fit(models: Any, model: str, params: dict, given: dict, data: tupl
             f"model {model!r} cannot be trained with {shown}: {type(exc).__name__}: {exc}"
         ) from exc
     return est
-
-
-def _write_run(
-    out: Path, est: Any, fc: Any, config: dict, metrics: dict, history: dict, force: bool
-) -> None:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".cablefx-tmp", dir=out.parent))
-    try:
-        est.save(tmp / "model")
-        fc.save(tmp / FEATURES_FILE)
-        for name, data in ((METRICS_FILE, metrics), (HISTORY_FILE, history)):
-            write_json(tmp / name, data, sort_keys=False)
-        # Sizes, hashes and tensor shapes, checked when the run is read (run_config.py).
-        config = {**config, "files": record_files(tmp)}
-        # config.json last: its presence marks the run complete.
-        write_json(tmp / CONFIG_FILE, config, sort_keys=False)
-        os.chmod(tmp, 0o755)
-        if out.exists() and force:
-            trash = out.with_name(f".{out.name}.old-{os.getpid()}")
-            os.replace(out, trash)
-            os.replace(tmp, out)
-            shutil.rmtree(trash, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
