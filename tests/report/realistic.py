@@ -15,6 +15,8 @@ from typing import Any
 
 from standins import tiny_png
 
+from cablefx.experiments import camera, control_report, fig9, table1, table2, table3, timing
+
 SNAPSHOT = Path(__file__).parents[2] / "docs" / "results_snapshot.json"
 NAN = float("nan")
 
@@ -33,7 +35,7 @@ def _tables() -> dict[str, dict[str, Any]]:
         ("FM configured", 10, "fm_configured"),
         ("EFM configured", 10, "efm_configured"),
     ]
-    table1 = [
+    table1_rows = [
         [
             lab,
             n,
@@ -50,7 +52,7 @@ def _tables() -> dict[str, dict[str, Any]]:
         for lab, n, k in reps
     ]
     sig = [0.0, 0.1, 0.2, 0.333, 0.5, 1.0, 2.0, 5.0]
-    table2 = [
+    table2_rows = [
         [
             s,
             None if s == 0 else 20 * __import__("math").log10(38.0 / s),
@@ -66,23 +68,13 @@ def _tables() -> dict[str, dict[str, Any]]:
         for s in sig
         for v in [t2[f"val_loss_sigma_{s:g}mm"]]
     ]
-    names = ["rigid", "plsr0", "plsr1", "mlp", "cnn", "bilstm", "rcen"]
-    labels = {
-        "plsr0": "PLSR0",
-        "plsr1": "PLSR1",
-        "mlp": "MLP",
-        "cnn": "CNN",
-        "bilstm": "bi-LSTM",
-        "rcen": "RCEN",
-        "rigid": "rigid",
-    }
-    table3 = []
+    table3_rows = []
     for s in (0.0, 5.0):
-        for n in names:
+        for n in table3.ORDER:
             f = t3.get(f"{n}_clean_mean_force_error", 1.0) * (1.0 if s == 0 else 1.3)
-            table3.append(
+            table3_rows.append(
                 [
-                    labels[n],
+                    table3.LABELS[n],
                     s,
                     "efm",
                     32 if n == "plsr0" else 10,
@@ -111,66 +103,19 @@ def _tables() -> dict[str, dict[str, Any]]:
                 control.append([name, cable, target, e, settle, 0.2, 1.1, e / 2, e / 2])
     return {
         "table1": {
-            "columns": [
-                "representation",
-                "points",
-                "input",
-                "train",
-                "test",
-                "train_force_mae_N",
-                "test_force_mae_N",
-                "train_torque_mae_Nm",
-                "test_torque_mae_Nm",
-                "epochs",
-                "fit_s",
-            ],
-            "rows": table1,
+            "columns": list(table1.COLUMNS),
+            "rows": table1_rows,
         },
         "table2": {
-            "columns": [
-                "noise",
-                "snr_db",
-                "train",
-                "test",
-                "test_force_mae_N",
-                "test_torque_mae_Nm",
-                "error_ratio_force",
-                "error_ratio_torque",
-                "epochs",
-                "fit_s",
-            ],
-            "rows": table2,
+            "columns": list(table2.COLUMNS),
+            "rows": table2_rows,
         },
         "table3": {
-            "columns": [
-                "method",
-                "noise",
-                "representation",
-                "m",
-                "train",
-                "test",
-                "train_force_mae_N",
-                "mean_force_error",
-                "mean_torque_error",
-                "error_ratio_force",
-                "error_ratio_torque",
-                "source",
-                "fit_s",
-            ],
-            "rows": table3,
+            "columns": list(table3.COLUMNS),
+            "rows": table3_rows,
         },
         "control": {
-            "columns": [
-                "controller",
-                "cable",
-                "target",
-                "steady_error_mm",
-                "settling_time_s",
-                "overshoot_mm",
-                "rms_error_mm",
-                "final_dx_mm",
-                "final_dy_mm",
-            ],
+            "columns": list(control_report.COLUMNS),
             "rows": control,
         },
     }
@@ -186,7 +131,7 @@ def _more() -> dict[str, dict[str, Any]]:
         "mean_torque_error": 0.087,
         "max_torque_error": 0.284,
     }
-    fig9 = [
+    fig9_rows = [
         [
             v,
             f"{v - 0.05:.2f}-{v + 0.05:.2f}",
@@ -202,7 +147,7 @@ def _more() -> dict[str, dict[str, Any]]:
         ]
         for v in (0.05, 0.15, 0.25, 0.4, 0.6, f9["top_bin_mean_speed"])
     ]
-    timing = [
+    timing_rows = [
         [
             n,
             tm.get(f"{n}_step_p99_us_torch", 700.0) * 0.6,
@@ -225,7 +170,7 @@ def _more() -> dict[str, dict[str, Any]]:
             ("rigid", None),
         )
     ]
-    camera = [
+    camera_rows = [
         [
             s,
             s * 0.95,
@@ -267,54 +212,16 @@ def _more() -> dict[str, dict[str, Any]]:
             "rows": [[k, v, paper8.get(k)] for k, v in f8.items() if k != "episode"],
         },
         "fig9": {
-            "columns": [
-                "speed",
-                "bin_m_s",
-                "n_samples",
-                "force_err_mean",
-                "force_err_std",
-                "torque_err_mean",
-                "torque_err_std",
-                "error_ratio_force",
-                "error_ratio_torque",
-                "accuracy_force",
-                "accuracy_torque",
-            ],
-            "rows": fig9,
+            "columns": list(fig9.COLUMNS),
+            "rows": fig9_rows,
         },
         "timing": {
-            "columns": [
-                "method",
-                "p50",
-                "p99",
-                "torch_model_p50_us",
-                "torch_predict_p50_us",
-                "onnx_model_p50_us",
-                "onnx_predict_p50_us",
-                "onnx_step_p50_us",
-                "onnx_step_p99_us",
-                "flops",
-                "peak_fraction_onnx_model",
-                "paper_us",
-            ],
-            "rows": timing,
+            "columns": list(timing.COLUMNS),
+            "rows": timing_rows,
         },
         "camera": {
-            "columns": [
-                "requested speed",
-                "clamp speed",
-                "point speed",
-                "frames",
-                "missing rate",
-                "error mean (mm)",
-                "error p95 (mm)",
-                "error vs record (mm)",
-                "RCEN force error, true points (N)",
-                "RCEN force error, camera (N)",
-                "RCEN torque error, true points (N·m)",
-                "RCEN torque error, camera (N·m)",
-            ],
-            "rows": camera,
+            "columns": list(camera.COLUMNS),
+            "rows": camera_rows,
         },
         "train": {
             "columns": [

@@ -13,6 +13,21 @@ from typing import Any
 
 from cablefx.experiments import _common as c
 
+#: Columns of the table: one row per representation row; losses are Eq. 3, MAE in N / N·m.
+COLUMNS = [
+    "representation",
+    "points",
+    "input",
+    "train",
+    "test",
+    "train_force_mae_N",
+    "test_force_mae_N",
+    "train_torque_mae_Nm",
+    "test_torque_mae_Nm",
+    "epochs",
+    "fit_s",
+]
+
 LABELS = {"of": "OF", "rf": "RF", "fm": "FM", "efm": "EFM"}
 
 
@@ -69,19 +84,6 @@ def run(ctx: Any) -> dict[str, Any]:
         )
         key = label.lower().replace(" ", "_")
         metrics[f"{key}_val_loss"] = va["loss"]
-    columns = [
-        "representation",
-        "points",
-        "input",
-        "train",
-        "test",
-        "train_force_mae_N",
-        "test_force_mae_N",
-        "train_torque_mae_Nm",
-        "test_torque_mae_Nm",
-        "epochs",
-        "fit_s",
-    ]
     _figure(ctx, rows)
     budget = {
         "model": model,
@@ -98,7 +100,7 @@ def run(ctx: Any) -> dict[str, Any]:
     return c.result(
         ctx,
         "Table 1: cable representations (same RCEN, same budget)",
-        columns,
+        COLUMNS,
         rows,
         metrics,
         budget,

@@ -15,6 +15,20 @@ from typing import Any
 
 from cablefx.experiments import _common as c
 
+#: Columns of the table: one row per noise level σ (mm); MAE in N / N·m.
+COLUMNS = [
+    "noise",
+    "snr_db",
+    "train",
+    "test",
+    "test_force_mae_N",
+    "test_torque_mae_Nm",
+    "error_ratio_force",
+    "error_ratio_torque",
+    "epochs",
+    "fit_s",
+]
+
 
 def run(ctx: Any) -> dict[str, Any]:
     """One training per σ of ``ctx.config["noise_mm"]``; loss and errors on noisy held-out data.
@@ -66,18 +80,6 @@ def run(ctx: Any) -> dict[str, Any]:
             ]
         )
         metrics[f"val_loss_sigma_{sigma:g}mm"] = va["loss"]
-    columns = [
-        "noise",
-        "snr_db",
-        "train",
-        "test",
-        "test_force_mae_N",
-        "test_torque_mae_Nm",
-        "error_ratio_force",
-        "error_ratio_torque",
-        "epochs",
-        "fit_s",
-    ]
     metrics["rms_signal_mm"] = signal
     _figure(ctx, rows)
     budget = {
@@ -95,7 +97,7 @@ def run(ctx: Any) -> dict[str, Any]:
         "episode's mean (σ = 0: no SNR, clean). train/test = loss (Eq. 3)."
     )
     return c.result(
-        ctx, "Table 2: RCEN under measurement noise", columns, rows, metrics, budget, notes
+        ctx, "Table 2: RCEN under measurement noise", COLUMNS, rows, metrics, budget, notes
     )
 
 
