@@ -11,18 +11,9 @@ import sys
 
 from cablefx.cli.reproduce import add_common, summarize, workers_arg
 from cablefx.config.errors import ConfigError
+from cablefx.experiments.budget import EXPERIMENT_STAGES
 
-NAMES = (
-    "table1",
-    "table2",
-    "table3",
-    "fig8",
-    "fig9",
-    "timing",
-    "control",
-    "camera",
-    "generalization",
-)
+NAMES = EXPERIMENT_STAGES
 HELP = "Run one experiment (" + " ".join(NAMES) + ") and the stages it needs."
 
 

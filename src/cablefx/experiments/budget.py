@@ -15,11 +15,9 @@ from typing import Any
 from cablefx.config.errors import ConfigError
 from cablefx.config.jsonio import write_json
 
-#: Stage names in execution order (the report is always last).
-STAGE_ORDER: tuple[str, ...] = (
-    "simulate",
-    "configure",
-    "train",
+#: The experiment stages (what ``cablefx experiment NAME`` runs), in execution order: each reads
+#: the simulate / configure / train stages and writes one paper table or figure.
+EXPERIMENT_STAGES: tuple[str, ...] = (
     "table1",
     "table2",
     "table3",
@@ -29,8 +27,10 @@ STAGE_ORDER: tuple[str, ...] = (
     "control",
     "camera",
     "generalization",
-    "report",
 )
+
+#: Stage names in execution order (the report is always last).
+STAGE_ORDER: tuple[str, ...] = ("simulate", "configure", "train", *EXPERIMENT_STAGES, "report")
 
 #: The models of Table 3 / Fig. 6 trained by the ``train`` stage: run name -> (model, repr, m).
 #: Representations follow the paper: RF for MLP and bi-LSTM, EFM for CNN and RCEN; PLSR0 is the
