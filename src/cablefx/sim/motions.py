@@ -26,10 +26,16 @@ from scipy.interpolate import CubicSpline
 
 from cablefx.config.errors import ConfigError, SimulationError
 from cablefx.config.robot import UR5E, RobotSpec
-from cablefx.robot.kinematics import fk_batch, flange_to_clamp
 from cablefx.sim.config import TrajectoryConfig
 from cablefx.sim.orientation import orientation_along
-from cablefx.sim.trajectory import Q_HOME, ClampPath, JointTrajectory, joint_trajectory, path_ik
+from cablefx.sim.trajectory import (
+    Q_HOME,
+    ClampPath,
+    JointTrajectory,
+    clamp_distance,
+    joint_trajectory,
+    path_ik,
+)
 
 IK_DT = 0.01  # s: grid of the timed families' IK (1 cm at 1 m/s, as the chaotic path's grid)
 RAMP = 1.0  # s: the timed families ease in from rest over this time (the scene settles at rest)
@@ -196,9 +202,8 @@ def timed_reference(
         raise SimulationError(f"the {motion.get('family')} reference does not settle its timing")
     qd, qdd = qs(tau, 1) / scale, qs(tau, 2) / scale**2
     q = qs(tau)
-    clamp = fk_batch(q[:: max(1, int(round(0.02 / dt)))], robot) @ flange_to_clamp(robot)
-    dist = float(np.linalg.norm(np.diff(clamp[:, :3, 3], axis=0), axis=1).sum())
-    return JointTrajectory(t, q, qd, dist / duration, scale, qdd, float("nan"), dict(motion))
+    speed = clamp_distance(q, dt, robot) / duration
+    return JointTrajectory(t, q, qd, speed, scale, qdd, float("nan"), dict(motion))
 
 
 def _slowdown(cfg, qs, ps, t, scale):

@@ -33,7 +33,15 @@ from cablefx.robot.kinematics import fk_batch, flange_to_clamp, ik_branch_batch
 from cablefx.sim.config import TrajectoryConfig
 from cablefx.sim.orientation import DOWN, orientation_along, tool_rotation
 
-__all__ = ["DOWN", "Q_HOME", "ClampPath", "JointTrajectory", "clamp_path", "joint_trajectory"]
+__all__ = [
+    "DOWN",
+    "Q_HOME",
+    "ClampPath",
+    "JointTrajectory",
+    "clamp_distance",
+    "clamp_path",
+    "joint_trajectory",
+]
 
 Q_HOME = np.array([np.pi, -1.6, 2.2, -2.2, -1.57, 0.0])
 ARC_STEP = 0.01  # m: path grid for IK and the speed profile (joint angles vary smoothly on it)
@@ -424,7 +432,31 @@ def joint_trajectory(
     else:
         raise SimulationError(f"the reference stays {excess:.3f}x above the joint limits")
     q = qs(s)
-    pos = fk_batch(q[:: max(1, int(round(0.02 / dt)))], robot) @ flange_to_clamp(robot)
-    dist = float(np.linalg.norm(np.diff(pos[:, :3, 3], axis=0), axis=1).sum())
     motion = {"family": "chaotic", "system": cfg.system, "cruise_speed": lo}
-    return JointTrajectory(t, q, qd, dist / duration, scale, qdd, lo, motion)
+    return JointTrajectory(
+        t, q, qd, clamp_distance(q, dt, robot) / duration, scale, qdd, lo, motion
+    )
+
+
+def clamp_distance(q: np.ndarray, dt: float, robot: RobotSpec = UR5E) -> float:
+    """Path length of the clamp origin along a joint reference, m.
+
+    Sampled at 50 Hz (every ``0.02 / dt``-th row): the recording rate is 20 Hz, so 50 Hz resolves
+    the path the data sees while costing a fiftieth of FK at the 1 kHz physics rate.
+
+    Parameters
+    ----------
+    q : ndarray (T, 6)
+        Joint angles, rad, one row every ``dt`` s.
+    dt : float
+        Step of ``q``, s.
+    robot : RobotSpec
+        Kinematics of the forward kinematics.
+
+    Returns
+    -------
+    float
+        Summed straight-line distance between the sampled clamp positions, m.
+    """
+    pos = fk_batch(q[:: max(1, int(round(0.02 / dt)))], robot) @ flange_to_clamp(robot)
+    return float(np.linalg.norm(np.diff(pos[:, :3, 3], axis=0), axis=1).sum())
