@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from cablefx.cli.numbers import parse_float, parse_int, with_range
+from cablefx.cli.numbers import parse_int, with_range
+from cablefx.cli.options import add_corruption, corruption
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
@@ -15,15 +16,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the options of ``cablefx evaluate``."""
     parser.add_argument("--run", metavar="RUN", help="run directory")
     parser.add_argument("--data", metavar="DIR", help="data set directory")
-    parser.add_argument(
-        "--noise-mm", default="0", metavar="σ", help=with_range("measurement noise", R.NOISE_MM)
-    )
-    parser.add_argument(
-        "--missing",
-        default="0",
-        metavar="P",
-        help=with_range("missing-point probability", R.PROBABILITY),
-    )
+    add_corruption(parser)
     parser.add_argument("--split", default="val", help="val (default), train or all")
     parser.add_argument(
         "--seed", default="0", metavar="S", help=with_range("noise / missing seed", R.SEED)
@@ -41,14 +34,13 @@ def run(args: argparse.Namespace) -> int:
     """Run ``cablefx evaluate``; prints the Markdown report."""
     if not args.run or not args.data:
         raise ConfigError("--run RUN and --data DIR are required")
-    missing = parse_float("--missing", args.missing, R.PROBABILITY)
+    noisy = corruption(args)  # before the import: a bad value fails fast
     from cablefx.estimator.evaluate import evaluate, markdown
 
     result = evaluate(
         args.run,
         args.data,
-        noise_mm=parse_float("--noise-mm", args.noise_mm, R.NOISE_MM),
-        missing=missing,
+        **noisy,
         split=args.split,
         seed=parse_int("--seed", args.seed, R.SEED),
         out_dir=args.out,

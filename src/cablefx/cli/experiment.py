@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cablefx.cli.reproduce import add_common, summarize, workers_arg
+from cablefx.cli.options import ray_arg, workers_arg
+from cablefx.cli.reproduce import add_common, summarize
 from cablefx.config.errors import ConfigError
 from cablefx.experiments.budget import EXPERIMENT_STAGES
 
@@ -35,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
         force=args.force,
         targets=[args.name],
         workers=workers_arg(args.workers),
-        ray_address=args.ray,
+        ray_address=ray_arg(args.ray),
         stream=None if args.quiet else sys.stderr,
     )
     rc = summarize(records, args.out)

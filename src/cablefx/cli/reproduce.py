@@ -5,9 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cablefx.cli.numbers import parse_int, with_range
-from cablefx.config import ranges as R
-from cablefx.config.errors import ConfigError
+from cablefx.cli.options import add_preset, add_ray, add_workers, ray_arg, workers_arg
 from cablefx.experiments.budget import STAGE_ORDER
 
 HELP = "Reproduce the paper: simulate, configure, train, experiments, control, report (cached)."
@@ -15,9 +13,7 @@ HELP = "Reproduce the paper: simulate, configure, train, experiments, control, r
 
 def add_common(parser: argparse.ArgumentParser) -> None:
     """Options shared by ``reproduce`` and ``experiment``."""
-    parser.add_argument(
-        "--preset", default="quick", metavar="NAME", help="quick (default) or paper"
-    )
+    add_preset(parser)
     parser.add_argument("--out", default="results", metavar="DIR", help="results folder (results/)")
     parser.add_argument(
         "--force",
@@ -27,19 +23,8 @@ def add_common(parser: argparse.ArgumentParser) -> None:
         choices=STAGE_ORDER,
         help="redo STEP and the stages after it even if cached (repeatable)",
     )
-    parser.add_argument(
-        "--workers",
-        metavar="W",
-        help=with_range("parallel processes (default: all cores)", R.WORKERS),
-    )
-    parser.add_argument(
-        "--ray",
-        nargs="?",
-        const="local",
-        default=None,
-        metavar="ADDRESS",
-        help="simulate on Ray: no ADDRESS starts a local instance; 'auto' or HOST:PORT joins one",
-    )
+    add_workers(parser)
+    add_ray(parser, "simulate")
     parser.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -55,11 +40,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="run only STEP (its upstream stages must be done); repeatable",
     )
     parser.epilog = "stages: " + " ".join(STAGE_ORDER)
-
-
-def workers_arg(text: str | None) -> int | None:
-    """``--workers`` as an int in ``ranges.WORKERS`` (None when absent)."""
-    return parse_int("--workers", text, R.WORKERS)
 
 
 def summarize(records: dict, out: str) -> int:
@@ -78,15 +58,13 @@ def run(args: argparse.Namespace) -> int:
     """Run ``cablefx reproduce``."""
     from cablefx.report import reproduce  # the experiments' pipeline plus the report stage
 
-    if args.ray is not None and not args.ray.strip():
-        raise ConfigError("--ray ADDRESS must not be empty (omit it to start a local instance)")
     records = reproduce(
         args.out,
         preset=args.preset,
         force=args.force,
         only=args.only,
         workers=workers_arg(args.workers),
-        ray_address=args.ray,
+        ray_address=ray_arg(args.ray),
         stream=None if args.quiet else sys.stderr,
     )
     return summarize(records, args.out)

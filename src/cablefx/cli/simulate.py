@@ -12,6 +12,7 @@ import os
 from typing import Any
 
 from cablefx.cli.numbers import parse_float, parse_int, with_range
+from cablefx.cli.options import add_preset, add_ray, add_workers, ray_arg, workers_arg
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
@@ -26,9 +27,7 @@ ASSUMED_SECONDS_PER_SIM_SECOND = 0.34
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the options of ``cablefx simulate``."""
-    parser.add_argument(
-        "--preset", default="quick", metavar="NAME", help="quick (default) or paper"
-    )
+    add_preset(parser)
     parser.add_argument("--out", metavar="DIR", help="data set directory (created; resumed)")
     parser.add_argument(
         "--episodes",
@@ -53,24 +52,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             R.SPEED,
         ),
     )
-    parser.add_argument(
-        "--workers",
-        metavar="W",
-        help=with_range("parallel processes (default: all cores)", R.WORKERS),
-    )
+    add_workers(parser)
     parser.add_argument(
         "--seed",
         metavar="S",
         help=with_range("base seed; episode i depends on (seed, i)", R.SEED),
     )
-    parser.add_argument(
-        "--ray",
-        nargs="?",
-        const="local",
-        default=None,
-        metavar="ADDRESS",
-        help="run on Ray: no ADDRESS starts a local instance; 'auto' or HOST:PORT joins a cluster",
-    )
+    add_ray(parser, "run")
     parser.add_argument(
         "--camera",
         action="store_true",
@@ -202,9 +190,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--out DIR is required (the data set directory)")
     config = build_config(args)
     camera = build_camera(args)
-    workers = parse_int("--workers", args.workers, R.WORKERS)
-    if args.ray is not None and not args.ray.strip():
-        raise ConfigError("--ray ADDRESS must not be empty (omit it to start a local instance)")
+    workers = workers_arg(args.workers)
+    ray_arg(args.ray)
 
     from cablefx.data import generate as gen  # the module: tests replace gen.generate
 

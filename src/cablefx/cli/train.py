@@ -7,6 +7,7 @@ import json
 import math
 
 from cablefx.cli.numbers import parse_float, parse_int, parse_int_list, with_range
+from cablefx.cli.options import add_corruption, corruption
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
@@ -29,15 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--history", default="1", help=with_range("frames per efm_seq sample", R.HISTORY)
     )
-    parser.add_argument(
-        "--noise-mm", default="0", metavar="σ", help=with_range("measurement noise", R.NOISE_MM)
-    )
-    parser.add_argument(
-        "--missing",
-        default="0",
-        metavar="P",
-        help=with_range("missing-point probability", R.PROBABILITY),
-    )
+    add_corruption(parser)
     parser.add_argument(
         "--augment", default="0.1", help=with_range("extra noisy samples per sample", R.AUGMENT)
     )
@@ -113,8 +106,7 @@ def run(args: argparse.Namespace) -> int:
         representation=args.repr,
         m=m,
         feature_config=args.feature_config,
-        noise_mm=parse_float("--noise-mm", args.noise_mm, R.NOISE_MM),
-        missing=parse_float("--missing", args.missing, R.PROBABILITY),
+        **corruption(args),
         augment=parse_float("--augment", args.augment, R.AUGMENT),
         n_runs=parse_int("--runs", args.runs, R.RUNS),
         seed=parse_int("--seed", args.seed, R.SEED),

@@ -1,0 +1,78 @@
+"""Command-line options that several ``cablefx`` commands declare the same way.
+
+One declaration and one parser per shared option, so that ``--workers`` or ``--ray`` reads and
+fails the same in ``simulate``, ``reproduce`` and ``experiment``, and ``--noise-mm`` /
+``--missing`` the same in ``train`` and ``evaluate``. Options whose default or meaning differs
+per command (``--out``, ``--seed``) stay with the command: a helper there would hide the
+difference.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from cablefx.cli.numbers import parse_float, parse_int, with_range
+from cablefx.config import ranges as R
+from cablefx.config.errors import ConfigError
+
+
+def add_preset(parser: argparse.ArgumentParser) -> None:
+    """``--preset NAME`` (default quick)."""
+    parser.add_argument(
+        "--preset", default="quick", metavar="NAME", help="quick (default) or paper"
+    )
+
+
+def add_workers(parser: argparse.ArgumentParser) -> None:
+    """``--workers W``: parallel processes; read it with :func:`workers_arg`."""
+    parser.add_argument(
+        "--workers",
+        metavar="W",
+        help=with_range("parallel processes (default: all cores)", R.WORKERS),
+    )
+
+
+def workers_arg(text: str | None) -> int | None:
+    """``--workers`` as an int in ``ranges.WORKERS`` (None when absent); ConfigError otherwise."""
+    return parse_int("--workers", text, R.WORKERS)
+
+
+def add_ray(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--ray [ADDRESS]``; ``what`` is the work that goes to Ray ("run", "simulate")."""
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="local",
+        default=None,
+        metavar="ADDRESS",
+        help=f"{what} on Ray: no ADDRESS starts a local instance; 'auto' or HOST:PORT joins a "
+        "cluster",
+    )
+
+
+def ray_arg(text: str | None) -> str | None:
+    """``--ray`` as given (None when absent); ConfigError for an empty address."""
+    if text is not None and not text.strip():
+        raise ConfigError("--ray ADDRESS must not be empty (omit it to start a local instance)")
+    return text
+
+
+def add_corruption(parser: argparse.ArgumentParser) -> None:
+    """``--noise-mm σ`` and ``--missing P`` (both default 0); read them with :func:`corruption`."""
+    parser.add_argument(
+        "--noise-mm", default="0", metavar="σ", help=with_range("measurement noise", R.NOISE_MM)
+    )
+    parser.add_argument(
+        "--missing",
+        default="0",
+        metavar="P",
+        help=with_range("missing-point probability", R.PROBABILITY),
+    )
+
+
+def corruption(args: argparse.Namespace) -> dict[str, float]:
+    """``{"noise_mm": σ (mm), "missing": P}`` from ``args``; ConfigError when out of range."""
+    return {
+        "noise_mm": parse_float("--noise-mm", args.noise_mm, R.NOISE_MM),
+        "missing": parse_float("--missing", args.missing, R.PROBABILITY),
+    }
