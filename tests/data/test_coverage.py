@@ -60,6 +60,11 @@ def test_plot_and_table_of_the_coverage(dataset_dir, tmp_path):
         coverage_result({"n_episodes": 3})
 
 
+def _fake_generate(config, out, **kwargs):
+    """``generate`` on one worker with the fake physics (the motion checks need no MuJoCo)."""
+    return generate(config, out, workers=1, progress=False, episode_fn=FakeEpisode(), **kwargs)
+
+
 class _Named:
     def __init__(self, name):
         self.name = name
@@ -70,41 +75,20 @@ class _Named:
 
 def test_info_records_the_motion_and_refuses_another_generator(tmp_path, config):
     out = tmp_path / "ds"
-    generate(config, out, workers=1, progress=False, episode_fn=FakeEpisode())
+    _fake_generate(config, out)
     info = json.loads((out / "meta/info.json").read_text())
     assert info["motion"] == {
         "generator": "families",
         "weights": dict(config.trajectory.motions),
     }
     with pytest.raises(ConfigError, match="motion"):
-        generate(
-            config,
-            out,
-            workers=1,
-            progress=False,
-            episode_fn=FakeEpisode(),
-            trajectory=_Named("mine"),
-        )
+        _fake_generate(config, out, trajectory=_Named("mine"))
     custom = tmp_path / "custom"
-    generate(
-        config,
-        custom,
-        workers=1,
-        progress=False,
-        episode_fn=FakeEpisode(),
-        trajectory=_Named("mine"),
-    )
+    _fake_generate(config, custom, trajectory=_Named("mine"))
     info = json.loads((custom / "meta/info.json").read_text())
     assert info["motion"]["generator"] == "custom" and info["motion"]["name"] == "mine"
     with pytest.raises(ConfigError, match="motion.name"):
-        generate(
-            config,
-            custom,
-            workers=1,
-            progress=False,
-            episode_fn=FakeEpisode(),
-            trajectory=_Named("other"),
-        )
+        _fake_generate(config, custom, trajectory=_Named("other"))
 
 
 def test_a_trajectory_without_a_name_is_refused_before_anything_is_written(tmp_path, config):
