@@ -9,19 +9,9 @@ import pytest
 
 from cablefx.config.errors import ConfigError
 from cablefx.experiments import generalization as g
-from cablefx.experiments._stages import default_stages, experiment_config, run_configure, run_train
+from cablefx.experiments._stages import default_stages, experiment_config
 
-from .test_experiments import make_ctx, make_dataset, tiny_budget
-
-
-@pytest.fixture(scope="module")
-def results(tmp_path_factory):
-    root = tmp_path_factory.mktemp("results")
-    make_dataset(root / "simulate", n_episodes=6)
-    b = tiny_budget()
-    run_configure(make_ctx(root, "configure", b, {}))
-    run_train(make_ctx(root, "train", b, {}))
-    return root
+from .stage_fixtures import make_ctx, tiny_budget
 
 
 def test_generalization_stage_runs_end_to_end(results):
