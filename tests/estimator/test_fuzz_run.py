@@ -76,7 +76,13 @@ def _check(pristine, tmp_path_factory, case, name):
         except CablefxError as exc:
             assert str(exc).strip()
             return
-        w = est.predict(np.zeros((6, 3)) + np.linspace(0, 0.4, 6)[:, None])  # a plausible cable
+        try:  # a plausible 1.1 m cable's points
+            w = est.predict(np.zeros((6, 3)) + np.linspace(0, 0.4, 6)[:, None])
+        except CablefxError as exc:
+            # A loaded run whose edited config makes these points implausible (e.g. a
+            # cable_length that the bounds scale with): refused with a message, never a number.
+            assert str(exc).strip()
+            return
     assert w.shape == (6,) and np.isfinite(w).all()
     shutil.rmtree(run.parent, ignore_errors=True)
 

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from cablefx.config.errors import CablefxError, ConfigError
+from cablefx.config.ranges import CABLE_LENGTH
 
 logger = logging.getLogger("cablefx.estimator")
 
@@ -119,7 +120,9 @@ def _check_keys(cfg: Any, path: Path) -> None:
     need("representation", (str,))
     need("history", (int,), lambda v: 1 <= v <= 10_000)
     need("dt", (int, float), lambda v: math.isfinite(v) and v > 0)
-    need("cable_length", (int, float), lambda v: math.isfinite(v) and v > 0)
+    # The trained cable's length sets the estimator's plausibility bounds: only the range a
+    # cable spec may have (config.ranges.CABLE_LENGTH), never a tampered 693 m.
+    need("cable_length", (int, float), lambda v: math.isfinite(v) and CABLE_LENGTH.contains(v))
     n_nodes = need("n_nodes", (int,), lambda v: 2 <= v <= 10**6)
     nodes = need("node_indices", (list,))
     if (
