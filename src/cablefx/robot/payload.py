@@ -330,6 +330,17 @@ def cable_wrench_from_wrist(
     """
     if not isinstance(payload, PayloadParams):
         raise ConfigError(f"payload must be a PayloadParams, got {type(payload).__name__}")
+    if (
+        type(wrist_wrench) is np.ndarray
+        and type(sensor_pose) is np.ndarray
+        and type(clamp_point) is np.ndarray
+        and wrist_wrench.shape == (6,)
+        and sensor_pose.shape == (4, 4)
+        and clamp_point.shape == (3,)
+    ):
+        out = _one_sample(wrist_wrench, sensor_pose, clamp_point, payload)
+        if out is not None:
+            return out
     w, single = _stack("wrist_wrench", wrist_wrench, (6,))
     pose, _ = _stack("sensor_pose", sensor_pose, (4, 4))
     p, _ = _stack("clamp_point", clamp_point, (3,))
@@ -342,6 +353,30 @@ def cable_wrench_from_wrist(
     tq = np.einsum("nij,nj->ni", r, ext[:, 3:]) if len(r) == t else ext[:, 3:] @ r[0].T
     out = np.concatenate([f, tq + np.cross(pose[:, :3, 3] - p, f)], axis=1)
     return out[0] if single else out
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    # np.cross costs ~8 µs on two 3-vectors; this ~1 µs (the 1 kHz loop's decoupling)
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def _one_sample(w: np.ndarray, pose: np.ndarray, p: np.ndarray, payload: PayloadParams):
+    """The control loop's case, ~10 µs; None when a check fails (the general path then
+    raises the precise error)."""
+    r = pose[:3, :3]
+    if not (np.isfinite(w).all() and np.isfinite(pose).all() and np.isfinite(p).all()):
+        return None
+    if np.abs(r @ r.T - _EYE3).max() > 1e-6 or _cross(r[:, 0], r[:, 1]) @ r[:, 2] < 0:
+        return None
+    g = (payload.mass * np.asarray(payload.gravity)) @ r  # Rᵀ (m g)
+    f = r @ (w[:3] - g - payload.force_bias)
+    t = r @ (w[3:] - _cross(np.asarray(payload.com), g) - payload.torque_bias)
+    return np.concatenate([f, t + _cross(pose[:3, 3] - p, f)])
+
+
+_EYE3 = np.eye(3)
 
 
 #: Wrist offsets (q4, q5, q6), rad, of :func:`calibration_poses`.
