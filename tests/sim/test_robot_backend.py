@@ -249,3 +249,28 @@ def test_payload_params_from_a_fit_feed_json(tmp_path):
     fit = _calibrate(MujocoRobot(with_cable=False, settle=0.2, seed=3, **SENSOR))
     path = fit.params.save(tmp_path / "payload.json")
     assert PayloadParams.load(path) == fit.params
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"frequency": "fast"}, "frequency"),
+        ({"settle": -1.0}, "settle"),
+        ({"force_noise": float("nan")}, "force_noise"),
+        ({"seed": -3}, "seed"),
+        ({"q0": [0.0] * 5}, r"\(6,\)"),
+    ],
+)
+def test_backend_options_are_checked(kwargs, match):
+    with pytest.raises((ConfigError, DataError), match=match):
+        MujocoRobot(**{"with_cable": False, "settle": 0.0, **kwargs})
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"frequency": 5000.0}, "frequency"), ({"gain": 50.0}, "gain"),
+     ({"lookahead_time": "x"}, "lookahead_time")],
+)  # fmt: skip
+def test_rtde_options_are_checked(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        RTDERobot(receive=object(), control=object(), **kwargs)

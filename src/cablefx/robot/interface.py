@@ -19,6 +19,14 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from cablefx.config.errors import CablefxError, ConfigError, DataError
+from cablefx.config.ranges import Range
+
+#: Control frequency of a backend, Hz (UR e-Series: 500; the simulator: 500 or 1000).
+FREQUENCY = Range(1.0, 1000.0, "Hz")
+#: Noise σ of a simulated F/T reading, per component, N or N·m.
+FT_NOISE = Range(0.0, 100.0)
+#: Seconds a backend settles or holds a pose.
+HOLD_TIME = Range(0.0, 60.0, "s")
 
 
 class RobotError(CablefxError, RuntimeError):
@@ -168,8 +176,8 @@ def move_joints(robot: RobotInterface, q: Any, duration: float) -> RobotState:
     both ends), then the same target for one more period. Returns the last state.
     """
     target = joint_vector("q", q, limit=2 * np.pi)
-    if not math.isfinite(duration) or not 0 < duration <= 60:
-        raise ConfigError(f"duration must lie in (0, 60] s, got {duration!r}")
+    if HOLD_TIME.check("duration (s)", duration) == 0:
+        raise ConfigError("duration must be > 0 s")
     start = robot.read().q
     n = max(1, int(round(duration / robot.period)))
     for k in range(1, n + 2):

@@ -27,7 +27,7 @@ import numpy as np
 
 from cablefx.config.errors import ConfigError, DataError
 from cablefx.config.jsonio import write_json
-from cablefx.robot.interface import average_wrench, joint_vector, move_joints
+from cablefx.robot.interface import HOLD_TIME, average_wrench, joint_vector, move_joints
 
 #: Standard gravity in world axes, m/s² (z up, as the simulator's scene).
 GRAVITY = (0.0, 0.0, -9.81)
@@ -417,6 +417,7 @@ def calibrate_payload(
     ``settle`` s, average ``samples`` readings; then :func:`identify_payload`.
     """
     qs = [joint_vector(f"poses[{i}]", q, limit=2 * np.pi) for i, q in enumerate(poses)]
+    HOLD_TIME.check("settle (s)", settle)
     if len(qs) < MIN_POSES:
         raise ConfigError(f"calibrate_payload needs at least {MIN_POSES} poses (use 6+)")
     rots, readings = [], []

@@ -23,12 +23,19 @@ from typing import Any
 import numpy as np
 
 from cablefx.config.errors import ConfigError
+from cablefx.config.ranges import Range
 from cablefx.config.robot import UR5E
-from cablefx.robot.interface import RobotError, RobotState, joint_vector, pose_from_rotvec
+from cablefx.robot.interface import (
+    FREQUENCY,
+    RobotError,
+    RobotState,
+    joint_vector,
+    pose_from_rotvec,
+)
 
 #: ur_rtde's documented servoJ ranges: lookahead time, s, and proportional gain.
-LOOKAHEAD_RANGE = (0.03, 0.2)
-GAIN_RANGE = (100.0, 2000.0)
+LOOKAHEAD = Range(0.03, 0.2, "s")
+GAIN = Range(100.0, 2000.0)
 
 
 def _import_rtde() -> tuple[Any, Any]:
@@ -85,12 +92,9 @@ class RTDERobot:
         base_pose: Any = None,
         read_only: bool = False,
     ) -> None:
-        if not 1.0 <= float(frequency) <= 1000.0:
-            raise ConfigError(f"frequency must lie in [1, 1000] Hz, got {frequency!r}")
-        if not LOOKAHEAD_RANGE[0] <= float(lookahead_time) <= LOOKAHEAD_RANGE[1]:
-            raise ConfigError(f"lookahead_time must lie in {LOOKAHEAD_RANGE} s")
-        if not GAIN_RANGE[0] <= float(gain) <= GAIN_RANGE[1]:
-            raise ConfigError(f"gain must lie in {GAIN_RANGE}")
+        FREQUENCY.check("frequency (Hz)", frequency)
+        LOOKAHEAD.check("lookahead_time (s)", lookahead_time)
+        GAIN.check("gain", gain)
         need_control = control is None and not read_only
         if receive is None or need_control:
             if not host:

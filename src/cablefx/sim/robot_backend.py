@@ -15,9 +15,17 @@ import numpy as np
 
 from cablefx.config.cable import CableSpec
 from cablefx.config.errors import ConfigError
+from cablefx.config.ranges import SEED
 from cablefx.config.robot import UR5E
 from cablefx.robot.dynamics import gravity_torque
-from cablefx.robot.interface import RobotError, RobotState, joint_vector
+from cablefx.robot.interface import (
+    FREQUENCY,
+    FT_NOISE,
+    HOLD_TIME,
+    RobotError,
+    RobotState,
+    joint_vector,
+)
 from cablefx.sim.config import SimSettings
 from cablefx.sim.episode import untwisted_fixture_pose
 from cablefx.sim.scene import Scene
@@ -92,11 +100,10 @@ class MujocoRobot:
         seed: int = 0,
     ) -> None:
         q0 = joint_vector("q0", q0, limit=2 * np.pi)
-        noise = (float(force_noise), float(torque_noise))
-        if not all(np.isfinite(noise)) or min(noise) < 0:
-            raise ConfigError(f"force_noise and torque_noise must be >= 0, got {noise}")
-        if not np.isfinite(settle) or not 0 <= settle <= 60:
-            raise ConfigError(f"settle must lie in [0, 60] s, got {settle!r}")
+        noise = (FT_NOISE.check("force_noise (N)", force_noise),
+                 FT_NOISE.check("torque_noise (N·m)", torque_noise))  # fmt: skip
+        HOLD_TIME.check("settle (s)", settle)
+        FREQUENCY.check("frequency (Hz)", frequency)
         self.bias = np.concatenate(
             [_vec3("force_bias", force_bias), _vec3("torque_bias", torque_bias)]
         )
@@ -114,7 +121,7 @@ class MujocoRobot:
             )
         self.steps_per_tick, self.period = steps, steps * scene.settings.timestep
         self.noise = np.repeat(noise, 3)
-        self._rng = np.random.default_rng(seed)
+        self._rng = np.random.default_rng(SEED.check("seed", seed))
         m = scene.model
         self._site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "wrist_ft")
         self._ft = scene.named.sensordata.index(["wrist_force", "wrist_torque"])
@@ -211,6 +218,7 @@ class MujocoRobot:
         With the cable, it is reshaped between the new clamp pose and the fixture first.
         """
         q = joint_vector("q", q, limit=2 * np.pi)
+        HOLD_TIME.check("settle (s)", settle)
         self._check_open()
         s = self.scene
         s.set_robot_state(q)
