@@ -3,9 +3,10 @@
 Run: ``python examples/robot_loop.py RUN_DIR`` (a run from ``cablefx train``, exported with
 ``cablefx export --run RUN_DIR --onnx``). By default it runs on the simulator: it first
 calibrates the payload in six static poses without the cable, then loads the cable and loops.
-On a UR arm: ``--backend ur_rtde --host 192.168.0.2 --payload payload.json`` (the payload
-from the same calibration on the robot, ``cablefx.robot.payload.calibrate_payload``, and a
-marker source of your own instead of :class:`SimMarkers`). See docs/robot_loop.md.
+On a UR arm: ``--backend ur_rtde --host 192.168.0.2 --payload payload.json --markers
+mycell.markers:make`` (the payload from the same calibration on the robot,
+``cablefx.robot.payload.calibrate_payload``; ``make(robot, estimator)`` returns your marker
+source, a callable like :class:`SimMarkers`). See docs/robot_loop.md.
 
 Each tick (``robot.period``):
 
@@ -23,6 +24,7 @@ The time of 1–4 without the wait (the simulator's physics) is recorded per tic
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 import time
 from dataclasses import dataclass
@@ -120,12 +122,21 @@ def simulated_cell(estimator, hz: float = 500.0, force_noise: float = 0.2, seed:
     return robot, fit.params, fit
 
 
+def _marker_source(spec: str, robot, estimator):
+    """``MODULE:FACTORY`` → ``FACTORY(robot, estimator)``, a callable ``t -> frame | None``."""
+    module, _, name = spec.partition(":")
+    if not module or not name:
+        raise SystemExit(f"--markers must be MODULE:FACTORY, got {spec!r}")
+    return getattr(importlib.import_module(module), name)(robot, estimator)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("run_dir")
     ap.add_argument("--backend", default="mujoco", help="mujoco (default) or ur_rtde")
     ap.add_argument("--host", help="robot IP (ur_rtde)")
     ap.add_argument("--payload", help="payload.json from the calibration (ur_rtde)")
+    ap.add_argument("--markers", help="MODULE:FACTORY of the marker source (ur_rtde)")
     ap.add_argument("--seconds", type=float, default=2.0)
     ap.add_argument("--hz", type=float, default=500.0)
     ap.add_argument("--camera-hz", type=float, default=30.0)
@@ -138,11 +149,11 @@ def main(argv: list[str] | None = None) -> int:
               f"com {np.round(fit.params.com, 4)} m")  # fmt: skip
         markers = SimMarkers(robot, est.node_indices, a.camera_hz)
     else:
-        if not a.payload:
-            ap.error("--payload is needed on a real robot (run the calibration first)")
-        robot = make_robot(a.backend, host=a.host, frequency=a.hz)
+        if not (a.payload and a.markers):
+            ap.error("a real robot needs --payload (the calibration's file) and --markers")
         payload = PayloadParams.load(a.payload)
-        raise SystemExit("connect your marker source here (see docs/robot_loop.md)")
+        robot = make_robot(a.backend, host=a.host, frequency=a.hz)
+        markers = _marker_source(a.markers, robot, est)
     try:
         log = run_loop(robot, est, payload, markers, a.seconds, a.command)
     finally:

@@ -68,3 +68,9 @@ def test_an_unknown_command_is_refused(onnx_run):
     ex = load_example()
     with pytest.raises(ValueError, match="command"):
         ex.run_loop(None, None, None, None, 0.1, command="dance")
+
+
+def test_a_real_robot_needs_the_payload_and_a_marker_source(onnx_run, capsys):
+    with pytest.raises(SystemExit):
+        load_example().main([str(onnx_run), "--backend", "ur_rtde", "--host", "10.0.0.2"])
+    assert "--payload" in capsys.readouterr().err
