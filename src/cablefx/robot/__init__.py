@@ -1,4 +1,5 @@
-"""Plain-NumPy rigid-body model of the arm: kinematics and dynamics from ``config.robot``."""
+"""Plain-NumPy model of the arm: kinematics and dynamics from ``config.robot``, the wrist
+payload and the cable's wrench from the wrist, and the robot interface (docs/robot_loop.md)."""
 
 from .dynamics import (
     DynamicsTerms,
@@ -13,6 +14,14 @@ from .dynamics import (
     mass_matrix,
     potential_energy,
 )
+from .interface import (
+    RobotError,
+    RobotInterface,
+    RobotState,
+    available_robots,
+    make_robot,
+    register_robot,
+)
 from .kinematics import (
     clamp_pose,
     dh_batch,
@@ -22,8 +31,28 @@ from .kinematics import (
     ik_position,
     jacobian,
 )
+from .payload import (
+    PayloadFit,
+    PayloadParams,
+    cable_wrench_from_wrist,
+    calibrate_payload,
+    calibration_poses,
+    identify_payload,
+)
 
 __all__ = [
+    "PayloadFit",
+    "PayloadParams",
+    "RobotError",
+    "RobotInterface",
+    "RobotState",
+    "available_robots",
+    "cable_wrench_from_wrist",
+    "calibrate_payload",
+    "calibration_poses",
+    "identify_payload",
+    "make_robot",
+    "register_robot",
     "DynamicsTerms",
     "clamp_jacobian",
     "clamp_pose",
