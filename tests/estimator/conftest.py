@@ -66,3 +66,24 @@ def seq_run(data_dir, tmp_path_factory):
     return train(data_dir, out, model="plsr", representation="efm_seq", history=3,
                  nodes=[0, 2, 5, 8, 10], progress=False, n_components=4,
                  gripper_velocity="difference")  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def kalman_run(data_dir, tmp_path_factory):
+    """A run whose points go through the marker tracker (``point_filter="kalman"``)."""
+    from cablefx.estimator.training import train
+
+    out = tmp_path_factory.mktemp("runs") / "kalman"
+    return train(data_dir, out, model="rcen", representation="efm", m=6, progress=False,
+                 threads=1, point_filter="kalman", **TINY_RCEN)  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def kalman_seq_run(data_dir, tmp_path_factory):
+    """A history run (efm_seq) through the marker tracker."""
+    from cablefx.estimator.training import train
+
+    out = tmp_path_factory.mktemp("runs") / "kalman_seq"
+    return train(data_dir, out, model="plsr", representation="efm_seq", history=3,
+                 nodes=[0, 2, 5, 8, 10], progress=False, n_components=4,
+                 gripper_velocity="difference", point_filter="kalman")  # fmt: skip

@@ -28,7 +28,9 @@ def episode(data_dir):
 CASES = [(0.0, 0.0), (2.0, 0.0), (0.0, 0.15)]  # clean, noise σ = 2 mm, 15 % missing
 
 
-@pytest.mark.parametrize("run_name", ["twist_run", "rcen_run", "seq_run"])
+@pytest.mark.parametrize(
+    "run_name", ["twist_run", "rcen_run", "seq_run", "kalman_run", "kalman_seq_run"]
+)
 @pytest.mark.parametrize(("noise", "missing"), CASES)
 def test_step_reproduces_evaluate_per_frame(request, data_dir, run_name, noise, missing):
     run = request.getfixturevalue(run_name)
@@ -197,7 +199,7 @@ def test_streaming_example_runs(twist_run, data_dir):
     assert (out[1:50] == out[0]).all()  # frames at 20 Hz: the cache between them
 
 
-@pytest.mark.parametrize("run_name", ["twist_run", "seq_run"])
+@pytest.mark.parametrize("run_name", ["twist_run", "seq_run", "kalman_run"])
 def test_camera_frame_times_offline_equals_stream(request, episode, run_name):
     """Points captured at their own times (a 30 Hz camera read by 20 Hz records, with some
     frames repeated): offline differences over the capture times and repeats the last new
@@ -222,3 +224,26 @@ def test_camera_frame_times_offline_equals_stream(request, episode, run_name):
     # Differencing over the record times instead would give other inputs: the times matter.
     X_rec, _, _ = build_run_xy(cfg, [episode])
     assert not np.allclose(X_rec[: len(X)], X)
+
+
+def test_kalman_run_records_its_filter_and_changes_the_inputs(kalman_run, rcen_run, data_dir):
+    """The tracker is recorded in config.json and really changes what the model sees."""
+    cfg = json.loads((kalman_run / "config.json").read_text())
+    assert cfg["point_filter"] == "kalman" and cfg["tracker"]["model"] == "cv"
+    ds = load_dataset(data_dir, noise_mm=2.0, features=EPISODE_FEATURES)
+    ep = ds.episode(cfg["data"]["val_index"][0])
+    X_k, _, _ = build_run_xy(cfg, [ep])
+    X_d, _, _ = build_run_xy({**cfg, "point_filter": "difference"}, [ep])
+    assert X_k.shape == X_d.shape and not np.allclose(X_k, X_d)
+    assert CableEffectEstimator.load(kalman_run).path.point_filter == "kalman"
+
+
+def test_kalman_refused_without_n_nodes_and_unknown_filter():
+    from cablefx.config.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="n_nodes"):
+        FeaturePath("efm", [0, 2, 4], 0.05, point_filter="kalman")
+    with pytest.raises(ConfigError, match="point_filter must be one of"):
+        FeaturePath("efm", [0, 2, 4], 0.05, point_filter="median")
+    with pytest.raises(ConfigError, match="unknown tracker settings"):
+        FeaturePath("efm", [0, 2, 4], 0.05, point_filter="kalman", n_nodes=5, tracker={"x": 1})

@@ -15,6 +15,7 @@ import numpy as np
 from cablefx.config.errors import ConfigError, DataError
 from cablefx.estimator.feature_path import (
     DEFAULT_MIN_POINTS,
+    DEFAULT_POINT_FILTER,
     FILL_TAU,
     LEGACY_GRIPPER_VELOCITY,
     SPEED_LIMIT,
@@ -122,6 +123,9 @@ class CableEffectEstimator:
             gripper_velocity=config.get("gripper_velocity", LEGACY_GRIPPER_VELOCITY),
             tau=self.tau,
             min_points=self.min_points,
+            point_filter=config.get("point_filter", DEFAULT_POINT_FILTER),
+            n_nodes=config.get("n_nodes"),
+            tracker=config.get("tracker"),
         )
         self.gripper_velocity = self.path.gripper_velocity
         self._warned = False

@@ -11,7 +11,10 @@ knows it from its encoders). The path
 1. checks the frame is a plausible measurement of the cable (:meth:`FeaturePath.plausible`),
 2. fills missing points by Eq. 4 (:class:`~cablefx.representation.MissingPointFiller`),
 3. derives velocities by backward differences over the actual frame times (zero on the first
-   frame of a stream), node 0 from the twist when the run was trained that way,
+   frame of a stream), node 0 from the twist when the run was trained that way; or, with
+   ``point_filter="kalman"``, runs every point through the marker tracker first
+   (:class:`~cablefx.perception.tracking.MarkerTracker`: Kalman filter, gating, the cable's
+   geometry, short gaps predicted) and takes positions and velocities from its filter,
 4. stacks the ``efm_seq`` history (offline: the first ``history − 1`` frames are dropped for
    training, or padded with the first frame as a stream would), and
 5. encodes with the run's representation.
@@ -30,6 +33,7 @@ from typing import Any, Literal
 import numpy as np
 
 from cablefx.config.errors import ConfigError, DataError
+from cablefx.perception.tracking import MarkerTracker, TrackerConfig
 from cablefx.representation import MissingPointFiller, get
 
 #: Decay time of Eq. 4 used when filling missing points, s (docs/missing_points.md).
@@ -67,6 +71,13 @@ TWIST_LIMITS = (10.0, 100.0)
 #: Largest plausible feature-point speed, m/s: a faster difference is a glitch, not a motion.
 SPEED_LIMIT = 100.0
 
+#: How the points' positions and velocities are obtained from the measurements; recorded in a
+#: run's config.json (absent = "difference", every run saved before the option existed).
+POINT_FILTERS = ("difference", "kalman")
+#: The default: what the presets train on (docs/perception.md, "Marker tracking": the tracker
+#: is chosen per run, e.g. for camera inputs, not for the simulator's exact points).
+DEFAULT_POINT_FILTER = "difference"
+
 Gripper = Literal["difference", "twist", "legacy"]
 
 
@@ -92,6 +103,15 @@ class FeaturePath:
         Eq. 4 decay time, s.
     min_points : int
         Fewest measured points of a usable frame; a frame with both ends missing is never usable.
+    point_filter : {"difference", "kalman"}
+        Points as measured (Eq. 4 fill, backward-difference velocities), or tracked first by a
+        :class:`~cablefx.perception.tracking.MarkerTracker` (filtered positions and
+        velocities; Eq. 4 fills only points lost longer than the tracker's ``max_gap``).
+    n_nodes : int, optional
+        Nodes of the cable (``"kalman"`` only): node i lies ``i · L / (n_nodes − 1)`` m along
+        it, the arc lengths of the tracker's geometry test.
+    tracker : TrackerConfig or dict, optional
+        The tracker's settings (``"kalman"`` only; default ``TrackerConfig()``).
     """
 
     def __init__(
@@ -105,6 +125,9 @@ class FeaturePath:
         gripper_velocity: Gripper = DEFAULT_GRIPPER_VELOCITY,
         tau: float = FILL_TAU,
         min_points: int = DEFAULT_MIN_POINTS,
+        point_filter: str = DEFAULT_POINT_FILTER,
+        n_nodes: int | None = None,
+        tracker: TrackerConfig | dict | None = None,
     ) -> None:
         self.rep = get(representation)
         self.node_indices = tuple(int(i) for i in node_indices)
@@ -129,7 +152,34 @@ class FeaturePath:
         self.tau = float(tau)
         self.min_points = int(min_points)
         self.arc = np.asarray(self.node_indices, dtype=float)
+        self._tracking(point_filter, n_nodes, tracker)
         self.set_length(self.cable_length)
+
+    def _tracking(self, point_filter: str, n_nodes: int | None, tracker: Any) -> None:
+        """Validate and keep the point-filter settings (ConfigError naming the problem)."""
+        if point_filter not in POINT_FILTERS:
+            raise ConfigError(f"point_filter must be one of {POINT_FILTERS}, got {point_filter!r}")
+        self.point_filter = point_filter
+        self.tracker_config = (
+            tracker
+            if isinstance(tracker, TrackerConfig)
+            else TrackerConfig.from_dict(tracker or {})
+        )
+        self.n_nodes = None if n_nodes is None else int(n_nodes)
+        if point_filter == "kalman" and (
+            self.n_nodes is None or self.n_nodes < 2 or self.node_indices[-1] >= self.n_nodes
+        ):
+            raise ConfigError(
+                f"point_filter='kalman' needs the cable's n_nodes (> {self.node_indices[-1]}) for "
+                f"the markers' arc lengths, got {n_nodes!r}"
+            )
+
+    def tracker(self) -> MarkerTracker | None:
+        """A fresh tracker for the current length (``"kalman"``), else None."""
+        if self.point_filter != "kalman":
+            return None
+        spacing = self.length / (self.n_nodes - 1)
+        return MarkerTracker(self.arc * spacing, self.tracker_config)
 
     @property
     def needs_twist(self) -> bool:
@@ -138,6 +188,7 @@ class FeaturePath:
 
     def set_length(self, length: float) -> None:
         """Bounds for a cable of ``length`` m (the estimator's L1 under length scaling)."""
+        self.length = float(length)
         self._coord_lim = COORD_LIMIT_LENGTHS * float(length)
         self._span_hi = SPAN_LIMIT_LENGTHS * float(length)
         self._span_lo = COLLAPSE_LENGTHS * float(length)
@@ -219,7 +270,13 @@ class FeaturePath:
         t = np.asarray(times, dtype=np.float64)[rows]
         if len(t) > 1 and not (np.diff(t) > 0).all():
             raise DataError("frame times must be strictly increasing")
-        if np.isfinite(p).all():
+        tracker = self.tracker()
+        if tracker is not None:
+            filler = MissingPointFiller(self.m, self.dt, tau=self.tau, arc=self.arc)
+            out = [tracked_frame(tracker, filler, p[i], float(t[i])) for i in range(len(t))]
+            pf = np.array([o[0] for o in out]).reshape(-1, self.m, 3)
+            vf = np.array([o[1] for o in out]).reshape(-1, self.m, 3)
+        elif np.isfinite(p).all():
             # Nothing missing: Eq. 4 is the identity; the backward differences vectorise.
             pf = p.copy()
             vf = np.zeros_like(pf)
@@ -263,6 +320,21 @@ class FeaturePath:
         return FeatureStream(self)
 
 
+def tracked_frame(
+    tracker: MarkerTracker, filler: MissingPointFiller, p: np.ndarray, t: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """One frame through the tracker, then Eq. 4 for the points it lost: (m, 3) m and m/s.
+
+    The offline and the streaming path both call this, so they agree by construction. The
+    filter's velocity is used wherever the tracker has one; the filler's difference only for
+    the points it had to fill.
+    """
+    tr = tracker.update(p, t)
+    pf, vf = filler.update(tr.positions, t=t)
+    have = np.isfinite(tr.velocities).all(axis=1)
+    return pf, np.where(have[:, None], tr.velocities, vf)
+
+
 class FeatureStream:
     """Streaming mode of a :class:`FeaturePath`: one frame at a time, transactional.
 
@@ -275,9 +347,11 @@ class FeatureStream:
     def __init__(self, path: FeaturePath) -> None:
         self.path = path
         self.filler = MissingPointFiller(path.m, path.dt, tau=path.tau, arc=path.arc)
+        self.tracker = path.tracker()
         self.hist: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
         self.frame_time: float | None = None
         self._before: Any = None
+        self._tracker_before: Any = None
         self._pending: Any = None
 
     def push(
@@ -289,15 +363,20 @@ class FeatureStream:
         plausible; ``complete`` says nothing is missing. Follow with :meth:`commit` or
         :meth:`rollback`.
         """
-        filler = self.filler
+        filler, tracker = self.filler, self.tracker
         self._before = before = filler.snapshot()
+        self._tracker_before = None if tracker is None else tracker.snapshot()
         try:
-            if complete:
+            if tracker is not None:
+                pf, vf = tracked_frame(tracker, filler, p, t)
+            elif complete:
                 pf, vf = filler.update_measured(p, t)
             else:
                 pf, vf = filler.update(p, t=t)
         except BaseException:
             filler.restore(before)
+            if tracker is not None:
+                tracker.restore(self._tracker_before)
             raise
         if twist is not None and self.path.gripper_velocity != "difference":
             vf[0] = twist[:3]  # vf is a fresh array (the filler keeps positions, not it)
@@ -322,4 +401,6 @@ class FeatureStream:
         """Forget the last :meth:`push`: the stream is as it was before it."""
         if self._before is not None:
             self.filler.restore(self._before)
-        self._pending = self._before = None
+            if self.tracker is not None:
+                self.tracker.restore(self._tracker_before)
+        self._pending = self._before = self._tracker_before = None

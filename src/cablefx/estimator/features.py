@@ -17,6 +17,7 @@ import numpy as np
 from cablefx.config.errors import ConfigError, DataError
 from cablefx.estimator.feature_path import (
     DEFAULT_GRIPPER_VELOCITY,
+    DEFAULT_POINT_FILTER,
     FILL_TAU,
     LEGACY_GRIPPER_VELOCITY,
     FeaturePath,
@@ -188,6 +189,9 @@ def build_xy(
     episode_meta: Sequence[dict[str, Any]] | None = None,
     arc: np.ndarray | None = None,
     gripper_velocity: str = DEFAULT_GRIPPER_VELOCITY,
+    point_filter: str = DEFAULT_POINT_FILTER,
+    tracker: dict[str, Any] | None = None,
+    cable_length: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """Turn episodes into model inputs and targets, through the one :class:`FeaturePath`.
 
@@ -217,6 +221,12 @@ def build_xy(
         (proportional to arc length, which is all Eq. 4 needs).
     gripper_velocity : {"difference", "twist"}
         Node 0's velocity: the backward difference like the others, or ``clamp_twist[:, :3]``.
+    point_filter : {"difference", "kalman"}
+        The points as measured, or tracked by the marker tracker first (``FeaturePath``).
+    tracker : dict, optional
+        ``TrackerConfig`` fields for ``"kalman"``.
+    cable_length : float
+        The cable's length, m: the plausibility bounds and the tracker's arc lengths.
 
     Returns
     -------
@@ -229,8 +239,9 @@ def build_xy(
         (m/s, clamp speed averaged over ±``SPEED_WINDOW_S``).
     """
     nodes, path, first = _checked_path(
-        episodes, node_indices, representation, history, dt, episode_meta, arc, gripper_velocity
-    )
+        episodes, node_indices, representation, history, dt, episode_meta, arc, gripper_velocity,
+        {"point_filter": point_filter, "tracker": tracker, "cable_length": cable_length},
+    )  # fmt: skip
     xs, ys, infos = [], [], []
     for k, ep in enumerate(episodes):
         meta = None if episode_meta is None else episode_meta[k]
@@ -254,6 +265,7 @@ def _checked_path(
     episode_meta: Sequence[dict[str, Any]] | None,
     arc: np.ndarray | None,
     gripper_velocity: str,
+    filtering: dict[str, Any] | None = None,
 ) -> tuple[list[int], FeaturePath | None, int]:
     """``build_xy``'s arguments checked (ConfigError / DataError naming the problem): the
     feature nodes, the :class:`FeaturePath` (None for ``rigid``) and the number of leading
@@ -281,8 +293,9 @@ def _checked_path(
     if representation == RIGID:
         return nodes, None, first
     path = FeaturePath(
-        representation, nodes, dt, history=history, gripper_velocity=gripper_velocity
-    )
+        representation, nodes, dt, history=history, gripper_velocity=gripper_velocity,
+        n_nodes=n_nodes, **(filtering or {}),
+    )  # fmt: skip
     return nodes, path, first
 
 
@@ -340,7 +353,8 @@ def build_run_xy(
     ----------
     config : dict
         A run's config (``read_run_config``); a run saved before ``gripper_velocity`` was
-        recorded is served as ``"legacy"`` (the twist for node 0, as it was trained).
+        recorded is served as ``"legacy"`` (the twist for node 0, as it was trained); one saved
+        without ``point_filter`` as ``"difference"``.
     episodes, episode_meta
         As for :func:`build_xy`.
     """
@@ -352,4 +366,7 @@ def build_run_xy(
         config["dt"],
         episode_meta,
         gripper_velocity=config.get("gripper_velocity", LEGACY_GRIPPER_VELOCITY),
+        point_filter=config.get("point_filter", DEFAULT_POINT_FILTER),
+        tracker=config.get("tracker"),
+        cable_length=float(config.get("cable_length", 1.0)),
     )

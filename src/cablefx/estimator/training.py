@@ -20,9 +20,11 @@ from cablefx import __version__
 from cablefx.config.errors import CablefxError, ConfigError, DataError
 from cablefx.estimator.feature_path import (
     DEFAULT_GRIPPER_VELOCITY,
+    DEFAULT_POINT_FILTER,
     EPISODE_FEATURES,
     FILL_TAU,
     GRIPPER_VELOCITIES,
+    POINT_FILTERS,
 )
 from cablefx.estimator.features import RIGID, build_xy, check_nodes, representation_names
 from cablefx.estimator.run_files import (  # the run's files; re-exported for their callers
@@ -32,6 +34,7 @@ from cablefx.estimator.run_files import (  # the run's files; re-exported for th
     is_complete_run,
     write_run,
 )
+from cablefx.perception.tracking import TrackerConfig
 
 logger = logging.getLogger("cablefx.estimator")
 
@@ -172,6 +175,7 @@ def train(
     history: int = 1,
     val_fraction: float = 0.2,
     gripper_velocity: str = DEFAULT_GRIPPER_VELOCITY,
+    point_filter: str = DEFAULT_POINT_FILTER,
     **model_params: Any,
 ) -> Path:
     """Train a cable effect model on a data set and write a run directory.
@@ -226,6 +230,9 @@ def train(
         episodes' ``clamp_twist``, and ``predict``/``step`` then need ``twist=``), or the
         backward difference of its positions like every other point (serving needs no twist).
         Recorded in config.json.
+    point_filter : {"difference", "kalman"}
+        The points as measured, or tracked by the marker tracker (default ``TrackerConfig``)
+        before encoding (``FeaturePath``); recorded in config.json.
     **model_params
         Hyperparameters of the model (``channels=32``, ``patience=10``, ...).
 
@@ -245,8 +252,10 @@ def train(
             return out
         raise ConfigError(f"{out} exists and is not a finished cablefx run; choose another --out")
     representation = _checked_representation(model, representation, gripper_velocity, augment)
+    if point_filter not in POINT_FILTERS:
+        raise ConfigError(f"point_filter must be one of {POINT_FILTERS}, got {point_filter!r}")
     s = _Settings(data_dir, representation, noise_mm, missing, augment, seed, history,
-                  val_fraction, gripper_velocity)  # fmt: skip
+                  val_fraction, gripper_velocity, point_filter)  # fmt: skip
 
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     import torch
@@ -298,6 +307,7 @@ class _Settings:
     history: int
     val_fraction: float
     gripper_velocity: str
+    point_filter: str = DEFAULT_POINT_FILTER
 
 
 @dataclass(frozen=True)
@@ -372,7 +382,8 @@ def _samples(s: _Settings, ds: Any, fc: Any) -> _Samples:
         meta = None if idx is None else [meta_of[i] for i in idx]
         return build_xy(
             eps, fc.node_indices, s.representation, s.history, dt, meta,
-            gripper_velocity=s.gripper_velocity,
+            gripper_velocity=s.gripper_velocity, point_filter=s.point_filter,
+            cable_length=float(ds.config.cable.length),
         )  # fmt: skip
 
     X, y, _ = build(ds.train, ds.train_index)
@@ -453,6 +464,8 @@ def _run_record(
         # path; node 0 from the twist only in "twist" mode.
         "velocities": "backward difference of the measured positions over the frame times",
         "gripper_velocity": s.gripper_velocity,
+        "point_filter": s.point_filter,
+        **({"tracker": TrackerConfig().to_dict()} if s.point_filter == "kalman" else {}),
         "fill_tau_s": FILL_TAU,
         "timing": timing,
     }
