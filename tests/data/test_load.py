@@ -263,3 +263,49 @@ def test_corrupt_episode_line(dataset_dir):
 def test_bad_options(dataset_dir, kwargs):
     with pytest.raises(DataError):
         load_dataset(dataset_dir, **kwargs)
+
+
+def _synthetic_camera_model(n_nodes: int):
+    """A camera model on the interior nodes: 30 Hz, half the points lost, 2 mm errors."""
+    from cablefx.perception.camera_model import LEVELS, SPEED_EDGES, VIEW_EDGES, CameraModel
+
+    ns, nv = len(SPEED_EDGES), len(VIEW_EDGES)
+    return CameraModel(
+        nodes=tuple(range(1, n_nodes - 1)),
+        eye=(2.0, 0.0, 0.0),
+        period=1 / 30,
+        phase=0.0,
+        lag=0.005,
+        speed_edges=SPEED_EDGES,
+        view_edges=VIEW_EDGES,
+        dropout=((0.5,) * nv,) * ns,
+        error_mm=(((2.0,) * len(LEVELS),) * nv,) * ns,
+        counts=((100,) * nv,) * ns,
+    )
+
+
+def test_camera_model_at_load_time(dataset_dir, tmp_path):
+    """The model's frames, losses and errors replace the truth as a rendered camera's would;
+    seeded; refused with the noise options and for nodes the cable does not have."""
+    clean = load_dataset(dataset_dir, velocity_filter="simulator")
+    n = clean.episodes[0]["node_pos"].shape[1]
+    model = _synthetic_camera_model(n)
+    path = model.save(tmp_path / "cm.json")
+    ds = load_dataset(dataset_dir, camera_model=path, seed=4)
+    again = load_dataset(dataset_dir, camera_model=model, seed=4)
+    ep, ref = ds.episodes[0], clean.episodes[0]
+    inner = list(model.nodes)
+    seen = np.isfinite(ep["node_pos"][:, inner]).all(axis=-1)
+    assert 0.35 < 1 - seen[1:].mean() < 0.65  # half lost (first record: no frame yet)
+    np.testing.assert_array_equal(ep["node_pos"][:, [0, n - 1]], ref["node_pos"][:, [0, n - 1]])
+    np.testing.assert_array_equal(ep["node_pos"], again.episodes[0]["node_pos"], strict=True)
+    assert np.all(np.diff(ep["frame_time"][np.isfinite(ep["frame_time"])]) >= 0)
+    assert (ep["time"] - ep["frame_time"] >= 0.005 - 1e-9)[np.isfinite(ep["frame_time"])].all()
+    assert ds.camera_model == model
+    with pytest.raises(DataError, match="camera_model takes no"):
+        load_dataset(dataset_dir, camera_model=model, noise_mm=1.0)
+    with pytest.raises(DataError, match="interior nodes"):
+        load_dataset(dataset_dir, camera_model=_synthetic_camera_model(n + 3))
+    (tmp_path / "bad.json").write_text("{}")
+    with pytest.raises(DataError, match="not a camera model"):
+        load_dataset(dataset_dir, camera_model=tmp_path / "bad.json")

@@ -42,7 +42,7 @@ KNOWN_NODES = (0,)
 
 # Independent random streams per purpose, so that e.g. the split does not change with the noise
 # level and the missing-point pattern is the same at every noise level.
-_STREAM_SPLIT, _STREAM_NOISE, _STREAM_MISSING = 0, 1, 2
+_STREAM_SPLIT, _STREAM_NOISE, _STREAM_MISSING, _STREAM_CAMERA = 0, 1, 2, 3
 
 
 @dataclass
@@ -69,6 +69,8 @@ class Dataset:
         Generation indices in the training / validation split.
     noise_mm, missing, seed, velocity_filter, measurement
         The load options used.
+    camera_model : CameraModel or None
+        The camera measurement model applied at load time, if any.
     """
 
     root: Path
@@ -85,6 +87,7 @@ class Dataset:
     seed: int = 0
     velocity_filter: str | None = None
     measurement: str = "truth"
+    camera_model: Any = None
     _pos: dict[int, int] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
@@ -314,6 +317,7 @@ def load_dataset(
     features: Sequence[str] | None = None,
     measurement: str = "truth",
     verify: bool = True,
+    camera_model: Any = None,
 ) -> Dataset:
     """Load a data set written by :func:`cablefx.data.generate`.
 
@@ -351,6 +355,11 @@ def load_dataset(
         Check every episode file's SHA-256 against ``meta/episodes.jsonl`` (default). False
         skips only the hash (sizes, finiteness and plausibility are always checked); see
         ``docs/data_format.md`` for what loading refuses and what the hash costs.
+    camera_model : CameraModel or path, optional
+        A fitted :class:`~cablefx.perception.camera_model.CameraModel` (or its JSON): every
+        episode's true node states become what that camera would deliver (frame times, lost
+        points, position errors drawn from ``default_rng([seed, 3, index])``), then as with
+        ``measurement="camera"``. Takes no noise_mm, missing or measurement='camera'.
 
     Returns
     -------
@@ -395,7 +404,10 @@ def load_dataset(
             raise DataError(
                 "measurement='camera' takes no noise_mm, missing or velocity_filter='simulator'"
             )
+    model = _camera_model(camera_model, measurement, noise_mm, missing, velocity_filter, n_nodes)
     names = valid if features is None else list(dict.fromkeys(["time", *features]))
+    if model is not None:
+        names = list(dict.fromkeys([*names, "node_pos", "node_vel"]))
     if measurement == "camera":
         names = list(dict.fromkeys([*names, "node_pos", *CAMERA_FEATURES]))
     unknown = [n for n in names if n not in valid]
@@ -417,7 +429,10 @@ def load_dataset(
         verify_episode_file(root, rec, verify)
         ep = decode_episode(root / rec["file"], n_nodes, rec["n_frames"], names, n_points)
         check_episode_values(ep, f"episode {rec['index']} ({root / rec['file']})", config, bounds)
-        if measurement == "camera":
+        if model is not None:
+            model.apply(ep, np.random.default_rng([seed, _STREAM_CAMERA, rec["index"]]))
+            apply_camera(ep, model.nodes)
+        elif measurement == "camera":
             apply_camera(ep, info["camera"]["nodes"])
         elif noise_mm > 0 or missing > 0 or velocity_filter != "simulator":
             apply_measurement(ep, rec["index"], noise_mm, missing, seed, velocity_filter)
@@ -442,7 +457,38 @@ def load_dataset(
         seed=int(seed),
         velocity_filter=velocity_filter,
         measurement=measurement,
+        camera_model=model,
     )
+
+
+def _camera_model(
+    camera_model: Any, measurement: str, noise_mm: float, missing: float, vf: Any, n_nodes: int
+) -> Any:
+    """The load's camera model (loaded and checked against the options), or None."""
+    if camera_model is None:
+        return None
+    from cablefx.config.errors import ConfigError
+    from cablefx.perception.camera_model import CameraModel
+
+    if measurement != "truth" or noise_mm > 0 or missing > 0 or vf == "simulator":
+        raise DataError(
+            "camera_model takes no noise_mm, missing, measurement='camera' or "
+            "velocity_filter='simulator' (the model makes the camera's own errors)"
+        )
+    try:
+        model = (
+            camera_model
+            if isinstance(camera_model, CameraModel)
+            else CameraModel.load(camera_model)
+        )
+    except ConfigError as exc:
+        raise DataError(str(exc)) from None
+    if max(model.nodes) >= n_nodes - 1 or min(model.nodes) < 1:
+        raise DataError(
+            f"the camera model measures nodes {list(model.nodes)}: interior nodes of a cable with "
+            f"{n_nodes} nodes expected"
+        )
+    return model
 
 
 def _check_record(rec: dict[str, Any], root: Path, seen: set[int]) -> None:

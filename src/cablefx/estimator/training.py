@@ -176,6 +176,7 @@ def train(
     val_fraction: float = 0.2,
     gripper_velocity: str = DEFAULT_GRIPPER_VELOCITY,
     point_filter: str = DEFAULT_POINT_FILTER,
+    camera_model: Any = None,
     **model_params: Any,
 ) -> Path:
     """Train a cable effect model on a data set and write a run directory.
@@ -233,6 +234,10 @@ def train(
     point_filter : {"difference", "kalman"}
         The points as measured, or tracked by the marker tracker (default ``TrackerConfig``)
         before encoding (``FeaturePath``); recorded in config.json.
+    camera_model : CameraModel or path, optional
+        Train for what that camera delivers: applied at load time to the training and
+        validation episodes (``load_dataset(camera_model=)``); the augmentation re-encodes
+        the clean positions. Recorded in config.json.
     **model_params
         Hyperparameters of the model (``channels=32``, ``patience=10``, ...).
 
@@ -255,7 +260,7 @@ def train(
     if point_filter not in POINT_FILTERS:
         raise ConfigError(f"point_filter must be one of {POINT_FILTERS}, got {point_filter!r}")
     s = _Settings(data_dir, representation, noise_mm, missing, augment, seed, history,
-                  val_fraction, gripper_velocity, point_filter)  # fmt: skip
+                  val_fraction, gripper_velocity, point_filter, camera_model)  # fmt: skip
 
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     import torch
@@ -308,6 +313,7 @@ class _Settings:
     val_fraction: float
     gripper_velocity: str
     point_filter: str = DEFAULT_POINT_FILTER
+    camera_model: Any = None
 
 
 @dataclass(frozen=True)
@@ -356,6 +362,7 @@ def _load_split(
     ds = load_dataset(
         s.data_dir,
         noise_mm=s.noise_mm,
+        camera_model=s.camera_model,
         missing=s.missing,
         seed=s.seed,
         val_fraction=s.val_fraction,
@@ -394,7 +401,7 @@ def _samples(s: _Settings, ds: Any, fc: Any) -> _Samples:
     if s.augment > 0 and s.representation != RIGID:
         clean = (
             ds.train
-            if s.noise_mm == 0 and s.missing == 0
+            if s.noise_mm == 0 and s.missing == 0 and s.camera_model is None
             else load_dataset(
                 s.data_dir, seed=s.seed, val_fraction=s.val_fraction, features=EPISODE_FEATURES
             ).train
@@ -454,6 +461,7 @@ def _run_record(
         "input_shape": list(est.input_shape_),
         "noise_mm": float(s.noise_mm),
         "missing": float(s.missing),
+        **({"camera_model": ds.camera_model.to_dict()} if ds.camera_model is not None else {}),
         "augment": float(s.augment),
         "augment_noise_mm": xy.aug_noise if xy.n_aug else 0.0,
         "seed": int(s.seed),

@@ -11,12 +11,20 @@ averaged sub-frames). Per speed:
 * missing rate = fraction of (record, point) pairs with no measurement;
 * RCEN (the ``train`` stage's run) on the same records, inputs from the true positions (the
   loader's default: backward-difference velocities) versus from the camera
-  (``load_dataset(measurement="camera")``: missing points filled by Eq. 4).
+  (``load_dataset(measurement="camera")``: missing points filled by Eq. 4), raw (the run's
+  own point filter, backward differences) and tracked (``point_filter="kalman"``: the marker
+  tracker of ``cablefx.perception.tracking``); optionally a run trained for the camera
+  (``camera_run``: e.g. ``train(..., camera_model=, point_filter="kalman")``).
+
+The camera measurement model (``cablefx.perception.camera_model``) is fitted on the first half
+of every speed's records and compared with the rendered second half, per speed bin
+(``camera_model.json``, ``camera_model.md``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import logging
 from pathlib import Path
 from typing import Any
 
@@ -115,13 +123,31 @@ def perception_metrics(ep: dict[str, np.ndarray], nodes: list[int]) -> dict[str,
     }
 
 
-def rcen_metrics(run_dir: Path, data_dir: Path) -> dict[str, dict[str, float]]:
+def rcen_metrics(
+    run_dir: Path,
+    data_dir: Path,
+    tracker: dict[str, Any] | None = None,
+    camera_run: Path | None = None,
+) -> dict[str, dict[str, float]]:
     """The run's wrench errors on a camera data set: true inputs versus camera inputs.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run (trained on true points).
+    data_dir : Path
+        A ``simulate --camera`` data set.
+    tracker : dict, optional
+        ``TrackerConfig`` fields of the tracked evaluation (default the defaults).
+    camera_run : Path, optional
+        A run trained for the camera, evaluated on the camera inputs with its own settings.
 
     Returns
     -------
     dict
-        ``truth`` and ``camera``: ``cablefx.models.metrics.summary`` dicts.
+        ``truth``, ``camera`` (raw camera points) and ``tracked`` (camera points through the
+        marker tracker), plus ``camera_run`` when given: ``cablefx.models.metrics.summary``
+        dicts.
     """
     import cablefx.models as models
     from cablefx.data.load import load_dataset
@@ -138,6 +164,14 @@ def rcen_metrics(run_dir: Path, data_dir: Path) -> dict[str, dict[str, float]]:
         ds = load_dataset(data_dir, features=EPISODE_FEATURES, measurement=kind, val_fraction=0.0)
         X, y, _ = build_run_xy(cfg, ds.episodes, ds.episode_meta)
         out[kind] = summary(y, np.asarray(model.predict(X)), a=a)
+    tracked = {**cfg, "point_filter": "kalman", "tracker": tracker}
+    X, y, _ = build_run_xy(tracked, ds.episodes, ds.episode_meta)
+    out["tracked"] = summary(y, np.asarray(model.predict(X)), a=a)
+    if camera_run is not None:
+        cam_cfg = read_run_config(camera_run)
+        cam_model = models.load(Path(camera_run) / "model")
+        X, y, _ = build_run_xy(cam_cfg, ds.episodes, ds.episode_meta)
+        out["camera_run"] = summary(y, np.asarray(cam_model.predict(X)), a=a)
     return out
 
 
@@ -152,9 +186,13 @@ COLUMNS = [
     "error vs record-time state (mm)",
     "RCEN force error, true points (N)",
     "RCEN force error, camera (N)",
+    "RCEN force error, camera tracked (N)",
     "RCEN torque error, true points (N·m)",
     "RCEN torque error, camera (N·m)",
+    "RCEN torque error, camera tracked (N·m)",
 ]
+#: The extra column when a run trained for the camera is evaluated (``camera_run``).
+CAMERA_RUN_COLUMN = "camera-trained run force error, camera tracked (N)"
 
 
 def run(ctx: Any) -> dict[str, Any]:
@@ -193,14 +231,16 @@ def run(ctx: Any) -> dict[str, Any]:
             # The physics or the trajectory refused this speed: say so, never fill in a number.
             dropped.append(f"{s:g} m/s: {why}")
             continue
-        p, err, meta = _measure(d, s, nodes, run_dir)
+        p, err, meta = _measure(d, s, nodes, run_dir, cfg)
         all_err.append(err)
         per.append(p)
         cost.append(meta)
-        rows.append([s, *(p[k] for k in _ROW_KEYS)])
+        extra = [p["camera_run_force"]] if "camera_run_force" in p else []
+        rows.append([s, *(p[k] for k in _ROW_KEYS), *extra])
     if not per:
         raise RuntimeError(f"no camera episode could be simulated: {'; '.join(dropped)}")
     metrics = _metrics(per, all_err, cost, float(cfg["seconds"]))
+    metrics.update(camera_model_check(ctx, [d for d in dirs if _refused(d) is None], nodes))
     _figure(ctx, per)
     notes = _notes(cfg, speeds, nodes, camera, metrics) + (
         f" Discarded: {'; '.join(dropped)}." if dropped else ""
@@ -214,7 +254,7 @@ def run(ctx: Any) -> dict[str, Any]:
     return c.result(
         ctx,
         "Camera measurement against manipulation speed",
-        COLUMNS,
+        COLUMNS + ([CAMERA_RUN_COLUMN] if cfg.get("camera_run") else []),
         rows,
         metrics,
         budget,
@@ -233,9 +273,59 @@ _ROW_KEYS = (
     "error_vs_record_mm",
     "rcen_force_truth",
     "rcen_force_camera",
+    "rcen_force_tracked",
     "rcen_torque_truth",
     "rcen_torque_camera",
+    "rcen_torque_tracked",
 )
+
+
+def camera_model_check(ctx: Any, dirs: list[Path], nodes: list[int]) -> dict[str, float]:
+    """Fit the camera measurement model on the first half of every speed's records and
+    compare it with the rendered second half per speed bin; writes ``camera_model.json`` and
+    ``camera_model.md`` (the table) in the stage folder.
+
+    Returns
+    -------
+    dict
+        Per speed bin with held-out samples, ``camera_model_<rendered|model>_<mean|p95>_mm_<lo>``
+        and ``..._missing_<lo>`` (lo: the bin's lower edge, m/s, '.' as 'p').
+    """
+    from cablefx.data.load import load_dataset
+    from cablefx.perception.camera_model import compare, fit
+
+    if not dirs:
+        return {}
+    eps, eye = [], None
+    for d in dirs:
+        ds = load_dataset(d, velocity_filter="simulator", val_fraction=0.0)
+        eps.extend(ds.episodes)
+        eye = ds.info["camera"]["eye"]
+    first = [np.arange(len(ep["time"])) < len(ep["time"]) // 2 for ep in eps]
+    model = fit(eps, nodes, eye, rows=[np.flatnonzero(h) for h in first])
+    model.save(Path(ctx.out_dir) / "camera_model.json")
+    table = compare(model, eps, [np.flatnonzero(~h) for h in first], seed=0)
+    lines = [
+        "| point speed ≥ (m/s) | records×points | missing rendered / model | error mean rendered / "
+        "model (mm) | p95 rendered / model (mm) |",
+        "|---|---|---|---|---|",
+    ]
+    out: dict[str, float] = {}
+    for r in table:
+        lines.append(
+            f"| {r['speed_lo']:g} | {r['n_rendered']} | {r['rendered_missing']:.1%} / "
+            f"{r['model_missing']:.1%} | {r['rendered_mean_mm']:.2f} / {r['model_mean_mm']:.2f} | "
+            f"{r['rendered_p95_mm']:.1f} / {r['model_p95_mm']:.1f} |"
+        )
+        tag = f"{r['speed_lo']:g}".replace(".", "p")
+        for who in ("rendered", "model"):
+            for key in ("mean_mm", "p95_mm", "missing"):
+                out[f"camera_model_{who}_{key}_{tag}"] = r[f"{who}_{key}"]
+    from cablefx.config.jsonio import atomic_write_text
+
+    atomic_write_text(Path(ctx.out_dir) / "camera_model.md", "\n".join(lines) + "\n")
+    logging.getLogger("cablefx.experiments").info("camera model check:\n%s", "\n".join(lines))
+    return out
 
 
 def _refused(d: Path) -> str | None:
@@ -248,7 +338,7 @@ def _refused(d: Path) -> str | None:
 
 
 def _measure(
-    d: Path, speed: float, nodes: list[int], run_dir: Path
+    d: Path, speed: float, nodes: list[int], run_dir: Path, cfg: dict[str, Any]
 ) -> tuple[dict[str, Any], np.ndarray, dict[str, Any]]:
     """One speed's measurements: perception (mm, m/s) and RCEN errors (N, N·m) as a dict,
     the detected points' position errors (mm) and the episode's metadata (rendering cost)."""
@@ -258,7 +348,12 @@ def _measure(
     ep, meta = ds.episodes[0], ds.episode_meta[0]
     p = perception_metrics(ep, nodes)
     err = p.pop("_errors")
-    r = rcen_metrics(run_dir, d)
+    camera_run = cfg.get("camera_run")
+    r = rcen_metrics(
+        run_dir, d, cfg.get("tracker"), None if camera_run is None else Path(camera_run)
+    )
+    if camera_run is not None:
+        p["camera_run_force"] = r["camera_run"]["force_mae_N"]
     p.update(
         requested_speed=speed,
         clamp_speed=float(meta["mean_speed"]),
@@ -266,6 +361,8 @@ def _measure(
         rcen_force_camera=r["camera"]["force_mae_N"],
         rcen_torque_truth=r["truth"]["torque_mae_Nm"],
         rcen_torque_camera=r["camera"]["torque_mae_Nm"],
+        rcen_force_tracked=r["tracked"]["force_mae_N"],
+        rcen_torque_tracked=r["tracked"]["torque_mae_Nm"],
         rcen_ratio_force_truth=r["truth"]["force_error_ratio"],
         rcen_ratio_force_camera=r["camera"]["force_error_ratio"],
     )
@@ -314,10 +411,15 @@ def _metrics(per: list[dict], errs: list[np.ndarray], cost: list[dict], seconds:
             "missing_rate",
             "rcen_force_truth",
             "rcen_force_camera",
+            "rcen_force_tracked",
             "rcen_torque_truth",
             "rcen_torque_camera",
+            "rcen_torque_tracked",
+            "camera_run_force",
         ):
-            out[f"{key}_{tag}"] = p[key]
+            if key in p:
+                out[f"{key}_{tag}"] = p[key]
+        out[f"rcen_force_ratio_tracked_{tag}"] = p["rcen_force_tracked"] / p["rcen_force_truth"]
     out["error_mean_mm"] = float(e.mean()) if e.size else float("nan")
     out["error_p95_mm"] = float(np.percentile(e, 95)) if e.size else float("nan")
     out["missing_rate"] = float(np.mean([p["missing_rate"] for p in per]))
