@@ -58,3 +58,41 @@ def test_camera_budget_is_validated():
 
     with pytest.raises(ConfigError, match="camera_seconds"):
         get_budget("quick").replace(camera_seconds=0)
+
+
+def test_tracked_camera_run_and_camera_model_check(results, tmp_path):
+    """On a fake camera data set: the tracked inputs differ from the raw ones, a given
+    camera run is evaluated with its own settings, and the camera-model check writes its
+    files and per-bin metrics (no rendering)."""
+    from types import SimpleNamespace
+
+    from cablefx.config.cable import CableSpec
+    from cablefx.data.fake import FakeCameraEpisode
+    from cablefx.data.generate import generate
+    from cablefx.experiments.camera import camera_model_check, rcen_metrics
+    from cablefx.perception.camera_model import CameraModel
+    from cablefx.representation import FeatureConfig
+    from cablefx.sim.camera import CameraConfig
+    from cablefx.sim.config import SimConfig
+
+    fc = FeatureConfig.load(results / "configure" / "feature_config.json")
+    nodes = tuple(i for i in fc.node_indices if 0 < i < fc.n_nodes - 1)
+    config = SimConfig(cable=CableSpec(n_segments=10), n_episodes=2, episode_duration=2.0, seed=5)
+    cam = tmp_path / "cam"
+    generate(config, cam, workers=1, progress=False, episode_fn=FakeCameraEpisode(nodes=nodes),
+             camera=CameraConfig(nodes=nodes))  # fmt: skip
+    run = results / "train" / "rcen"
+    r = rcen_metrics(run, cam, {"sigma": 0.002}, camera_run=run)
+    assert set(r) == {"truth", "camera", "tracked", "camera_run"}
+    assert r["camera_run"]["force_mae_N"] == r["camera"]["force_mae_N"]  # its own settings
+    assert r["tracked"]["force_mae_N"] != r["camera"]["force_mae_N"]
+    out = tmp_path / "stage"
+    out.mkdir()
+    metrics = camera_model_check(SimpleNamespace(out_dir=out), [cam], list(nodes))
+    model = CameraModel.load(out / "camera_model.json")
+    assert model.nodes == nodes and model.period == pytest.approx(0.05, rel=1e-6)
+    assert "| point speed" in (out / "camera_model.md").read_text()
+    assert any(k.startswith("camera_model_model_mean_mm_") for k in metrics)
+    # The fake camera errs by exactly 1 mm: so do the fitted quantiles it saw.
+    seen = [v for k, v in metrics.items() if k.startswith("camera_model_rendered_mean_mm_")]
+    assert seen and all(v == pytest.approx(1.0, abs=1e-6) for v in seen)
