@@ -20,9 +20,11 @@ from cablefx import __version__
 from cablefx.config.errors import CablefxError, ConfigError, DataError
 from cablefx.estimator.feature_path import (
     DEFAULT_GRIPPER_VELOCITY,
+    DEFAULT_POINT_FILTER,
     EPISODE_FEATURES,
     FILL_TAU,
     GRIPPER_VELOCITIES,
+    POINT_FILTERS,
 )
 from cablefx.estimator.features import RIGID, build_xy, check_nodes, representation_names
 from cablefx.estimator.run_files import (  # the run's files; re-exported for their callers
@@ -32,6 +34,7 @@ from cablefx.estimator.run_files import (  # the run's files; re-exported for th
     is_complete_run,
     write_run,
 )
+from cablefx.perception.tracking import TrackerConfig
 
 logger = logging.getLogger("cablefx.estimator")
 
@@ -172,6 +175,8 @@ def train(
     history: int = 1,
     val_fraction: float = 0.2,
     gripper_velocity: str = DEFAULT_GRIPPER_VELOCITY,
+    point_filter: str = DEFAULT_POINT_FILTER,
+    camera_model: Any = None,
     **model_params: Any,
 ) -> Path:
     """Train a cable effect model on a data set and write a run directory.
@@ -226,6 +231,13 @@ def train(
         episodes' ``clamp_twist``, and ``predict``/``step`` then need ``twist=``), or the
         backward difference of its positions like every other point (serving needs no twist).
         Recorded in config.json.
+    point_filter : {"difference", "kalman"}
+        The points as measured, or tracked by the marker tracker (default ``TrackerConfig``)
+        before encoding (``FeaturePath``); recorded in config.json.
+    camera_model : CameraModel or path, optional
+        Train for what that camera delivers: applied at load time to the training and
+        validation episodes (``load_dataset(camera_model=)``); the augmentation re-encodes
+        the clean positions. Recorded in config.json.
     **model_params
         Hyperparameters of the model (``channels=32``, ``patience=10``, ...).
 
@@ -245,8 +257,10 @@ def train(
             return out
         raise ConfigError(f"{out} exists and is not a finished cablefx run; choose another --out")
     representation = _checked_representation(model, representation, gripper_velocity, augment)
+    if point_filter not in POINT_FILTERS:
+        raise ConfigError(f"point_filter must be one of {POINT_FILTERS}, got {point_filter!r}")
     s = _Settings(data_dir, representation, noise_mm, missing, augment, seed, history,
-                  val_fraction, gripper_velocity)  # fmt: skip
+                  val_fraction, gripper_velocity, point_filter, camera_model)  # fmt: skip
 
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     import torch
@@ -298,6 +312,8 @@ class _Settings:
     history: int
     val_fraction: float
     gripper_velocity: str
+    point_filter: str = DEFAULT_POINT_FILTER
+    camera_model: Any = None
 
 
 @dataclass(frozen=True)
@@ -346,6 +362,7 @@ def _load_split(
     ds = load_dataset(
         s.data_dir,
         noise_mm=s.noise_mm,
+        camera_model=s.camera_model,
         missing=s.missing,
         seed=s.seed,
         val_fraction=s.val_fraction,
@@ -372,7 +389,8 @@ def _samples(s: _Settings, ds: Any, fc: Any) -> _Samples:
         meta = None if idx is None else [meta_of[i] for i in idx]
         return build_xy(
             eps, fc.node_indices, s.representation, s.history, dt, meta,
-            gripper_velocity=s.gripper_velocity,
+            gripper_velocity=s.gripper_velocity, point_filter=s.point_filter,
+            cable_length=float(ds.config.cable.length),
         )  # fmt: skip
 
     X, y, _ = build(ds.train, ds.train_index)
@@ -383,7 +401,7 @@ def _samples(s: _Settings, ds: Any, fc: Any) -> _Samples:
     if s.augment > 0 and s.representation != RIGID:
         clean = (
             ds.train
-            if s.noise_mm == 0 and s.missing == 0
+            if s.noise_mm == 0 and s.missing == 0 and s.camera_model is None
             else load_dataset(
                 s.data_dir, seed=s.seed, val_fraction=s.val_fraction, features=EPISODE_FEATURES
             ).train
@@ -443,6 +461,7 @@ def _run_record(
         "input_shape": list(est.input_shape_),
         "noise_mm": float(s.noise_mm),
         "missing": float(s.missing),
+        **({"camera_model": ds.camera_model.to_dict()} if ds.camera_model is not None else {}),
         "augment": float(s.augment),
         "augment_noise_mm": xy.aug_noise if xy.n_aug else 0.0,
         "seed": int(s.seed),
@@ -453,6 +472,8 @@ def _run_record(
         # path; node 0 from the twist only in "twist" mode.
         "velocities": "backward difference of the measured positions over the frame times",
         "gripper_velocity": s.gripper_velocity,
+        "point_filter": s.point_filter,
+        **({"tracker": TrackerConfig().to_dict()} if s.point_filter == "kalman" else {}),
         "fill_tau_s": FILL_TAU,
         "timing": timing,
     }
