@@ -20,7 +20,7 @@ import json
 import math
 import os
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -169,6 +169,9 @@ def validate_info(info: Any, where: str = INFO_PATH) -> None:
     feats = info.get("features")
     if not isinstance(feats, dict):
         raise DataError(f"{where}: 'features' is missing or not an object")
+    if info.get("source") is not None:
+        _validate_recording(info, where)
+        return
     cam = info.get("camera")
     if cam is not None and not (
         isinstance(cam, dict)
@@ -196,6 +199,41 @@ def validate_info(info: Any, where: str = INFO_PATH) -> None:
         raise DataError(f"{where}: fps must be a positive number, got {fps!r}")
     if not isinstance(info.get("config"), dict):
         raise DataError(f"{where}: 'config' is missing or not an object")
+
+
+def recording_info(info: dict[str, Any]) -> Any:
+    """The :class:`~cablefx.data.recording_info.RecordingInfo` of a recorded data set's
+    ``info.json`` (already validated), None for a simulated one."""
+    from cablefx.data.recording_info import RecordingInfo
+
+    return RecordingInfo.from_dict(info["recording"]) if info.get("source") else None
+
+
+def _validate_recording(info: dict[str, Any], where: str) -> None:
+    """``validate_info`` for ``"source": "recording"``: the recording description, a column
+    set a recording may have, and each column's shape for M + 1 = ``n_nodes`` points."""
+    from cablefx.config.errors import ConfigError
+    from cablefx.data.recording_info import RECORDING_SOURCE, RecordingInfo, check_columns
+
+    if info["source"] != RECORDING_SOURCE:
+        raise DataError(f"{where}: unknown source {info['source']!r} (valid: {RECORDING_SOURCE!r})")
+    try:
+        rec = RecordingInfo.from_dict(info.get("recording"))
+        check_columns(info["features"], where)
+    except ConfigError as exc:
+        raise DataError(f"{where}: invalid recording description: {exc}") from None
+    if info["n_nodes"] != rec.n_markers + 1:
+        raise DataError(
+            f"{where}: n_nodes {info['n_nodes']} is not the clamp plus {rec.n_markers} markers"
+        )
+    for name, spec in info["features"].items():
+        want = list(frame_shape(name, info["n_nodes"]))
+        ok = isinstance(spec, dict) and spec.get("shape") == want
+        if not ok or spec.get("dtype") != "float64":
+            raise DataError(f"{where}: feature {name!r} is not float64 of shape {want}: {spec!r}")
+    fps = info.get("fps")
+    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or fps != rec.fps:
+        raise DataError(f"{where}: fps {fps!r} differs from the recording's {rec.fps!r}")
 
 
 def read_json(path: Path, what: str) -> Any:
@@ -278,7 +316,12 @@ def sha256_file(path: Path) -> str:
     return h.hexdigest()
 
 
-def encode_episode(arrays: dict[str, np.ndarray], n_nodes: int, index: int) -> bytes:
+def encode_episode(
+    arrays: dict[str, np.ndarray],
+    n_nodes: int,
+    index: int,
+    features: Sequence[str] | None = None,
+) -> bytes:
     """Serialise one episode to Parquet bytes, deterministically.
 
     Parameters
@@ -290,6 +333,9 @@ def encode_episode(arrays: dict[str, np.ndarray], n_nodes: int, index: int) -> b
         Cable node count N.
     index : int
         Episode index, stored in the file's key-value metadata.
+    features : sequence of str, optional
+        Write exactly these ``FEATURES`` columns, in this order (a recording's subset; NaN
+        allowed); default every simulator column (and the camera columns when present).
 
     Returns
     -------
@@ -301,9 +347,9 @@ def encode_episode(arrays: dict[str, np.ndarray], n_nodes: int, index: int) -> b
     import pyarrow.parquet as pq
 
     n_frames = len(arrays["time"])
-    names = list(FEATURES)
+    names = list(FEATURES) if features is None else list(features)
     n_points = None
-    if "camera_pos" in arrays:
+    if features is None and "camera_pos" in arrays:
         names += list(CAMERA_FEATURES)
         n_points = int(np.shape(arrays["camera_pos"])[1])
     fields, columns = [], []

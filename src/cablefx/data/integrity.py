@@ -28,6 +28,7 @@ import numpy as np
 from cablefx.config.errors import DataError
 from cablefx.config.ranges import MIN_FRAMES
 from cablefx.data.format import sha256_file
+from cablefx.data.recording_info import RecordingInfo
 from cablefx.sim.schema import CAMERA_FEATURES
 
 logger = logging.getLogger("cablefx.data")
@@ -125,13 +126,17 @@ def check_episode_values(
         The stored arrays (before noise or missing points are applied).
     where : str
         The episode, for messages.
-    config : SimConfig
-        Gives the cable's mass and length for the physical bounds.
+    config : SimConfig or RecordingInfo
+        Gives the cable's mass and length for the physical bounds. A recording's
+        ``node_pos`` may hold NaN (a marker not seen), never an infinity; without its
+        ``cable_mass`` the wrench bound is not checked.
     bounds : dict
         From :func:`stats_bounds`.
     """
+    recorded = isinstance(config, RecordingInfo)
     for name, a in ep.items():
-        if name in CAMERA_FEATURES:  # NaN allowed (not detected), infinity never
+        if name in CAMERA_FEATURES or (recorded and name == "node_pos"):
+            # NaN allowed (not detected, not seen), infinity never
             if np.isinf(a).any():
                 raise DataError(
                     f"{where}: column {name!r} holds non-finite values (an infinity; only NaN, "
@@ -159,8 +164,11 @@ def check_episode_values(
 
 
 def _check_physical(ep: dict[str, np.ndarray], where: str, config: Any) -> None:
-    weight = config.cable.mass * GRAVITY
-    length = config.cable.length
+    if isinstance(config, RecordingInfo):
+        mass, length = config.cable_mass, config.cable_length
+    else:
+        mass, length = config.cable.mass, config.cable.length
+    weight = GRAVITY * (mass if mass is not None else np.inf)
     for name in ("wrench", "fixture_wrench"):
         if name not in ep:
             continue
@@ -174,7 +182,10 @@ def _check_physical(ep: dict[str, np.ndarray], where: str, config: Any) -> None:
             )
     if "node_pos" in ep:
         p = ep["node_pos"]
-        d = float(np.sqrt(np.square(p - p[:, :1]).sum(axis=2).max(initial=0.0)))
+        # nanmax: a recording's unseen markers are NaN (an all-NaN frame gives no distance).
+        with np.errstate(invalid="ignore"):
+            d2 = np.square(p - p[:, :1]).sum(axis=2)
+        d = float(np.sqrt(np.nanmax(d2, initial=0.0))) if d2.size else 0.0
         if d > STRETCH * length:
             raise DataError(
                 f"{where}: a cable node lies {d:.4g} m from the clamp node, more than "

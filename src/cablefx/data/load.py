@@ -26,6 +26,7 @@ from cablefx.data.format import (
     decode_episode,
     read_json,
     read_jsonl,
+    recording_info,
     validate_info,
 )
 from cablefx.data.integrity import check_episode_values, stats_bounds, verify_episode_file
@@ -56,8 +57,8 @@ class Dataset:
         ``meta/info.json``.
     stats : dict or None
         ``meta/stats.json`` (statistics of the clean data), None when generation never finished.
-    config : SimConfig
-        The configuration the data set was generated from.
+    config : SimConfig or None
+        The configuration the data set was generated from; None for a recording.
     episodes : list of dict
         Per episode, feature name -> float64 array (T, *frame_shape); ``node_pos`` in m,
         ``node_vel`` in m/s, after noise/missing points were applied.
@@ -69,12 +70,16 @@ class Dataset:
         Generation indices in the training / validation split.
     noise_mm, missing, seed, velocity_filter, measurement
         The load options used.
+    recording : RecordingInfo or None
+        The description of a recorded data set (``cablefx.data.recording``), None for a
+        simulated one: then ``node_pos`` holds the clamp (point 0) and the markers, and only the
+        recorded columns are loaded (docs/recordings.md).
     """
 
     root: Path
     info: dict[str, Any]
     stats: dict[str, Any] | None
-    config: SimConfig
+    config: SimConfig | None
     episodes: list[dict[str, np.ndarray]]
     episode_index: list[int]
     episode_meta: list[dict[str, Any]]
@@ -85,6 +90,7 @@ class Dataset:
     seed: int = 0
     velocity_filter: str | None = None
     measurement: str = "truth"
+    recording: Any = None
     _pos: dict[int, int] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
@@ -97,6 +103,24 @@ class Dataset:
     def fps(self) -> float:
         """Recording rate, Hz."""
         return float(self.info["fps"])
+
+    @property
+    def n_nodes(self) -> int:
+        """Points per ``node_pos`` frame: the cable's nodes, or a recording's clamp + markers."""
+        return int(self.info["n_nodes"])
+
+    @property
+    def cable_length(self) -> float:
+        """Length of the cable, m."""
+        if self.recording is not None:
+            return float(self.recording.cable_length)
+        return float(self.config.cable.length)
+
+    @property
+    def point_arc(self) -> np.ndarray | None:
+        """A recording's arc length of every ``node_pos`` point, m, shape (n_nodes,); None for
+        a simulated set, whose nodes are evenly spaced (their index is their arc position)."""
+        return None if self.recording is None else self.recording.point_arc
 
     @property
     def camera_nodes(self) -> tuple[int, ...] | None:
@@ -371,13 +395,15 @@ def load_dataset(
         raise DataError(f"{root} is not a cablefx data set (no {INFO_PATH})")
     info = read_json(root / INFO_PATH, "data set description")
     validate_info(info, str(root / INFO_PATH))
-    try:
-        config = SimConfig.from_dict(info["config"])
-    except (CablefxError, TypeError) as exc:
-        raise DataError(f"{root / INFO_PATH}: invalid config: {exc}") from exc
+    recording, config = recording_info(info), None
     n_nodes = info["n_nodes"]
-    if config.cable.n_nodes != n_nodes:
-        raise DataError(f"{root / INFO_PATH}: n_nodes {n_nodes} disagrees with the cable spec")
+    if recording is None:
+        try:
+            config = SimConfig.from_dict(info["config"])
+        except (CablefxError, TypeError) as exc:
+            raise DataError(f"{root / INFO_PATH}: invalid config: {exc}") from exc
+        if config.cable.n_nodes != n_nodes:
+            raise DataError(f"{root / INFO_PATH}: n_nodes {n_nodes} disagrees with the cable spec")
     stats = (
         read_json(root / STATS_PATH, "data set statistics")
         if (root / STATS_PATH).exists()
@@ -396,6 +422,11 @@ def load_dataset(
                 "measurement='camera' takes no noise_mm, missing or velocity_filter='simulator'"
             )
     names = valid if features is None else list(dict.fromkeys(["time", *features]))
+    if recording is not None:
+        # A recording has only what a real cell measures: a schema column it lacks (the
+        # simulator's node_vel, tau, ...) is not loaded, and whoever needs it says so.
+        valid = list(info["features"])
+        names = [n for n in names if n in valid or n not in FEATURES]
     if measurement == "camera":
         names = list(dict.fromkeys([*names, "node_pos", *CAMERA_FEATURES]))
     unknown = [n for n in names if n not in valid]
@@ -416,7 +447,8 @@ def load_dataset(
         seen.add(rec["index"])
         verify_episode_file(root, rec, verify)
         ep = decode_episode(root / rec["file"], n_nodes, rec["n_frames"], names, n_points)
-        check_episode_values(ep, f"episode {rec['index']} ({root / rec['file']})", config, bounds)
+        where = f"episode {rec['index']} ({root / rec['file']})"
+        check_episode_values(ep, where, config or recording, bounds)
         if measurement == "camera":
             apply_camera(ep, info["camera"]["nodes"])
         elif noise_mm > 0 or missing > 0 or velocity_filter != "simulator":
@@ -442,6 +474,7 @@ def load_dataset(
         seed=int(seed),
         velocity_filter=velocity_filter,
         measurement=measurement,
+        recording=recording,
     )
 
 
