@@ -111,7 +111,6 @@ class CableEffectEstimator:
         self.min_points = int(min_points)
         self.tau = float(tau)
         self.velocity_exponent = float(velocity_exponent)
-        self._arc = np.asarray(self.node_indices, dtype=float)
         #: The one feature path (docs/estimator.md): the same object training used.
         self.path = FeaturePath(
             self.representation,
@@ -122,7 +121,10 @@ class CableEffectEstimator:
             gripper_velocity=config.get("gripper_velocity", LEGACY_GRIPPER_VELOCITY),
             tau=self.tau,
             min_points=self.min_points,
+            arc=config.get("arc_lengths"),
         )
+        # Eq. 4 of predict's given velocities fills on the same arc as the path.
+        self._arc = self.path.arc
         self.gripper_velocity = self.path.gripper_velocity
         self._warned = False
         state = (self.history, self.n_points, 3) if self._rep.needs_history else (self.n_points, 3)

@@ -92,6 +92,11 @@ class FeaturePath:
         Eq. 4 decay time, s.
     min_points : int
         Fewest measured points of a usable frame; a frame with both ends missing is never usable.
+    arc : sequence of float, shape (m,), optional
+        Arc position of each feature point along the cable for Eq. 4, increasing (any unit: the
+        fill is invariant to scale). Default the node indices, which are proportional to arc
+        length on a simulated cable; a recording passes its markers' arc lengths, m
+        (``Dataset.point_arc``), and the run records them (config.json ``arc_lengths``).
     """
 
     def __init__(
@@ -105,6 +110,7 @@ class FeaturePath:
         gripper_velocity: Gripper = DEFAULT_GRIPPER_VELOCITY,
         tau: float = FILL_TAU,
         min_points: int = DEFAULT_MIN_POINTS,
+        arc: Sequence[float] | None = None,
     ) -> None:
         self.rep = get(representation)
         self.node_indices = tuple(int(i) for i in node_indices)
@@ -128,7 +134,13 @@ class FeaturePath:
         self.gripper_velocity = gripper_velocity
         self.tau = float(tau)
         self.min_points = int(min_points)
-        self.arc = np.asarray(self.node_indices, dtype=float)
+        self.arc = np.asarray(self.node_indices if arc is None else arc, dtype=float)
+        increasing = np.isfinite(self.arc).all() and (np.diff(self.arc) > 0).all()
+        if self.arc.shape != (self.m,) or not increasing:
+            raise ConfigError(
+                f"arc must hold {self.m} finite, strictly increasing arc positions (one per "
+                f"feature point), got {np.asarray(arc).tolist()!r:.200}"
+            )
         self.set_length(self.cable_length)
 
     @property

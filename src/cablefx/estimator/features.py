@@ -213,8 +213,9 @@ def build_xy(
         Per-episode metadata; its ``mean_speed`` (m/s) is used when present, else the mean
         clamp speed is computed from ``clamp_pos`` (or node 0).
     arc : ndarray, shape (m,), optional
-        Arc positions of the feature points for the filler, m; default ``node_indices``
-        (proportional to arc length, which is all Eq. 4 needs).
+        Arc positions of the feature points for the filler (Eq. 4), m; default
+        ``node_indices`` (proportional to arc length on a simulated cable, which is all Eq. 4
+        needs); a recording's markers' arc lengths (``Dataset.point_arc[node_indices]``).
     gripper_velocity : {"difference", "twist"}
         Node 0's velocity: the backward difference like the others, or ``clamp_twist[:, :3]``.
 
@@ -275,15 +276,24 @@ def _checked_path(
         raise DataError(f"{len(episode_meta)} metadata records for {len(episodes)} episodes")
     n_nodes = episodes[0]["node_pos"].shape[1]
     nodes = list(check_nodes(node_indices, n_nodes))
-    if arc is not None and not np.allclose(np.asarray(arc, dtype=float), nodes):
-        raise ConfigError("build_xy fills on the node indices' arc; a custom arc is not served")
     first = history - 1 if seq else 0
     if representation == RIGID:
         return nodes, None, first
     path = FeaturePath(
-        representation, nodes, dt, history=history, gripper_velocity=gripper_velocity
+        representation, nodes, dt, history=history, gripper_velocity=gripper_velocity, arc=arc
     )
     return nodes, path, first
+
+
+def _target(ep: dict[str, np.ndarray], k: int) -> np.ndarray:
+    """Episode ``k``'s training target, the cable wrench at the clamp (T, 6), or a DataError
+    saying how to get it from a recording that has only the raw wrist reading."""
+    if "wrench" not in ep:
+        from cablefx.data.recording_info import WRIST_ONLY_HINT
+
+        what = "the data set " + WRIST_ONLY_HINT if "wrist_wrench" in ep else "it has no wrench"
+        raise DataError(f"episode {k} cannot be trained or evaluated on: {what}")
+    return np.asarray(ep["wrench"], dtype=np.float64)
 
 
 def _episode_samples(
@@ -325,7 +335,7 @@ def _episode_samples(
         "window_speed": _window_speed(ep, dt)[rows],
     }
     x = np.asarray(x, dtype=np.float32)
-    return x, np.asarray(ep["wrench"][rows], dtype=np.float64), info
+    return x, _target(ep, k)[rows], info
 
 
 def build_run_xy(
@@ -352,4 +362,5 @@ def build_run_xy(
         config["dt"],
         episode_meta,
         gripper_velocity=config.get("gripper_velocity", LEGACY_GRIPPER_VELOCITY),
+        arc=config.get("arc_lengths"),
     )

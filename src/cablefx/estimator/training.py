@@ -46,7 +46,7 @@ _AUGMENT_STREAM = 7
 def _feature_config(ds: Any, m: int | str, feature_config: Any, nodes: Sequence[int] | None) -> Any:
     from cablefx.representation import FeatureConfig, configure_feature_points
 
-    n_nodes, length = ds.config.cable.n_nodes, float(ds.config.cable.length)
+    n_nodes, length = ds.n_nodes, ds.cable_length
     if feature_config is not None:
         fc = (
             feature_config
@@ -56,6 +56,15 @@ def _feature_config(ds: Any, m: int | str, feature_config: Any, nodes: Sequence[
         if fc.n_nodes != n_nodes:
             raise ConfigError(f"feature config is for {fc.n_nodes} nodes, the data have {n_nodes}")
         return fc
+    if nodes is None and m != "all" and ds.recording is not None:
+        # Algorithm 1 ranks every node of the cable; a recording knows only its markers, so
+        # the markers (with the clamp as point 0) ARE the feature points.
+        logger.info(
+            "%s is a recording: the clamp and its %d markers are the feature points "
+            "(Algorithm 1 needs the whole cable; m=%r is not used)",
+            ds.root, n_nodes - 1, m,
+        )  # fmt: skip
+        m = "all"
     if nodes is None and m != "all":
         if isinstance(m, bool) or not isinstance(m, (int, np.integer)):
             raise ConfigError(f"m must be an integer or 'all', got {m!r}")
@@ -70,7 +79,11 @@ def _feature_config(ds: Any, m: int | str, feature_config: Any, nodes: Sequence[
             frames["node_pos"], frames["node_vel"], frames["wrench"], int(m), length=length
         )
     chosen = check_nodes(range(n_nodes) if nodes is None else nodes, n_nodes)
-    half0 = np.asarray(chosen) / (n_nodes - 1) < 0.5
+    if ds.point_arc is None:
+        arc = np.asarray(chosen) / (n_nodes - 1)
+    else:  # a recording: the halves by arc length, not by marker count
+        arc = ds.point_arc[list(chosen)] / length
+    half0 = arc < 0.5
     return FeatureConfig(
         node_indices=chosen,
         n_nodes=n_nodes,
@@ -80,8 +93,23 @@ def _feature_config(ds: Any, m: int | str, feature_config: Any, nodes: Sequence[
         n_per_half=(int(half0.sum()), int((~half0).sum())),
         segment_selections=(),
         node_vip=(),
-        settings={"source": "all nodes" if nodes is None else "given node list"},
+        settings={"source": _points_source(ds, nodes)},
     )
+
+
+def _points_source(ds: Any, nodes: Sequence[int] | None) -> str:
+    """How a feature configuration without Algorithm 1 chose its points (feature_config.json)."""
+    if ds.recording is None:
+        return "all nodes" if nodes is None else "given node list"
+    which = "the clamp and every marker" if nodes is None else "a given list of the markers"
+    return f"{which} of a recording (Algorithm 1 needs the whole cable, which it does not have)"
+
+
+def run_arc(ds: Any, node_indices: Sequence[int]) -> list[float] | None:
+    """The ``arc_lengths`` a run on ``ds`` records and fills Eq. 4 on: a recording's feature
+    points' arc lengths, m; None for a simulated set (its node indices are the arc)."""
+    arc = ds.point_arc
+    return None if arc is None else [float(a) for a in arc[list(node_indices)]]
 
 
 def augment_samples(
@@ -368,11 +396,13 @@ def _samples(s: _Settings, ds: Any, fc: Any) -> _Samples:
     dt = 1.0 / ds.fps
     meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
 
+    arc = run_arc(ds, fc.node_indices)
+
     def build(eps: list[dict[str, np.ndarray]], idx: Sequence[int] | None = None) -> Any:
         meta = None if idx is None else [meta_of[i] for i in idx]
         return build_xy(
             eps, fc.node_indices, s.representation, s.history, dt, meta,
-            gripper_velocity=s.gripper_velocity,
+            arc=arc, gripper_velocity=s.gripper_velocity,
         )  # fmt: skip
 
     X, y, _ = build(ds.train, ds.train_index)
@@ -436,9 +466,10 @@ def _run_record(
         "representation": s.representation,
         "history": int(s.history),
         "dt": 1.0 / ds.fps,
-        "cable_length": float(ds.config.cable.length),
-        "n_nodes": int(ds.config.cable.n_nodes),
+        "cable_length": ds.cable_length,
+        "n_nodes": ds.n_nodes,
         "node_indices": list(fc.node_indices),
+        **_recording_record(ds, fc),
         "m": len(fc.node_indices),
         "input_shape": list(est.input_shape_),
         "noise_mm": float(s.noise_mm),
@@ -455,6 +486,19 @@ def _run_record(
         "gripper_velocity": s.gripper_velocity,
         "fill_tau_s": FILL_TAU,
         "timing": timing,
+    }
+
+
+def _recording_record(ds: Any, fc: Any) -> dict[str, Any]:
+    """config.json's entries of a run trained on a recording (none for a simulated set): the
+    feature points' arc lengths, m (Eq. 4 fills on them), and what the points are."""
+    if ds.recording is None:
+        return {}
+    names = ("clamp", *ds.recording.markers)
+    return {
+        "arc_lengths": run_arc(ds, fc.node_indices),
+        "feature_points": [names[i] for i in fc.node_indices],
+        "feature_point_source": fc.settings.get("source"),
     }
 
 
