@@ -451,7 +451,7 @@ def load_dataset(
         check_episode_values(ep, where, config or recording, bounds)
         if measurement == "camera":
             apply_camera(ep, info["camera"]["nodes"])
-        elif noise_mm > 0 or missing > 0 or velocity_filter != "simulator":
+        elif "node_pos" in ep and (noise_mm > 0 or missing > 0 or velocity_filter != "simulator"):
             apply_measurement(ep, rec["index"], noise_mm, missing, seed, velocity_filter)
         episodes.append(ep)
         indices.append(rec["index"])
