@@ -44,6 +44,11 @@ def run(args: argparse.Namespace) -> int:
     from cablefx.representation import configure_feature_points
 
     ds = load_dataset(args.data, seed=seed, features=["node_pos", "node_vel", "wrench"])
+    if ds.recording is not None:
+        raise ConfigError(
+            f"{args.data} is a recording: Algorithm 1 ranks every node of a cable and a recording "
+            "knows only its markers; cablefx train uses the markers as the feature points"
+        )
     frames = ds.frames("train", ["node_pos", "node_vel", "wrench"])
     t0 = time.perf_counter()
     fc = configure_feature_points(

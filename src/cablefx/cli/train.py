@@ -130,4 +130,6 @@ def run(args: argparse.Namespace) -> int:
         f"error ratio F {100 * val['force_error_ratio']:.1f} % T "
         f"{100 * val['torque_error_ratio']:.1f} %; {cfg['timing']['wall_s']:.1f} s wall"
     )
+    if "feature_points" in cfg:  # a recording: say what the points are and why
+        print(f"feature points {cfg['feature_points']}: {cfg['feature_point_source']}")
     return 0

@@ -195,6 +195,19 @@ def feature_specs(n_markers: int, columns: tuple[str, ...]) -> dict[str, dict[st
     }
 
 
+def require_target(info: dict[str, Any], where: Any) -> None:
+    """Raise DataError unless the data set described by ``info`` (its ``info.json``) holds
+    the training target, the cable wrench at the clamp; a wrist-only recording is told how to
+    get it (:data:`WRIST_ONLY_HINT`)."""
+    from cablefx.config.errors import DataError
+
+    if "wrench" in info.get("features", {}):
+        return
+    if "wrist_wrench" in info.get("features", {}):
+        raise DataError(f"{where} {WRIST_ONLY_HINT}")
+    raise DataError(f"{where} has no cable wrench (column 'wrench') to train or evaluate on")
+
+
 def check_columns(columns: Any, where: str) -> tuple[str, ...]:
     """The recording's column names, after refusing a set without the required columns or
     without any wrench, or with a column a recording cannot have (ConfigError)."""

@@ -223,6 +223,7 @@ def _episodes(
     default 0.2 (only ``split="all"`` is evaluated there).
     """
     from cablefx.data.load import load_dataset
+    from cablefx.data.recording_info import require_target
 
     ds = load_dataset(
         data_dir,
@@ -232,6 +233,7 @@ def _episodes(
         val_fraction=cfg["data"].get("val_fraction", 0.2) if same else 0.2,
         features=EPISODE_FEATURES,
     )
+    require_target(ds.info, data_dir)
     if split == "all":
         indices = list(ds.episode_index)
     else:

@@ -289,10 +289,9 @@ def _target(ep: dict[str, np.ndarray], k: int) -> np.ndarray:
     """Episode ``k``'s training target, the cable wrench at the clamp (T, 6), or a DataError
     saying how to get it from a recording that has only the raw wrist reading."""
     if "wrench" not in ep:
-        from cablefx.data.recording_info import WRIST_ONLY_HINT
+        from cablefx.data.recording_info import require_target
 
-        what = "the data set " + WRIST_ONLY_HINT if "wrist_wrench" in ep else "it has no wrench"
-        raise DataError(f"episode {k} cannot be trained or evaluated on: {what}")
+        require_target({"features": ep}, f"episode {k}")
     return np.asarray(ep["wrench"], dtype=np.float64)
 
 

@@ -370,6 +370,7 @@ def _load_split(
 ) -> tuple[Any, Any]:
     """The data set, measured and split as ``s`` says, and its feature configuration."""
     from cablefx.data.load import load_dataset
+    from cablefx.data.recording_info import require_target
 
     ds = load_dataset(
         s.data_dir,
@@ -379,6 +380,7 @@ def _load_split(
         val_fraction=s.val_fraction,
         features=EPISODE_FEATURES,
     )
+    require_target(ds.info, s.data_dir)
     if not ds.val_index:
         raise DataError(f"{s.data_dir} has too few episodes for a validation split")
     if s.gripper_velocity == "twist" and s.representation != RIGID:
