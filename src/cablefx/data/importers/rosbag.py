@@ -285,19 +285,57 @@ def from_rosbag(
         raise ConfigError(f"joint_names must name the 6 joints, got {joint_names!r}")
     n_markers = len(np.atleast_1d(np.asarray(arc_lengths)))
     msgs = _read_topics(path, topics, al)
+    base, pts, names = _marker_frames(msgs, topics, al, n_markers)
+    t0 = int(base[0])  # seconds relative to the first frame keep float64's resolution
+    inputs, ok = _aligned(msgs, topics, al, tuple(joint_names), base, t0)
+    if not ok.any():
+        raise DataError(
+            f"{path}: no marker frame has F/T and joint samples within max_age = {al.max_age} s"
+        )
+    if not ok.all():
+        logger.warning("%s: %d of %d marker frames dropped (a stream older than %g s)",
+                       path, int((~ok).sum()), len(ok), al.max_age)  # fmt: skip
+    keep = {k: v[ok] for k, v in inputs.items()}
+    if "tcp_pose" in keep:
+        keep["tcp_pose"] = pose_matrices(keep["tcp_pose"][:, :3], keep["tcp_pose"][:, 3:])
+    t_kept = (base[ok] - t0) * 1e-9
+    episode = np.cumsum(np.r_[0, np.diff(t_kept) > al.episode_gap])
+    return from_arrays(
+        root, t=t_kept, markers=pts[ok], arc_lengths=arc_lengths, cable_length=cable_length,
+        episode=episode, marker_names=marker_names if marker_names is not None else names,
+        source=f"rosbag:{path.name}", **options, **keep,
+    )  # fmt: skip
+
+
+def _marker_frames(
+    msgs: dict[str, list], topics: RosTopics, al: BagAlignment, n_markers: int
+) -> tuple[np.ndarray, np.ndarray, list[str] | None]:
+    """The marker frames: stamps (F,) int ns, sorted; positions (F, M, 3) m, NaN = unseen;
+    the marker names the topics give (per-marker topics), else None."""
     if isinstance(topics.markers, str):
         base, pts = _pose_array(msgs[topics.markers], n_markers, al.unseen)
+        names = None
     else:
         if len(topics.markers) != n_markers:
             raise ConfigError(f"{len(topics.markers)} marker topics for {n_markers} arc_lengths")
         base, pts = _per_marker([msgs[t] for t in topics.markers], int(al.sync_tolerance * 1e9))
-        if marker_names is None:
-            marker_names = [t.strip("/").replace("/", "_") for t in topics.markers]
+        names = [t.strip("/").replace("/", "_") for t in topics.markers]
     order = np.argsort(base, kind="stable")
-    base, pts = base[order], pts[order]
-    t0 = int(base[0])  # seconds relative to the first frame keep float64's resolution
+    return base[order], pts[order], names
 
-    def rel(ns: np.ndarray) -> np.ndarray:
+
+def _aligned(
+    msgs: dict[str, list],
+    topics: RosTopics,
+    al: BagAlignment,
+    joint_names: tuple[str, ...],
+    base: np.ndarray,
+    t0: int,
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """The F/T, joint and TCP streams sampled at the marker frames ``base`` (int ns), and
+    which frames every stream covers (``align``; times relative to ``t0`` ns)."""
+
+    def rel(ns: Any) -> np.ndarray:
         return (np.asarray(ns, dtype=np.int64) - t0) * 1e-9
 
     bt = rel(base)
@@ -313,7 +351,7 @@ def from_rosbag(
     wv = np.array([[*_xyz(m.wrench.force), *_xyz(m.wrench.torque)] for _, m in w])
     put("cable_wrench" if topics.wrench_kind == "cable" else "wrist_wrench", wt, wv, al.method)
     if topics.joints:
-        jt, q, qd = _joints(msgs[topics.joints], tuple(joint_names), topics.joints)
+        jt, q, qd = _joints(msgs[topics.joints], joint_names, topics.joints)
         put("q", jt, q, al.method)
         if qd is not None:
             put("qd", jt, qd, al.method)
@@ -322,23 +360,7 @@ def from_rosbag(
         tt = np.array([s for s, _ in tcp], dtype=np.int64)
         pv = np.array([[*_xyz(m.pose.position), *_quat(m.pose.orientation)] for _, m in tcp])
         put("tcp_pose", tt, pv, "nearest")  # a pose is not interpolated component-wise
-    if not ok.any():
-        raise DataError(
-            f"{path}: no marker frame has F/T and joint samples within max_age = {al.max_age} s"
-        )
-    if not ok.all():
-        logger.warning("%s: %d of %d marker frames dropped (a stream older than %g s)",
-                       path, int((~ok).sum()), len(ok), al.max_age)  # fmt: skip
-    keep = {k: v[ok] for k, v in inputs.items()}
-    if "tcp_pose" in keep:
-        keep["tcp_pose"] = pose_matrices(keep["tcp_pose"][:, :3], keep["tcp_pose"][:, 3:])
-    t_kept = bt[ok]
-    episode = np.cumsum(np.r_[0, np.diff(t_kept) > al.episode_gap])
-    return from_arrays(
-        root, t=t_kept, markers=pts[ok], arc_lengths=arc_lengths, cable_length=cable_length,
-        episode=episode, marker_names=marker_names, source=f"rosbag:{path.name}",
-        **options, **keep,
-    )  # fmt: skip
+    return inputs, ok
 
 
 def _quat(o: Any) -> list[float]:
