@@ -20,6 +20,7 @@ COMMANDS: dict[str, str] = {
     "configure": "cablefx.cli.configure",
     "train": "cablefx.cli.train",
     "evaluate": "cablefx.cli.evaluate",
+    "import": "cablefx.cli.importing",
     "export": "cablefx.cli.export",
     "experiment": "cablefx.cli.experiment",
     "control": "cablefx.cli.control",

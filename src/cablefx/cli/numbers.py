@@ -70,6 +70,16 @@ def parse_float(name: str, text: str | float | None, rng: Range) -> float | None
     return value
 
 
+def parse_float_list(name: str, text: str | None, rng: Range) -> list[float] | None:
+    """Comma-separated numbers, each a finite float inside ``rng`` (None stays None)."""
+    if text is None:
+        return None
+    items = str(text).split(",")
+    if any(not t.strip() for t in items):
+        raise ConfigError(f"{name} must be comma-separated numbers, got {text!r}")
+    return [parse_float(name, t.strip(), rng) for t in items]  # type: ignore[misc]
+
+
 def parse_int_list(name: str, text: str | None, rng: Range) -> list[int] | None:
     """Comma-separated integers, each inside ``rng`` (None stays None)."""
     if text is None:

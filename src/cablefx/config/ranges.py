@@ -108,6 +108,8 @@ LATENCY_CALLS = Range(0, 10_000_000, integer=True)
 EXPOSURE = Range(0.0, 1.0, "s", lo_open=True)
 #: Renders averaged per camera frame.
 SUBFRAMES = Range(1, 256, integer=True)
+#: Largest age of an F/T or joint sample aligned onto a marker frame (``import --max-age``).
+ALIGN_MAX_AGE = Range(0.0, 10.0, "s")
 #: Largest allowed ONNX-vs-PyTorch difference, N / N·m.
 ATOL = Range(0.0, 1e3, "N", lo_open=True)
 
