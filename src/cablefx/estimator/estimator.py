@@ -112,7 +112,6 @@ class CableEffectEstimator:
         self.min_points = int(min_points)
         self.tau = float(tau)
         self.velocity_exponent = float(velocity_exponent)
-        self._arc = np.asarray(self.node_indices, dtype=float)
         #: The one feature path (docs/estimator.md): the same object training used.
         self.path = FeaturePath(
             self.representation,
@@ -126,7 +125,10 @@ class CableEffectEstimator:
             point_filter=config.get("point_filter", DEFAULT_POINT_FILTER),
             n_nodes=config.get("n_nodes"),
             tracker=config.get("tracker"),
+            arc=config.get("arc_lengths"),
         )
+        # Eq. 4 of predict's given velocities fills on the same arc as the path.
+        self._arc = self.path.arc
         self.gripper_velocity = self.path.gripper_velocity
         self._warned = False
         state = (self.history, self.n_points, 3) if self._rep.needs_history else (self.n_points, 3)

@@ -108,10 +108,16 @@ class FeaturePath:
         :class:`~cablefx.perception.tracking.MarkerTracker` (filtered positions and
         velocities; Eq. 4 fills only points lost longer than the tracker's ``max_gap``).
     n_nodes : int, optional
-        Nodes of the cable (``"kalman"`` only): node i lies ``i · L / (n_nodes − 1)`` m along
-        it, the arc lengths of the tracker's geometry test.
+        Nodes of the cable (``"kalman"`` without ``arc``): node i lies ``i · L / (n_nodes − 1)``
+        m along it, the arc lengths of the tracker's geometry test.
     tracker : TrackerConfig or dict, optional
         The tracker's settings (``"kalman"`` only; default ``TrackerConfig()``).
+    arc : sequence of float, shape (m,), optional
+        Arc position of each feature point along the cable for Eq. 4, increasing (any unit: the
+        fill is invariant to scale). Default the node indices, which are proportional to arc
+        length on a simulated cable; a recording passes its markers' arc lengths, m
+        (``Dataset.point_arc``), and the run records them (config.json ``arc_lengths``); given,
+        they are also the tracker's arc lengths, m.
     """
 
     def __init__(
@@ -128,6 +134,7 @@ class FeaturePath:
         point_filter: str = DEFAULT_POINT_FILTER,
         n_nodes: int | None = None,
         tracker: TrackerConfig | dict | None = None,
+        arc: Sequence[float] | None = None,
     ) -> None:
         self.rep = get(representation)
         self.node_indices = tuple(int(i) for i in node_indices)
@@ -151,7 +158,14 @@ class FeaturePath:
         self.gripper_velocity = gripper_velocity
         self.tau = float(tau)
         self.min_points = int(min_points)
-        self.arc = np.asarray(self.node_indices, dtype=float)
+        self._arc_given = arc is not None
+        self.arc = np.asarray(self.node_indices if arc is None else arc, dtype=float)
+        increasing = np.isfinite(self.arc).all() and (np.diff(self.arc) > 0).all()
+        if self.arc.shape != (self.m,) or not increasing:
+            raise ConfigError(
+                f"arc must hold {self.m} finite, strictly increasing arc positions (one per "
+                f"feature point), got {np.asarray(arc).tolist()!r:.200}"
+            )
         self._tracking(point_filter, n_nodes, tracker)
         self.set_length(self.cable_length)
 
@@ -166,7 +180,7 @@ class FeaturePath:
             else TrackerConfig.from_dict(tracker or {})
         )
         self.n_nodes = None if n_nodes is None else int(n_nodes)
-        if point_filter == "kalman" and (
+        if point_filter == "kalman" and not self._arc_given and (
             self.n_nodes is None or self.n_nodes < 2 or self.node_indices[-1] >= self.n_nodes
         ):
             raise ConfigError(
@@ -178,6 +192,8 @@ class FeaturePath:
         """A fresh tracker for the current length (``"kalman"``), else None."""
         if self.point_filter != "kalman":
             return None
+        if self._arc_given:  # a recording's markers: their arc lengths, m
+            return MarkerTracker(self.arc, self.tracker_config)
         spacing = self.length / (self.n_nodes - 1)
         return MarkerTracker(self.arc * spacing, self.tracker_config)
 
