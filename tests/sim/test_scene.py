@@ -68,6 +68,25 @@ def test_node_velocities_match_finite_differences(scene):
     np.testing.assert_allclose((scene.node_positions() - p0) / h, v, atol=1e-4)
 
 
+def test_clamp_twist_is_the_clamp_origins_and_the_robots_jacobian_twist(scene):
+    """The recorded twist is what a robot reports as jacobian(q) @ qd, at the clamp origin
+    (not at the clamp body's inertial frame, 0.15 m away)."""
+    from cablefx.robot import jacobian
+    from cablefx.sim.trajectory import Q_HOME
+
+    q = Q_HOME + np.array([0.2, -0.3, 0.4, 0.1, -0.5, 0.3])
+    qd = np.array([0.5, -0.4, 0.3, 0.8, -0.6, 0.9])
+    scene.set_robot_state(q, qd=qd)
+    mujoco.mj_forward(scene.model, scene.data)
+    twist = scene.clamp_twist()
+    p0 = scene.clamp_pose()[:3, 3]
+    h = 1e-6
+    mujoco.mj_integratePos(scene.model, scene.data.qpos, scene.data.qvel, h)
+    mujoco.mj_kinematics(scene.model, scene.data)
+    np.testing.assert_allclose((scene.clamp_pose()[:3, 3] - p0) / h, twist[:3], atol=1e-5)
+    np.testing.assert_allclose(jacobian(q) @ qd, twist, atol=1e-6)
+
+
 def test_cable_only_scene_refuses_robot_calls():
     s = Scene(CableSpec(n_segments=10), SimSettings(n_subchains=2), None)
     with pytest.raises(ConfigError):

@@ -42,6 +42,11 @@ from cablefx.sim.schema import CAMERA_FEATURES, FEATURES, frame_shape
 FORMAT_NAME = "cablefx-dataset"
 SCHEMA_VERSION = 1
 
+#: Where ``clamp_twist``'s linear part is taken (info.json ``clamp_twist_point``): the clamp
+#: frame's origin, as ``cablefx.robot.jacobian(q) @ qd`` gives it. Sets without the key were
+#: recorded at the clamp body's inertial frame, 0.15 m away (see ``Scene.clamp_twist``).
+CLAMP_TWIST_POINT = "clamp_origin"
+
 INFO_PATH = "meta/info.json"
 EPISODES_PATH = "meta/episodes.jsonl"
 DISCARDED_PATH = "meta/discarded.jsonl"
@@ -134,6 +139,7 @@ def build_info(config: Any, camera: Any = None, trajectory: Any = None) -> dict[
         "frames_per_episode": config.frames_per_episode,
         "data_path": "data/episode_{index:06d}.parquet",
         "features": feature_specs(config.cable.n_nodes, n_points),
+        "clamp_twist_point": CLAMP_TWIST_POINT,
         "config": config.to_dict(),
         "cablefx_version": __version__,
         "libraries": library_versions(),

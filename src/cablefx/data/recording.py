@@ -28,6 +28,7 @@ import numpy as np
 from cablefx.config.errors import ConfigError, DataError
 from cablefx.config.ranges import MIN_FRAMES
 from cablefx.data.format import (
+    CLAMP_TWIST_POINT,
     EPISODES_PATH,
     FORMAT_NAME,
     INFO_PATH,
@@ -334,6 +335,7 @@ class RecordingWriter:
             "data_path": "data/episode_{index:06d}.parquet",
             "features": feature_specs(self.info.n_markers, self._columns),
             "recording": self.info.to_dict(),
+            "clamp_twist_point": CLAMP_TWIST_POINT,
             "total_episodes": len(self._records),
             "total_frames": sum(r["n_frames"] for r in self._records),
             "cablefx_version": __version__,

@@ -180,8 +180,10 @@ class FeaturePath:
             else TrackerConfig.from_dict(tracker or {})
         )
         self.n_nodes = None if n_nodes is None else int(n_nodes)
-        if point_filter == "kalman" and not self._arc_given and (
-            self.n_nodes is None or self.n_nodes < 2 or self.node_indices[-1] >= self.n_nodes
+        if (
+            point_filter == "kalman"
+            and not self._arc_given
+            and (self.n_nodes is None or self.n_nodes < 2 or self.node_indices[-1] >= self.n_nodes)
         ):
             raise ConfigError(
                 f"point_filter='kalman' needs the cable's n_nodes (> {self.node_indices[-1]}) for "

@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 import os
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -171,8 +172,20 @@ def _model_params(model: str, params: dict[str, Any], fixed: dict[str, Any]) -> 
     return out
 
 
-def _check_twists(data_dir: Any, episodes: Sequence[dict[str, np.ndarray]]) -> None:
-    """Refuse a twist run on a data set whose episodes lack a finite ``clamp_twist`` (T, 6)."""
+def _check_twists(data_dir: Any, episodes: Sequence[dict[str, np.ndarray]], info: dict) -> None:
+    """Refuse a twist run on a data set whose episodes lack a finite ``clamp_twist`` (T, 6);
+    warn on a set whose twist was recorded off the clamp origin (info.json without
+    ``clamp_twist_point``), which a robot's ``jacobian(q) @ qd`` would not reproduce."""
+    from cablefx.data.format import CLAMP_TWIST_POINT
+
+    if info.get("clamp_twist_point", "clamp_body_inertial") != CLAMP_TWIST_POINT:
+        warnings.warn(
+            f"{data_dir}: clamp_twist was recorded at the clamp body's inertial frame, 0.15 m "
+            "from the clamp (cablefx before clamp_twist_point in info.json), not where a "
+            "robot's jacobian(q) @ qd puts it; regenerate the data set (cablefx simulate) for "
+            "a twist run that serves as it was trained",
+            stacklevel=3,
+        )
     for k, ep in enumerate(episodes):
         tw = ep.get("clamp_twist")
         if tw is None or np.shape(tw) != (len(ep["time"]), 6) or not np.isfinite(tw).all():
@@ -401,7 +414,7 @@ def _load_split(
     if not ds.val_index:
         raise DataError(f"{s.data_dir} has too few episodes for a validation split")
     if s.gripper_velocity == "twist" and s.representation != RIGID:
-        _check_twists(s.data_dir, [*ds.train, *ds.val])
+        _check_twists(s.data_dir, [*ds.train, *ds.val], ds.info)
     if s.representation == RIGID and feature_config is None and nodes is None:
         m = "all"  # the rigid baseline reads no feature points: skip Algorithm 1
     return ds, _feature_config(ds, m, feature_config, nodes)

@@ -224,10 +224,15 @@ class Scene:
         return t
 
     def clamp_twist(self) -> np.ndarray:
-        """Clamp twist (6,) [v (m/s); omega (rad/s)] at the clamp origin, world frame."""
+        """Clamp twist (6,) [v (m/s); omega (rad/s)] at the clamp origin, world frame.
+
+        The same twist a robot reports as ``cablefx.robot.jacobian(q) @ qd``. (``mjOBJ_XBODY``:
+        with ``mjOBJ_BODY`` MuJoCo gives the velocity at the body's inertial frame, which for
+        the clamp lies 0.15 m from its origin; data sets before ``clamp_twist_point`` was
+        recorded in info.json hold that velocity.)"""
         res = np.zeros(6)
         mujoco.mj_objectVelocity(
-            self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self._clamp_body, res, 0
+            self.model, self.data, mujoco.mjtObj.mjOBJ_XBODY, self._clamp_body, res, 0
         )
         return np.concatenate([res[3:], res[:3]])
 
