@@ -48,6 +48,9 @@ class StaticSolution:
     timestep : float
         Relaxation step of the attempt that returned, s: ``STATIC_DT``, or a half or a quarter of
         it when a stiff cable went unstable at the longer steps.
+    qpos : ndarray (nq,) or None
+        The settled joint state of the static scene: pass it as ``qpos0`` to start a nearby
+        solve (same pose, slightly different cable) from here instead of from scratch.
     """
 
     gripper_wrench: np.ndarray
@@ -56,6 +59,7 @@ class StaticSolution:
     converged: bool
     steps: int
     timestep: float = STATIC_DT
+    qpos: np.ndarray | None = None
 
     def __iter__(self):
         return iter((self.gripper_wrench, self.fixture_wrench, self.nodes))
@@ -127,6 +131,7 @@ def static_wrench(
     twist_stride: int = SimSettings.twist_stride,
     hinge_order: str = SimSettings.hinge_order,
     weld_impedance: float = STATIC_WELD_IMPEDANCE,
+    qpos0: np.ndarray | None = None,
 ) -> StaticSolution:
     """Settle the cable between two clamps and return the clamp wrenches and its shape.
 
@@ -152,6 +157,11 @@ def static_wrench(
     weld_impedance : float
         Impedance of the sub-chain and fixture welds at any violation, in [0.99, 0.9999]
         (MuJoCo's maximum); lower values leave the welds softer and bias the wrench.
+    qpos0 : ndarray (nq,), optional
+        Warm start: relax from this state (``StaticSolution.qpos`` of an earlier solve with the
+        same discretisation) instead of the smooth initial shape. Near the equilibrium this
+        takes far fewer steps; the answer agrees with a cold start to about ``tol``. The clamp
+        and fixture poses given here still apply.
 
     Returns
     -------
@@ -172,10 +182,17 @@ def static_wrench(
     ):
         raise ConfigError(f"weld_impedance must be in [0.99, 0.9999], got {weld_impedance!r}")
     scene = _static_scene(replace(spec), n_subchains, twist_stride, hinge_order, weld_impedance)
+    if qpos0 is not None:
+        qpos0 = np.asarray(qpos0, dtype=float)
+        if qpos0.shape != (scene.model.nq,) or not np.all(np.isfinite(qpos0)):
+            raise ConfigError(
+                f"qpos0 must be a finite ({scene.model.nq},) state of this discretisation, "
+                f"got shape {qpos0.shape}"
+            )
     for attempt in range(STATIC_RETRIES + 1):
         dt = STATIC_DT / 2**attempt
         try:
-            sol, change = _relax(scene, fixture_pose, gripper_pose, dt, tol, max_steps)
+            sol, change = _relax(scene, fixture_pose, gripper_pose, dt, tol, max_steps, qpos0)
             break
         except SimulationError as exc:  # _relax raises only when the physics blows up
             if attempt == STATIC_RETRIES:
@@ -196,6 +213,7 @@ def _relax(
     dt: float,
     tol: float,
     max_steps: int,
+    qpos0: np.ndarray | None = None,
 ) -> tuple[StaticSolution, float]:
     """One dynamic-relaxation attempt at step ``dt``: the solution and the last wrench change.
 
@@ -207,7 +225,11 @@ def _relax(
     mujoco.mj_resetData(m, d)
     scene.set_clamp_pose(gripper_pose)
     scene.set_fixture_pose(fixture_pose)
-    scene.shape_cable()
+    if qpos0 is None:
+        scene.shape_cable()
+    else:
+        d.qpos[:] = qpos0
+        mujoco.mj_forward(m, d)
     prev = scene.cable_wrench()
     ke_prev = 0.0
     converged = False
@@ -228,5 +250,6 @@ def _relax(
             prev = w
     mujoco.mj_forward(m, d)
     w = scene.cable_wrench()
-    sol = StaticSolution(w, scene.fixture_wrench(), scene.node_positions(), converged, step, dt)
+    nodes = scene.node_positions()
+    sol = StaticSolution(w, scene.fixture_wrench(), nodes, converged, step, dt, d.qpos.copy())
     return sol, float(np.max(np.abs(w - prev)))
