@@ -24,6 +24,7 @@ COMMANDS: dict[str, str] = {
     "experiment": "cablefx.cli.experiment",
     "control": "cablefx.cli.control",
     "reproduce": "cablefx.cli.reproduce",
+    "identify": "cablefx.cli.identify",
 }
 
 

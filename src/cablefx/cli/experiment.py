@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cablefx.cli.options import ray_arg, workers_arg
+from cablefx.cli.options import cable_arg, ray_arg, workers_arg
 from cablefx.cli.reproduce import add_common, summarize
 from cablefx.config.errors import ConfigError
 from cablefx.experiments.budget import EXPERIMENT_STAGES
@@ -38,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
         workers=workers_arg(args.workers),
         ray_address=ray_arg(args.ray),
         stream=None if args.quiet else sys.stderr,
+        cable=cable_arg(args.cable),
     )
     rc = summarize(records, args.out)
     status = records[args.name]["status"]

@@ -10,6 +10,7 @@ difference.
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from cablefx.cli.numbers import parse_float, parse_int, with_range
 from cablefx.config import ranges as R
@@ -76,3 +77,25 @@ def corruption(args: argparse.Namespace) -> dict[str, float]:
         "noise_mm": parse_float("--noise-mm", args.noise_mm, R.NOISE_MM),
         "missing": parse_float("--missing", args.missing, R.PROBABILITY),
     }
+
+
+def add_cable(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--cable FILE``: a cable file (``CableSpec.save``, ``cablefx identify``); ``what`` says
+    what the command does with it. Read it with :func:`cable_arg`."""
+    parser.add_argument("--cable", metavar="FILE", help=f"cable file (JSON): {what}")
+
+
+def cable_arg(path: str | None) -> Any:
+    """The ``CableSpec`` of ``--cable`` (None when absent).
+
+    Raises
+    ------
+    ConfigError
+        Missing or not JSON, or a field missing, unknown or outside its range (named, with the
+        range).
+    """
+    if path is None:
+        return None
+    from cablefx.config.cable import CableSpec
+
+    return CableSpec.load(path)

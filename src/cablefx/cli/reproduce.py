@@ -5,7 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cablefx.cli.options import add_preset, add_ray, add_workers, ray_arg, workers_arg
+from cablefx.cli.options import (
+    add_cable,
+    add_preset,
+    add_ray,
+    add_workers,
+    cable_arg,
+    ray_arg,
+    workers_arg,
+)
 from cablefx.experiments.budget import STAGE_ORDER
 
 HELP = "Reproduce the paper: simulate, configure, train, experiments, control, report (cached)."
@@ -25,6 +33,8 @@ def add_common(parser: argparse.ArgumentParser) -> None:
     )
     add_workers(parser)
     add_ray(parser, "simulate")
+    add_cable(parser, "simulate this cable (e.g. cablefx identify's cable.json); part of "
+              "the stage cache key, so results of another cable are never reused")  # fmt: skip
     parser.add_argument("--quiet", action="store_true", help="no progress display")
 
 
@@ -66,5 +76,6 @@ def run(args: argparse.Namespace) -> int:
         workers=workers_arg(args.workers),
         ray_address=ray_arg(args.ray),
         stream=None if args.quiet else sys.stderr,
+        cable=cable_arg(args.cable),
     )
     return summarize(records, args.out)

@@ -12,7 +12,15 @@ import os
 from typing import Any
 
 from cablefx.cli.numbers import parse_float, parse_int, with_range
-from cablefx.cli.options import add_preset, add_ray, add_workers, ray_arg, workers_arg
+from cablefx.cli.options import (
+    add_cable,
+    add_preset,
+    add_ray,
+    add_workers,
+    cable_arg,
+    ray_arg,
+    workers_arg,
+)
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
@@ -29,6 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the options of ``cablefx simulate``."""
     add_preset(parser)
     parser.add_argument("--out", metavar="DIR", help="data set directory (created; resumed)")
+    add_cable(parser, "simulate this cable instead of the default (e.g. cablefx identify's "
+              "cable.json); it is saved in the data set's meta/info.json")  # fmt: skip
     parser.add_argument(
         "--episodes",
         metavar="N",
@@ -108,6 +118,9 @@ def build_config(args: argparse.Namespace) -> Any:
         changes["episode_duration"] = duration
     if seed is not None:
         changes["seed"] = seed
+    cable = cable_arg(getattr(args, "cable", None))
+    if cable is not None:
+        changes["cable"] = cable
     speed = getattr(args, "speed", None)
     if speed is not None:
         if len(speed) not in (1, 2):

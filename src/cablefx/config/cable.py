@@ -6,8 +6,11 @@ paper; the stiffness values and the reasoning behind them are in ``docs/cable_mo
 
 from __future__ import annotations
 
+import json
 import math
+import os
 from dataclasses import asdict, dataclass, fields
+from pathlib import Path
 from typing import Any
 
 from . import ranges as R
@@ -61,23 +64,16 @@ class CableSpec:
     damping: float = 0.02
 
     def __post_init__(self) -> None:
-        _check_positive("length (m)", self.length)
-        _check_positive("radius (m)", self.radius)
-        _check_positive("mass (kg)", self.mass)
-        if isinstance(self.n_segments, bool) or not isinstance(self.n_segments, int):
-            raise ConfigError(f"n_segments must be an integer, got {self.n_segments!r}")
-        if self.n_segments < 2:
-            raise ConfigError(f"n_segments must be >= 2, got {self.n_segments}")
-        _check_positive("bend_stiffness EI (N·m²)", self.bend_stiffness)
-        _check_positive("twist_stiffness GJ (N·m²)", self.twist_stiffness)
-        if self.axial_stiffness is not None:
-            _check_positive("axial_stiffness EA (N)", self.axial_stiffness)
-        _check_positive("damping (s)", self.damping, allow_zero=True)
-        # Documented upper bounds (docs/ranges.md).
+        # Documented ranges (docs/ranges.md); the message names the field and its range.
         R.CABLE_LENGTH.check("length (m)", self.length)
-        R.CABLE_MASS.check("mass (kg)", self.mass)
         R.CABLE_RADIUS.check("radius (m)", self.radius)
+        R.CABLE_MASS.check("mass (kg)", self.mass)
         R.N_SEGMENTS.check("n_segments", self.n_segments)
+        R.BEND_STIFFNESS.check("bend_stiffness EI (N·m²)", self.bend_stiffness)
+        R.TWIST_STIFFNESS.check("twist_stiffness GJ (N·m²)", self.twist_stiffness)
+        if self.axial_stiffness is not None:
+            R.AXIAL_STIFFNESS.check("axial_stiffness EA (N)", self.axial_stiffness)
+        R.CABLE_DAMPING.check("damping (s)", self.damping)
 
     @property
     def segment_length(self) -> float:
@@ -130,3 +126,39 @@ class CableSpec:
         if unknown:
             raise ConfigError(f"unknown CableSpec fields {sorted(unknown)}; valid: {sorted(known)}")
         return cls(**d)
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the spec as a cable file (strict JSON, atomically); returns ``path``."""
+        from .jsonio import write_json
+
+        return write_json(path, self.to_dict())
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> CableSpec:
+        """Read a cable file (as written by :meth:`save` or ``cablefx identify``).
+
+        Every field must be present (``axial_stiffness`` may be ``null``: inextensible), so
+        that a misspelt or forgotten field never silently takes the default.
+
+        Raises
+        ------
+        ConfigError
+            The file is missing or not JSON, or a field is missing, unknown, of the wrong type
+            or outside its range; the message names the file, the field and the range.
+        """
+        path = Path(path)
+        try:
+            d = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise ConfigError(f"cable file {path} does not exist") from None
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise ConfigError(f"cable file {path} is not valid JSON ({exc})") from None
+        if not isinstance(d, dict):
+            raise ConfigError(f"cable file {path} must hold a JSON object of CableSpec fields")
+        missing = [f.name for f in fields(cls) if f.name not in d]
+        if missing:
+            raise ConfigError(f"cable file {path} lacks the fields {missing}")
+        try:
+            return cls.from_dict(d)
+        except (ConfigError, TypeError) as exc:
+            raise ConfigError(f"cable file {path}: {exc}") from None

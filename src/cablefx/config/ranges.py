@@ -118,6 +118,14 @@ CABLE_LENGTH = Range(0.0, 100.0, "m", lo_open=True)
 CABLE_MASS = Range(0.0, 1000.0, "kg", lo_open=True)
 #: Cable radius.
 CABLE_RADIUS = Range(0.0, 1.0, "m", lo_open=True)
+#: Bending and torsional stiffness EI, GJ: a 20 mm steel bar has EI ~ 1,600 N·m²; 10⁴ is beyond
+#: any cable a UR5e can hold, and the default bundle is 0.3 / 0.2 N·m².
+BEND_STIFFNESS = Range(0.0, 1e4, "N·m²", lo_open=True)
+TWIST_STIFFNESS = Range(0.0, 1e4, "N·m²", lo_open=True)
+#: Axial stiffness EA (None: inextensible): a 10 mm² copper conductor has ~1e6 N.
+AXIAL_STIFFNESS = Range(0.0, 1e9, "N", lo_open=True)
+#: Rayleigh damping coefficient beta: 0.02 s is used; 10 s would damp every motion away.
+CABLE_DAMPING = Range(0.0, 10.0, "s")
 #: Rigid segments: every one is a body with 2-3 joints; 2000 is ~40x the default 50.
 N_SEGMENTS = Range(2, 2000, integer=True)
 #: Kinematic sub-chains and the twist-hinge stride.
@@ -132,5 +140,10 @@ WAYPOINT_SPACING = Range(0.01, 10.0, "m")
 TILT = Range(0.0, 1.5707963267948966, "rad")
 #: Cruise-speed factor over the mean speed.
 CRUISE_RATIO = Range(1.0, 10.0)
+#: Stated measurement noise of ``cablefx identify``, per component: the residual weights, so
+#: zero is refused (it would divide by zero).
+FORCE_SIGMA = Range(0.0, 1000.0, "N", lo_open=True)
+TORQUE_SIGMA = Range(0.0, 100.0, "N·m", lo_open=True)
+MARKER_SIGMA = Range(0.0, 1.0, "m", lo_open=True)
 #: Physics step: 1 kHz or faster, and no faster than 100 kHz (100x the default's cost).
 TIMESTEP = Range(1e-5, 1e-3, "s")

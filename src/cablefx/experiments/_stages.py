@@ -100,8 +100,14 @@ def sim_config(budget: ReproduceBudget) -> Any:
     from cablefx.sim.config import PRESETS, get_preset
 
     base = get_preset(budget.preset if budget.preset in PRESETS else "quick")
+    # The budget's cable (reproduce --cable) becomes part of the simulate stage's config and
+    # so of every downstream hash.
+    cable = {"cable": budget.cable} if budget.cable is not None else {}
     return base.replace(
-        n_episodes=budget.n_episodes, episode_duration=budget.episode_duration, seed=budget.seed
+        n_episodes=budget.n_episodes,
+        episode_duration=budget.episode_duration,
+        seed=budget.seed,
+        **cable,
     )
 
 
@@ -279,8 +285,9 @@ def run_control(ctx: StageContext) -> dict[str, Any] | None:
     estimator = CableEffectEstimator.load(run_dir)
     wanted = ctx.config["controllers"]
     controllers = report.CONTROLLERS if wanted == "all" else tuple(wanted)
+    # The robot handles the data set's cable (reproduce --cable), not always the default one.
     result = report.run_benchmark(
-        controllers, (False, True), estimator, ctx.seed, log=lambda s: None
+        controllers, (False, True), estimator, ctx.seed, log=lambda s: None, spec=ctx.budget.cable
     )
     files = report.write_all(result, ctx.out_dir)
     steady: dict[str, list[float]] = {}

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from cablefx.config.cable import CableSpec
 from cablefx.config.errors import ConfigError
 from cablefx.config.jsonio import write_json
 
@@ -103,6 +104,9 @@ class ReproduceBudget:
     camera_seconds : float
         Seconds recorded per requested speed by the camera experiment (rendered frames cost
         ~0.3 s each on 2 cores, 20 per simulated second).
+    cable : CableSpec or None
+        The simulated cable (``reproduce --cable``); None: the simulator's default. It enters
+        the simulate stage's configuration, so a different cable never reuses cached stages.
     """
 
     preset: str
@@ -127,8 +131,13 @@ class ReproduceBudget:
     camera_seconds: float = 2.5
     table1_headline_budget: bool = False
     gripper_velocity: str = "twist"
+    cable: CableSpec | None = None
 
     def __post_init__(self) -> None:
+        if isinstance(self.cable, dict):  # from budget.json
+            object.__setattr__(self, "cable", CableSpec.from_dict(self.cable))
+        if self.cable is not None and not isinstance(self.cable, CableSpec):
+            raise ConfigError(f"budget cable must be a CableSpec or None, got {self.cable!r}")
         if not isinstance(self.preset, str) or not self.preset:
             raise ConfigError(f"budget preset must be a non-empty string, got {self.preset!r}")
         _pos_int("seed", self.seed, 0)
@@ -251,6 +260,10 @@ class ReproduceBudget:
             ("gripper (node 0) velocity of the trained runs", self.gripper_velocity),
             ("seed", str(self.seed)),
         ]
+        if self.cable is not None:
+            c = self.cable
+            out.append(("cable", f"{c.mass:g} kg, EI {c.bend_stiffness:g} N·m², GJ "
+                        f"{c.twist_stiffness:g} N·m², {c.length:g} m (--cable)"))  # fmt: skip
         for name, params in self.run_params.items():
             out.append((f"{name} hyperparameters", json.dumps(params)))
         for name, params in self.sweep_params.items():

@@ -453,16 +453,21 @@ def reproduce(
     budget: ReproduceBudget | None = None,
     stream: Any = sys.stderr,
     finish: Iterable[Callable[[list[Stage], ReproduceBudget], Stage]] = (),
+    cable: Any = None,
 ) -> dict[str, dict[str, Any]]:
     """Run the paper's pipeline (see :func:`cablefx.experiments._stages.default_stages`).
 
     ``finish`` adds stages after the experiments (``cablefx.report.reproduce`` adds the
-    report this way). Returns the per-stage records of this run.
+    report this way). ``cable`` (a ``CableSpec``) replaces the budget's cable: the simulate
+    stage's config, and so every stage's hash, includes it. Returns the per-stage records of
+    this run.
     """
     from cablefx.config.lock import output_lock
     from cablefx.experiments._stages import default_stages
 
     budget = budget or get_budget(preset)
+    if cable is not None:
+        budget = budget.replace(cable=cable)
     stages = default_stages(budget, tuple(finish))
     pipe = Pipeline(stages, results_dir, budget, workers, ray_address, stream)
     # One pipeline per results folder: two would overwrite each other's stage records.
