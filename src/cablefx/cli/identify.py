@@ -35,6 +35,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_cable(parser, "initial guess and the fixed properties (length, radius, segments); "
               "with --simulate-poses the true cable (default: the default cable)")  # fmt: skip
     parser.add_argument(
+        "--fit", default="mass,bend_stiffness,twist_stiffness", metavar="NAMES",
+        help="comma-separated cable parameters to fit (default all three: mass,"
+        "bend_stiffness,twist_stiffness); the others keep --cable's values",
+    )  # fmt: skip
+    parser.add_argument(
         "--fixture-offset", action="store_true", help="also fit a translation of the fixture"
     )
     parser.add_argument(
@@ -80,8 +85,9 @@ def run(args: argparse.Namespace) -> int:
     from cablefx.sim.identify_poses import load_poses
 
     poses = load_poses(args.poses)
+    params = tuple(n.strip() for n in str(args.fit).split(","))
     result = identify(poses, spec, fit_fixture_offset=args.fixture_offset,
-                      sigma_marker=sigma_marker, **sigma)  # fmt: skip
+                      sigma_marker=sigma_marker, params=params, **sigma)  # fmt: skip
     out = Path(args.out)
     report = {
         **result.report(),

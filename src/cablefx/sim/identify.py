@@ -30,6 +30,10 @@ OFFSET_PARAMS = ("fixture_dx", "fixture_dy", "fixture_dz")
 COARSE_TOL, FINE_TOL = 1e-4, 1e-6
 #: Finite-difference steps: 1 % in log space, 2 mm for the offset.
 LOG_STEP, OFFSET_STEP = 0.01, 0.002
+#: A cold start at the solution that differs from the warm-started one by more than this many
+#: σ in any component means the warm starts followed another equilibrium: fit again from the
+#: cold states, at most this many times.
+BRANCH_JUMP, MAX_BRANCH_RESTARTS = 0.5, 2
 #: How far the fit may move: a factor of 10 either way from the initial guess, ±0.2 m offset.
 LOG_BOUND, OFFSET_BOUND = np.log(10.0), 0.2
 
@@ -43,7 +47,7 @@ class IdentifyResult:
     spec : CableSpec
         The initial spec with the identified mass (kg), EI and GJ (N·m²).
     names : tuple of str
-        Fitted parameters: :data:`CABLE_PARAMS` (+ :data:`OFFSET_PARAMS`).
+        Fitted parameters: those of :data:`CABLE_PARAMS` asked for (+ :data:`OFFSET_PARAMS`).
     values : ndarray (P,)
         Identified values (kg, N·m², N·m², m).
     std : ndarray (P,)
@@ -116,10 +120,11 @@ class _Model:
     nearest one, so after the first cold evaluation each solve begins near its equilibrium.
     """
 
-    def __init__(self, poses: StaticPoses, base: CableSpec, sigma: np.ndarray, fit_offset: bool,
-                 sigma_marker: float) -> None:  # fmt: skip
-        self.poses, self.base, self.sigma = poses, base, sigma
-        self.fit_offset, self.sigma_marker = fit_offset, sigma_marker
+    def __init__(self, poses: StaticPoses, base: CableSpec, sigma: np.ndarray,
+                 params: tuple[str, ...], fit_offset: bool, sigma_marker: float,
+                 max_steps: int) -> None:  # fmt: skip
+        self.poses, self.base, self.sigma, self.params = poses, base, sigma, params
+        self.fit_offset, self.sigma_marker, self.max_steps = fit_offset, sigma_marker, max_steps
         self.tol = COARSE_TOL
         self.states: list[tuple[np.ndarray, list[np.ndarray]]] = []
         self.n_solves = self.relax_steps = 0
@@ -127,16 +132,17 @@ class _Model:
         self.last: tuple[np.ndarray, np.ndarray] | None = None
 
     def spec(self, x: np.ndarray) -> CableSpec:
-        vals = np.exp(x[: len(CABLE_PARAMS)])
-        return replace(self.base, **{n: float(v) for n, v in zip(CABLE_PARAMS, vals, strict=True)})
+        vals = np.exp(x[: len(self.params)])
+        return replace(self.base, **{n: float(v) for n, v in zip(self.params, vals, strict=True)})
 
     def offset(self, x: np.ndarray) -> np.ndarray:
-        return np.asarray(x[3:6], float) if self.fit_offset else np.zeros(3)
+        nc = len(self.params)
+        return np.asarray(x[nc : nc + 3], float) if self.fit_offset else np.zeros(3)
 
-    def solve(self, x: np.ndarray, warm_from: np.ndarray | None = None) -> list:
-        """The static solution of every pose at ``x``."""
+    def solve(self, x: np.ndarray, warm_from: list | None = None, cold: bool = False) -> list:
+        """The static solution of every pose at ``x`` (``cold``: from the smooth initial shape)."""
         spec, off = self.spec(x), self.offset(x)
-        near = warm_from if warm_from is not None else self._nearest(x)
+        near = None if cold else warm_from if warm_from is not None else self._nearest(x)
         sols, states = [], []
         for i in range(self.poses.n_poses):
             fix = self.poses.fixture_pose[i].copy()
@@ -144,7 +150,7 @@ class _Model:
             qpos0 = None if near is None else near[i]
             try:
                 sol = static_wrench(spec, fix, self.poses.gripper_pose[i], tol=self.tol,
-                                    qpos0=qpos0)  # fmt: skip
+                                    max_steps=self.max_steps, qpos0=qpos0)  # fmt: skip
             except SimulationError as exc:
                 raise SimulationError(
                     f"pose {i}: the static solver could not settle the cable (mass "
@@ -185,7 +191,7 @@ class _Model:
         return np.concatenate([r, dm.ravel()])
 
     def steps(self) -> np.ndarray:
-        n = len(CABLE_PARAMS)
+        n = len(self.params)
         return np.r_[[LOG_STEP] * n, [OFFSET_STEP] * (3 if self.fit_offset else 0)]
 
     def jacobian(self, x: np.ndarray, central: bool = False) -> np.ndarray:
@@ -212,7 +218,9 @@ def identify(
     sigma_force: float = 0.3,
     sigma_torque: float = 0.03,
     sigma_marker: float = 0.002,
+    params: tuple[str, ...] = CABLE_PARAMS,
     max_nfev: int = 40,
+    max_steps: int = 20000,
 ) -> IdentifyResult:
     """Fit the cable's mass, EI and GJ (and optionally the fixture offset) to static poses.
 
@@ -228,8 +236,13 @@ def identify(
     sigma_force, sigma_torque, sigma_marker : float
         Stated noise σ per force component (N), torque component (N·m) and marker
         coordinate (m): the residual weights.
+    params : tuple of str
+        The cable parameters to fit, a non-empty subset of :data:`CABLE_PARAMS`; the others
+        keep their ``initial`` values (e.g. a mass known from weighing).
     max_nfev : int
         Residual evaluations allowed per phase.
+    max_steps : int
+        Relaxation steps allowed per static solve (:func:`~cablefx.sim.static_wrench`).
 
     Returns
     -------
@@ -250,29 +263,52 @@ def identify(
                     ("sigma_marker", sigma_marker)):  # fmt: skip
         if isinstance(s, bool) or not isinstance(s, (int, float)) or not np.isfinite(s) or s <= 0:
             raise ConfigError(f"{name} must be a finite number > 0, got {s!r}")
-    n_par = len(CABLE_PARAMS) + (3 if fit_fixture_offset else 0)
+    params = tuple(params)
+    if not params or len(set(params)) != len(params) or set(params) - set(CABLE_PARAMS):
+        raise ConfigError(
+            f"params must be distinct names out of {list(CABLE_PARAMS)}, got {list(params)}"
+        )
+    params = tuple(n for n in CABLE_PARAMS if n in params)  # a fixed order for the report
+    n_par = len(params) + (3 if fit_fixture_offset else 0)
     if poses.n_poses < n_par:
         raise DataError(
             f"{poses.n_poses} poses cannot determine {n_par} parameters; give at least {n_par}"
         )
     poses.check_cable(base)
     sigma = np.r_[[sigma_force] * 3, [sigma_torque] * 3]
-    model = _Model(poses, base, sigma, fit_fixture_offset, sigma_marker)
-    x0 = np.log([getattr(base, n) for n in CABLE_PARAMS])
+    model = _Model(poses, base, sigma, params, fit_fixture_offset, sigma_marker, max_steps)
+    x0 = np.log([getattr(base, n) for n in params])
     lo, hi = x0 - LOG_BOUND, x0 + LOG_BOUND
     if fit_fixture_offset:
         x0 = np.r_[x0, np.zeros(3)]
         lo, hi = np.r_[lo, [-OFFSET_BOUND] * 3], np.r_[hi, [OFFSET_BOUND] * 3]
-    status, x = {}, x0
-    for phase, tol, ftol in (("coarse", COARSE_TOL, 1e-3), ("fine", FINE_TOL, 1e-6)):
-        model.tol, model.last = tol, None
-        fit = least_squares(model.residuals, x, jac=lambda v: model.jacobian(v),
-                            bounds=(lo, hi), x_scale=model.steps() / LOG_STEP, ftol=ftol,
-                            xtol=1e-5, gtol=1e-8, max_nfev=max_nfev, method="trf")  # fmt: skip
-        x = fit.x
-        status[phase] = {"nfev": int(fit.nfev), "njev": int(fit.njev or 0),
-                         "cost": float(fit.cost), "message": fit.message}  # fmt: skip
+    status: dict[str, Any] = {}
+    x = _fit(model, x0, (lo, hi), "coarse", COARSE_TOL, 1e-3, max_nfev, status)
+    x = _fit(model, x, (lo, hi), "fine", FINE_TOL, 1e-6, max_nfev, status)
+    for restart in range(1, MAX_BRANCH_RESTARTS + 1):
+        # Warm starts follow the equilibrium branch from the initial guess; a cold start at the
+        # solution is what the measurement is compared with elsewhere (docs/identification.md).
+        warm = [s.gripper_wrench for s in model.solve(x)]
+        cold = model.solve(x, cold=True)  # now also the nearest states for the next solve
+        jump = max(np.max(np.abs(w - c.gripper_wrench) / sigma) for w, c in zip(warm, cold,
+                   strict=True))  # fmt: skip
+        status["branch_jump_sigma"] = float(jump)
+        if jump < BRANCH_JUMP:
+            break
+        x = _fit(model, x, (lo, hi), f"restart {restart}", FINE_TOL, 1e-6, max_nfev, status)
     return _result(model, x, n_par, status, t0)
+
+
+def _fit(model: _Model, x: np.ndarray, bounds: tuple, phase: str, tol: float, ftol: float,
+         max_nfev: int, status: dict[str, Any]) -> np.ndarray:  # fmt: skip
+    """One ``least_squares`` phase at relaxation tolerance ``tol``; records it in ``status``."""
+    model.tol, model.last = tol, None
+    fit = least_squares(model.residuals, x, jac=lambda v: model.jacobian(v), bounds=bounds,
+                        x_scale=model.steps() / LOG_STEP, ftol=ftol, xtol=1e-5, gtol=1e-8,
+                        max_nfev=max_nfev, method="trf")  # fmt: skip
+    status[phase] = {"nfev": int(fit.nfev), "njev": int(fit.njev or 0),
+                     "cost": float(fit.cost), "message": fit.message}  # fmt: skip
+    return fit.x
 
 
 def _result(model: _Model, x: np.ndarray, n_par: int, status: dict, t0: float) -> IdentifyResult:
@@ -291,7 +327,7 @@ def _result(model: _Model, x: np.ndarray, n_par: int, status: dict, t0: float) -
     cov = s**2 * np.linalg.inv(jtj)
     sd = np.sqrt(np.diag(cov))
     values = x.copy()
-    nc = len(CABLE_PARAMS)
+    nc = len(model.params)
     values[:nc] = np.exp(x[:nc])
     std = sd.copy()
     std[:nc] = values[:nc] * sd[:nc]
@@ -301,7 +337,7 @@ def _result(model: _Model, x: np.ndarray, n_par: int, status: dict, t0: float) -
         fitted = np.array([markers_at(sol.nodes, model.base, model.poses.marker_arc_length)
                            for sol in sols])  # fmt: skip
         marker_res = model.poses.markers - fitted
-    names = CABLE_PARAMS + (OFFSET_PARAMS if model.fit_offset else ())
+    names = model.params + (OFFSET_PARAMS if model.fit_offset else ())
     return IdentifyResult(
         spec=model.spec(x), names=names, values=values, std=std, covariance=cov,
         noise_scale=s, residuals=model.poses.wrench - w, marker_residuals=marker_res,

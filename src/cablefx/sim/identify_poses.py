@@ -41,7 +41,8 @@ MARKER_KEYS = ("markers", "marker_arc_length")
 DESIGN_FIXTURE = (0.4, 0.0, -0.3)
 #: The eight poses of the design, relative to the fixture: (azimuth deg, height m, exit, roll
 #: rad). The gripper is 0.4 m from the fixture horizontally; "in-down" leaves the clamp down
-#: and back towards the fixture at 45°, "out" horizontally away from it, "down" straight down.
+#: and back towards the fixture at 45°, "out" horizontally away from it. No pose points
+#: straight down: that loop is bistable (it sags to either side, docs/identification.md).
 #: Why these: docs/identification.md, "Pose design".
 DESIGN = (
     (0.0, 0.45, "in-down", 1.0),
@@ -50,8 +51,8 @@ DESIGN = (
     (270.0, 0.45, "in-down", 1.0),
     (90.0, 0.75, "out", 1.0),
     (270.0, 0.75, "out", 1.0),
-    (90.0, 0.75, "down", 0.0),
-    (270.0, 0.75, "down", 0.0),
+    (90.0, 0.75, "out", 0.0),
+    (270.0, 0.75, "out", 0.0),
 )
 
 
@@ -250,8 +251,7 @@ def design_poses(fixture: tuple[float, float, float] = DESIGN_FIXTURE) -> tuple[
     grips = []
     for az, height, exit_, roll in DESIGN:
         u = np.array([np.cos(np.radians(az)), np.sin(np.radians(az)), 0.0])
-        x_axis = {"in-down": -0.7 * u + [0, 0, -0.7], "out": u, "down": np.array([0, 0, -1.0])}
-        d = x_axis[exit_]
+        d = -0.7 * u + [0.0, 0.0, -0.7] if exit_ == "in-down" else u
         hint = (0.0, 1.0, 0.0) if abs(d[1]) < 0.9 else (1.0, 0.0, 0.0)
         g = clamp_frame(f + 0.4 * u + [0.0, 0.0, height], d, hint)
         # Roll about the exit axis: twists the cable, which is what makes GJ observable.
