@@ -164,3 +164,47 @@ def test_subprocess_bad_argument_is_one_line(tmp_path):
     assert r.stderr.strip().splitlines() == [
         "cablefx simulate: error: --episodes must be in [1, 1000000], got -5"
     ]
+
+
+def test_cable_file_is_simulated_and_saved_in_info(capsys, tmp_path, fake_physics):
+    from cablefx.config import CableSpec
+
+    spec = CableSpec(mass=1.2, bend_stiffness=0.6, twist_stiffness=0.3, n_segments=10)
+    cable = spec.save(tmp_path / "cable.json")
+    out = tmp_path / "ds"
+    base = ["simulate", "--out", str(out), "--episodes", "2", "--duration", "0.5",
+            "--workers", "1", "--no-progress"]  # fmt: skip
+    assert main([*base, "--cable", str(cable)]) == 0
+    info = json.loads((out / "meta/info.json").read_text())
+    assert CableSpec.from_dict(info["config"]["cable"]) == spec
+    capsys.readouterr()
+    # the same folder with another cable is another data set: refused, never mixed
+    other = CableSpec(n_segments=10).save(tmp_path / "other.json")
+    _one_line_error(capsys, [*base, "--cable", str(other)], "different settings", "cable")
+
+
+@pytest.mark.parametrize(
+    "content, needles",
+    [
+        ("{", ["is not valid JSON"]),
+        ("[1, 2]", ["must hold a JSON object"]),
+        ('{"mass": 1.2}', ["lacks the fields", "bend_stiffness"]),
+        (None, ["twist_stiffness GJ", "(0, 10000] N·m²", "-0.3"]),
+        ("colour", ["unknown CableSpec fields ['colour']"]),
+    ],
+)
+def test_bad_cable_files_give_one_line_naming_the_field(capsys, tmp_path, content, needles):
+    from cablefx.config import CableSpec
+
+    path = tmp_path / "cable.json"
+    full = CableSpec().to_dict()
+    if content is None:
+        content = json.dumps({**full, "twist_stiffness": -0.3})
+    elif content == "colour":
+        content = json.dumps({**full, "colour": "black"})
+    path.write_text(content)
+    line = _one_line_error(
+        capsys, ["simulate", "--out", str(tmp_path / "ds"), "--cable", str(path)], *needles
+    )
+    assert str(path) in line
+    assert not (tmp_path / "ds").exists()
