@@ -114,3 +114,21 @@ def test_a_stiff_cable_that_goes_unstable_is_relaxed_again_at_shorter_steps(pose
     assert total == pytest.approx(-spec.mass * G, rel=0.005)
     # the default cable needs no retry
     assert static_wrench(CableSpec(), fix, pose([0, 0, 1.0], DOWN)).timestep == STATIC_DT
+
+
+def test_warm_start_settles_to_the_same_wrench(pose):
+    spec = CableSpec(n_segments=20)
+    grip, fix = pose([0, 0, 0.8], (1, 0, -1)), pose([0.6, -0.2, 0.5], (0, -1, 0))
+    cold = static_wrench(spec, fix, grip, tol=1e-7)
+    assert cold.qpos is not None and cold.qpos.ndim == 1
+    # another cable's state as the start: same equilibrium, a non-trivial relaxation
+    stiff = static_wrench(CableSpec(n_segments=20, bend_stiffness=0.6), fix, grip, tol=1e-7)
+    warm = static_wrench(spec, fix, grip, tol=1e-7, qpos0=stiff.qpos)
+    np.testing.assert_allclose(warm.gripper_wrench, cold.gripper_wrench, atol=2e-3)
+    assert np.max(np.abs(warm.gripper_wrench - stiff.gripper_wrench)) > 0.05
+    # from its own solution it is done within a couple of checks
+    again = static_wrench(spec, fix, grip, tol=1e-7, qpos0=cold.qpos)
+    assert again.steps <= 60
+    np.testing.assert_allclose(again.gripper_wrench, cold.gripper_wrench, atol=1e-4)
+    with pytest.raises(ConfigError, match="qpos0 must be a finite"):
+        static_wrench(spec, fix, grip, qpos0=cold.qpos[:-1])
