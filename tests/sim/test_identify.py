@@ -18,6 +18,7 @@ from cablefx.sim.identify_poses import (
     save_poses,
     simulate_poses,
 )
+from cablefx.sim.static import clamp_frame, static_wrench
 
 # Ten segments keep every static solve a few milliseconds; the poses are the same design.
 SMALL = CableSpec(n_segments=10)
@@ -44,6 +45,22 @@ def test_noiseless_two_parameters_are_recovered(noiseless):
     assert set(report["estimate"]) == {"mass", "bend_stiffness"}
     assert report["n_static_solves"] == res.n_solves > 0
     json.dumps(report)  # JSON-ready
+
+
+def test_a_bistable_pose_is_refitted_from_cold_starts():
+    # Straight-down exits make a loop that sags to either side: warm starts from the default
+    # cable's shapes settle on the other equilibrium than the cold-started measurement.
+    fixes, grips = design_poses()
+    for k, az in ((6, 90.0), (7, 270.0)):
+        u = np.array([np.cos(np.radians(az)), np.sin(np.radians(az)), 0.0])
+        grips[k] = clamp_frame(fixes[k][:3, 3] + 0.4 * u + [0, 0, 0.75], (0, 0, -1))
+    sols = [static_wrench(SMALL_TRUE, f, g, tol=1e-7) for f, g in zip(fixes, grips, strict=True)]
+    poses = StaticPoses(np.array(grips), np.array(fixes),
+                        np.array([s.gripper_wrench for s in sols]))  # fmt: skip
+    res = identify(poses, replace(SMALL, twist_stiffness=0.3), params=("mass", "bend_stiffness"))
+    jumps = res.status["branch_jump_sigma"]
+    assert jumps[0] > 1.0 and "restart 1" in res.status and jumps[-1] < 0.5
+    np.testing.assert_allclose(res.values, [1.2, 0.6], rtol=2e-3)
 
 
 def test_uncertainty_does_not_depend_on_the_stated_noise_but_s_does():

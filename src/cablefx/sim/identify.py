@@ -168,8 +168,8 @@ class _Model:
     def _nearest(self, x: np.ndarray) -> list[np.ndarray] | None:
         if not self.states:
             return None
-        d = [np.max(np.abs(x - xs)) for xs, _ in self.states]
-        return self.states[int(np.argmin(d))][1]
+        # the latest of equally near points: after the branch check, the cold states at x
+        return min(reversed(self.states), key=lambda st: np.max(np.abs(x - st[0])))[1]
 
     def residuals(self, x: np.ndarray, sols: list | None = None) -> np.ndarray:
         """Weighted (model − measured) residuals, (N·6 [+ seen markers·3],)."""
@@ -259,16 +259,7 @@ def identify(
     """
     t0 = time.perf_counter()
     base = initial or CableSpec()
-    for name, s in (("sigma_force", sigma_force), ("sigma_torque", sigma_torque),
-                    ("sigma_marker", sigma_marker)):  # fmt: skip
-        if isinstance(s, bool) or not isinstance(s, (int, float)) or not np.isfinite(s) or s <= 0:
-            raise ConfigError(f"{name} must be a finite number > 0, got {s!r}")
-    params = tuple(params)
-    if not params or len(set(params)) != len(params) or set(params) - set(CABLE_PARAMS):
-        raise ConfigError(
-            f"params must be distinct names out of {list(CABLE_PARAMS)}, got {list(params)}"
-        )
-    params = tuple(n for n in CABLE_PARAMS if n in params)  # a fixed order for the report
+    params = _check_options(params, sigma_force, sigma_torque, sigma_marker)
     n_par = len(params) + (3 if fit_fixture_offset else 0)
     if poses.n_poses < n_par:
         raise DataError(
@@ -286,17 +277,39 @@ def identify(
     x = _fit(model, x0, (lo, hi), "coarse", COARSE_TOL, 1e-3, max_nfev, status)
     x = _fit(model, x, (lo, hi), "fine", FINE_TOL, 1e-6, max_nfev, status)
     for restart in range(1, MAX_BRANCH_RESTARTS + 1):
-        # Warm starts follow the equilibrium branch from the initial guess; a cold start at the
-        # solution is what the measurement is compared with elsewhere (docs/identification.md).
-        warm = [s.gripper_wrench for s in model.solve(x)]
-        cold = model.solve(x, cold=True)  # now also the nearest states for the next solve
-        jump = max(np.max(np.abs(w - c.gripper_wrench) / sigma) for w, c in zip(warm, cold,
-                   strict=True))  # fmt: skip
-        status["branch_jump_sigma"] = float(jump)
-        if jump < BRANCH_JUMP:
+        if _branch_jump(model, x, status) < BRANCH_JUMP:
             break
         x = _fit(model, x, (lo, hi), f"restart {restart}", FINE_TOL, 1e-6, max_nfev, status)
     return _result(model, x, n_par, status, t0)
+
+
+def _check_options(params, sigma_force, sigma_torque, sigma_marker) -> tuple[str, ...]:
+    """The fitted names in :data:`CABLE_PARAMS` order; ConfigError for bad names or σ."""
+    for name, s in (("sigma_force", sigma_force), ("sigma_torque", sigma_torque),
+                    ("sigma_marker", sigma_marker)):  # fmt: skip
+        if isinstance(s, bool) or not isinstance(s, (int, float)) or not np.isfinite(s) or s <= 0:
+            raise ConfigError(f"{name} must be a finite number > 0, got {s!r}")
+    params = tuple(params)
+    if not params or len(set(params)) != len(params) or set(params) - set(CABLE_PARAMS):
+        raise ConfigError(
+            f"params must be distinct names out of {list(CABLE_PARAMS)}, got {list(params)}"
+        )
+    return tuple(n for n in CABLE_PARAMS if n in params)
+
+
+def _branch_jump(model: _Model, x: np.ndarray, status: dict[str, Any]) -> float:
+    """Largest |warm − cold| wrench difference at ``x`` over the poses, in σ.
+
+    Warm starts follow the equilibrium that the initial guess's shapes lead to; a cold start
+    (the smooth initial shape) is the reproducible reference, the same for any initial guess
+    and the one ``simulate_poses`` measures. The cold states become the nearest ones, so a
+    refit starts from them.
+    """
+    warm = [s.gripper_wrench for s in model.solve(x)]
+    cold = [s.gripper_wrench for s in model.solve(x, cold=True)]
+    jump = max(float(np.max(np.abs(w - c) / model.sigma)) for w, c in zip(warm, cold, strict=True))
+    status.setdefault("branch_jump_sigma", []).append(jump)
+    return jump
 
 
 def _fit(model: _Model, x: np.ndarray, bounds: tuple, phase: str, tol: float, ftol: float,
