@@ -168,6 +168,12 @@ def test_bad_poses_files(tmp_path, noiseless):
         load_poses(bad)
     with pytest.raises(DataError, match="does not exist"):
         load_poses(tmp_path / "none.npz")
+    (tmp_path / "p.npz").write_text("not a zip")
+    with pytest.raises(DataError, match=r"p.npz is not a readable \.npz file"):
+        load_poses(tmp_path / "p.npz")
+    np.savez(tmp_path / "o.npz", wrench=np.array([{"a": 1}], dtype=object))
+    with pytest.raises(DataError, match=r"o.npz is not a readable \.npz file"):
+        load_poses(tmp_path / "o.npz")  # object arrays would need unpickling: refused
     (tmp_path / "p.csv").write_text("1,2\n")
     with pytest.raises(DataError, match=r"must end in \.json or \.npz"):
         load_poses(tmp_path / "p.csv")
