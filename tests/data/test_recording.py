@@ -220,3 +220,55 @@ def test_recording_info_round_trips_and_feature_points():
         RecordingInfo.from_dict({**info.to_dict(), "colour": "red"})
     pts = feature_points(np.zeros((5, 3)), np.ones((5, 2, 3)))
     assert pts.shape == (5, 3, 3) and (pts[:, 0] == 0).all() and (pts[:, 1:] == 1).all()
+
+
+def _wrist_reading(cable, sensor, clamp, payload):
+    """The reading a wrist sensor gives when the cable pulls with ``cable`` at ``clamp``:
+    written out here from the physics (not from cable_wrench_from_wrist)."""
+    r, o = sensor[:3, :3], sensor[:3, 3]
+    f_world, t_clamp = np.asarray(cable[:3]), np.asarray(cable[3:])
+    t_sensor_origin = t_clamp + np.cross(clamp - o, f_world)
+    return payload.reading(r) + np.concatenate([r.T @ f_world, r.T @ t_sensor_origin])
+
+
+def test_a_payload_turns_wrist_readings_into_the_cable_wrench(tmp_path):
+    from cablefx.robot.payload import PayloadParams
+
+    payload = PayloadParams(
+        mass=0.9, com=(0.01, -0.02, 0.05), force_bias=(0.3, -0.2, 1.1), torque_bias=(0.01, 0, -0.02)
+    )
+    offset = np.eye(4)
+    offset[:3, 3] = [0.0, 0.0, -0.04]  # the sensor 4 cm behind the clamp
+    w = RecordingWriter.create(
+        tmp_path / "r", markers=3, arc_lengths=ARC, cable_length=1.0, fps=10,
+        payload=payload, sensor_in_clamp=offset,
+    )  # fmt: skip
+    truth = []
+    for k in range(12):
+        q = Q0 + 0.05 * k
+        clamp = clamp_pose(q)
+        cable = np.array([1.0 - 0.1 * k, 0.5, -9.0, 0.2, -0.1 * k, 0.05])
+        truth.append(cable)
+        reading = _wrist_reading(cable, clamp @ offset, clamp[:3, 3], payload)
+        w.add_frame(t=k / 10, markers=_markers(k), wrist_wrench=reading, q=q)
+    w.save_episode()
+    root = w.finalize()
+    info = json.loads((root / "meta" / "info.json").read_text())
+    assert info["payload"]["mass"] == pytest.approx(0.9)
+    ds = load_dataset(root, val_fraction=0.0)
+    np.testing.assert_allclose(ds.episode(0)["wrench"], np.array(truth), atol=1e-9)
+
+
+def test_a_payload_must_be_payload_params_and_the_sensor_pose_a_pose(tmp_path):
+    from cablefx.robot.payload import PayloadParams
+
+    with pytest.raises(ConfigError, match="PayloadParams"):
+        RecordingWriter.create(
+            tmp_path / "a", markers=3, arc_lengths=ARC, cable_length=1.0, fps=10, payload={"m": 1}
+        )
+    with pytest.raises(ConfigError, match="sensor_in_clamp"):
+        RecordingWriter.create(
+            tmp_path / "b", markers=3, arc_lengths=ARC, cable_length=1.0, fps=10,
+            payload=PayloadParams(mass=1.0), sensor_in_clamp=np.zeros((4, 4)),
+        )  # fmt: skip
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()

@@ -67,15 +67,33 @@ def _vector(name: str, value: Any, n: int) -> np.ndarray:
     return a
 
 
-def _columns(inputs: frozenset[str]) -> tuple[str, ...]:
-    """The stored columns for a frame given ``inputs`` (the keywords passed)."""
+def _columns(inputs: frozenset[str], decouples: bool = False) -> tuple[str, ...]:
+    """The stored columns for a frame given ``inputs`` (the keywords passed); ``decouples``:
+    the writer turns ``wrist_wrench`` into the cable's ``wrench`` (a payload was given)."""
     cols = ["time", "node_pos", "clamp_pos", "clamp_quat"]
-    pairs = (("wrench", "cable_wrench"), ("wrist_wrench", "wrist_wrench"))
-    cols += [c for c, k in pairs if k in inputs]
+    if "cable_wrench" in inputs or (decouples and "wrist_wrench" in inputs):
+        cols.append("wrench")
+    if "wrist_wrench" in inputs:
+        cols.append("wrist_wrench")
     if "tcp_twist" in inputs or {"q", "qd"} <= inputs:
         cols.append("clamp_twist")
     cols += [c for c in ("q", "qd") if c in inputs]
     return check_columns(cols, "RecordingWriter")
+
+
+def _decoupling(payload: Any, sensor_in_clamp: Any) -> tuple[Any, np.ndarray] | None:
+    """``create``'s payload options checked: (payload, sensor pose in the clamp) or None."""
+    if payload is None:
+        if sensor_in_clamp is not None:
+            raise ConfigError("sensor_in_clamp is used with a payload only; pass payload too")
+        return None
+    from cablefx.robot.payload import PayloadParams
+
+    if not isinstance(payload, PayloadParams):
+        raise ConfigError(f"payload must be a PayloadParams, got {type(payload).__name__}")
+    pose = np.eye(4) if sensor_in_clamp is None else np.asarray(sensor_in_clamp, dtype=float)
+    check_pose("sensor_in_clamp", pose)
+    return payload, pose
 
 
 class RecordingWriter:
@@ -93,6 +111,8 @@ class RecordingWriter:
         self._frames: list[dict[str, np.ndarray]] = []
         self._records: list[dict[str, Any]] = []
         self._closed = False
+        self._payload: Any = None
+        self._sensor_in_clamp = np.eye(4)
 
     @classmethod
     def create(
@@ -106,6 +126,8 @@ class RecordingWriter:
         cable_mass: float | None = None,
         base_pose: Any = None,
         source: str = "RecordingWriter",
+        payload: Any = None,
+        sensor_in_clamp: Any = None,
     ) -> RecordingWriter:
         """Start a new recorded data set at ``root``.
 
@@ -129,6 +151,14 @@ class RecordingWriter:
             twist), m; default identity.
         source : str
             What the data come from (kept in ``info.json``).
+        payload : PayloadParams, optional
+            The gripper's identified payload (``cablefx.robot.payload.identify_payload``). With
+            it, each frame's ``wrist_wrench`` is also turned into the cable's wrench at the clamp
+            in world axes (``cable_wrench_from_wrist``), the training target; the raw reading
+            is kept beside it and the payload is saved in ``info.json``.
+        sensor_in_clamp : array_like, shape (4, 4), optional
+            Pose of the F/T sensor frame in the clamp (TCP) frame, m; default identity (the
+            sensor frame is the TCP frame, as ``RtdeRobot`` reports it).
 
         Raises
         ------
@@ -150,9 +180,13 @@ class RecordingWriter:
         out = Path(root)
         if out.exists() and (not out.is_dir() or any(out.iterdir())):
             raise ConfigError(f"{out} exists and is not an empty directory; choose another root")
+        decouple = _decoupling(payload, sensor_in_clamp)
         (out / "meta").mkdir(parents=True, exist_ok=True)
         (out / "data").mkdir(exist_ok=True)
-        return cls(out, info)
+        writer = cls(out, info)
+        if decouple is not None:
+            writer._payload, writer._sensor_in_clamp = decouple
+        return writer
 
     # Frames -----------------------------------------------------------------------------------
     def add_frame(self, *, t: float, markers: Any, **inputs: Any) -> None:
@@ -188,7 +222,7 @@ class RecordingWriter:
         """
         frame = self._frame(t, markers, inputs)
         if self._inputs is None:
-            self._columns = _columns(frozenset(inputs))
+            self._columns = _columns(frozenset(inputs), self._payload is not None)
             self._inputs = frozenset(inputs)
         self._frames.append(frame)
 
@@ -262,6 +296,13 @@ class RecordingWriter:
             tw = jacobian(out["q"]) @ out["qd"]  # base frame; rotate both halves to world
             r = base[:3, :3]
             out["clamp_twist"] = np.concatenate([r @ tw[:3], r @ tw[3:]])
+        if self._payload is not None and "wrist_wrench" in out and "wrench" not in out:
+            from cablefx.robot.payload import cable_wrench_from_wrist
+
+            sensor = pose @ self._sensor_in_clamp
+            out["wrench"] = cable_wrench_from_wrist(
+                out["wrist_wrench"], sensor, pose[:3, 3].copy(), self._payload
+            )
         out["node_pos"] = np.vstack([out["clamp_pos"][None], pts])
         return out
 
@@ -336,6 +377,8 @@ class RecordingWriter:
             "features": feature_specs(self.info.n_markers, self._columns),
             "recording": self.info.to_dict(),
             "clamp_twist_point": CLAMP_TWIST_POINT,
+            **({} if self._payload is None else {"payload": self._payload.to_dict()}),
+            "sensor_in_clamp": self._sensor_in_clamp.tolist(),
             "total_episodes": len(self._records),
             "total_frames": sum(r["n_frames"] for r in self._records),
             "cablefx_version": __version__,

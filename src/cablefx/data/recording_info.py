@@ -49,8 +49,9 @@ DESCRIPTIONS = {
 WRIST_ONLY_HINT = (
     "holds only the raw wrist F/T reading (wrist_wrench, sensor frame), not the cable wrench at "
     "the clamp in world axes that a model is trained on: remove the gripper's payload and express "
-    "the reading at the clamp with the payload decoupling (cablefx.robot.payload), then record "
-    "it as cable_wrench"
+    "the reading at the clamp with the payload decoupling: record with "
+    "RecordingWriter.create(..., payload=identify_payload(...).params) (cablefx.robot.payload), "
+    "or pass cable_wrench_from_wrist(...) as cable_wrench"
 )
 #: Slack on the last marker's arc length beyond the cable length (nominal positions, stretch).
 ARC_SLACK = 0.05
