@@ -117,3 +117,26 @@ def test_import_errors_are_one_line(argv, needle, tmp_path, capsys, monkeypatch)
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1 and "Traceback" not in err
     assert not (tmp_path / "O").exists()
+
+
+def test_import_with_a_payload_turns_wrist_readings_into_the_cable_wrench(tmp_path, capsys):
+    """A wrist-only recording imported with --payload trains: its cable wrench is the reading
+    less the payload, at the clamp in world axes (the TCP pose here is the identity rotation)."""
+    from cablefx.robot.payload import PayloadParams
+
+    n = 12
+    payload = PayloadParams(mass=0.5, com=(0.0, 0.0, 0.04), force_bias=(0.2, 0.0, -0.1))
+    payload.save(tmp_path / "payload.json")
+    cable = np.tile([1.0, -0.5, -8.0, 0.1, 0.2, 0.0], (n, 1))
+    wrist = cable + payload.reading(np.eye(3))
+    t = np.arange(n) / 10.0
+    markers = np.tile([[0.3, 0.0, 0.1], [0.6, 0.0, 0.0]], (n, 1, 1))
+    pose = np.tile(np.eye(4), (n, 1, 1))
+    np.savez(tmp_path / "w.npz", t=t, markers=markers, wrist_wrench=wrist, tcp_pose=pose)
+    argv = ["import", "npz", str(tmp_path / "w.npz"), "--out", str(tmp_path / "ds"),
+            "--arc", "0.3,0.6", "--cable-length", "1",
+            "--payload", str(tmp_path / "payload.json")]  # fmt: skip
+    assert main(argv) == 0
+    ep = load_dataset(tmp_path / "ds", val_fraction=0.0).episode(0)
+    np.testing.assert_allclose(ep["wrench"], cable, atol=1e-12)
+    np.testing.assert_allclose(ep["wrist_wrench"], wrist, atol=1e-12)

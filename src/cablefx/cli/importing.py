@@ -33,6 +33,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--fps", metavar="HZ", help=with_range("nominal rate (default: measured)", R.RECORD_HZ)
     )
     parser.add_argument("--markers", metavar="LIST", help="csv: marker names, in order")
+    parser.add_argument(
+        "--payload",
+        metavar="JSON",
+        help="the gripper's identified payload (PayloadParams.save): wrist readings become the "
+        "cable wrench at the clamp (the sensor frame taken as the TCP frame)",
+    )
     ros = parser.add_argument_group("rosbag")
     ros.add_argument(
         "--marker-topics",
@@ -77,6 +83,10 @@ def _common(args: argparse.Namespace) -> dict[str, Any]:
         value = parse_float(opt, getattr(args, key), rng)
         if value is not None:
             out[key] = value
+    if args.payload:
+        from cablefx.robot.payload import PayloadParams
+
+        out["payload"] = PayloadParams.load(args.payload)
     return out
 
 

@@ -48,6 +48,8 @@ def from_arrays(
     cable_mass: float | None = None,
     base_pose: Any = None,
     source: str = "arrays",
+    payload: Any = None,
+    sensor_in_clamp: Any = None,
     **inputs: Any,
 ) -> Path:
     """Write a recorded data set from whole-recording arrays.
@@ -71,8 +73,9 @@ def from_arrays(
         Nominal rate, Hz; default from the median frame period.
     marker_names : sequence of str, optional
         Default ``m1`` ... ``mM``.
-    cable_mass, base_pose, source
-        As for :meth:`RecordingWriter.create`.
+    cable_mass, base_pose, source, payload, sensor_in_clamp
+        As for :meth:`RecordingWriter.create` (``payload``: wrist readings become the cable
+        wrench at the clamp).
     **inputs
         ``cable_wrench`` / ``wrist_wrench`` (T, 6), ``q`` / ``qd`` (T, 6), ``tcp_pose``
         (T, 4, 4), ``tcp_twist`` (T, 6): per-frame values of :meth:`RecordingWriter.add_frame`.
@@ -105,8 +108,18 @@ def from_arrays(
     tmp = out.parent / f".{out.name}.importing-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     try:
-        _write(tmp, tt, pts, ep, cols, fps, marker_names, arc_lengths, cable_length,
-               cable_mass, base_pose, source)  # fmt: skip
+        create = {
+            "markers": list(marker_names) if marker_names is not None else pts.shape[1],
+            "arc_lengths": arc_lengths,
+            "cable_length": cable_length,
+            "fps": fps if fps is not None else estimate_fps(tt, ep),
+            "cable_mass": cable_mass,
+            "base_pose": base_pose,
+            "source": source,
+            "payload": payload,
+            "sensor_in_clamp": sensor_in_clamp,
+        }
+        _write(tmp, tt, pts, ep, cols, create)
         if out.exists():
             out.rmdir()
         tmp.rename(out)
@@ -122,26 +135,12 @@ def _write(
     pts: np.ndarray,
     ep: np.ndarray,
     cols: dict[str, np.ndarray],
-    fps: float | None,
-    marker_names: Sequence[str] | None,
-    arc_lengths: Sequence[float],
-    cable_length: float,
-    cable_mass: float | None,
-    base_pose: Any,
-    source: str,
+    create: dict[str, Any],
 ) -> None:
-    """The frames of :func:`from_arrays`, episode by episode, through the writer."""
+    """The frames of :func:`from_arrays`, episode by episode, through the writer made with
+    ``RecordingWriter.create(root, **create)``."""
     n = len(tt)
-    writer = RecordingWriter.create(
-        root,
-        markers=list(marker_names) if marker_names is not None else pts.shape[1],
-        arc_lengths=arc_lengths,
-        cable_length=cable_length,
-        fps=fps if fps is not None else estimate_fps(tt, ep),
-        cable_mass=cable_mass,
-        base_pose=base_pose,
-        source=source,
-    )
+    writer = RecordingWriter.create(root, **create)
     starts = np.flatnonzero(np.r_[True, ep[1:] != ep[:-1]])
     for a, b in zip(starts, np.r_[starts[1:], n], strict=True):
         for k in range(a, b):
