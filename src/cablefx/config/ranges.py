@@ -104,10 +104,13 @@ FEATURE_POINTS = Range(2, 10_000, integer=True)
 SEGMENTS = Range(1, 100_000, integer=True)
 #: Calls of the latency measurement (0 skips it).
 LATENCY_CALLS = Range(0, 10_000_000, integer=True)
-#: Camera exposure time, s.
+#: Camera exposure time, s (and at most one frame period, 1 / fps: checked by CameraConfig).
 EXPOSURE = Range(0.0, 1.0, "s", lo_open=True)
 #: Renders averaged per camera frame.
 SUBFRAMES = Range(1, 256, integer=True)
+#: Camera frame rate: industrial cameras run 30-500 Hz; 1 kHz is the physics rate, and a frame
+#: must end on a physics step to be rendered.
+CAMERA_FPS = Range(0.0, 1000.0, "Hz", lo_open=True)
 #: Largest allowed ONNX-vs-PyTorch difference, N / N·m.
 ATOL = Range(0.0, 1e3, "N", lo_open=True)
 

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError, SimulationError
 from cablefx.perception.camera import CameraSpec, look_at
 from cablefx.perception.detect import detect_markers
@@ -255,14 +256,17 @@ class CameraConfig:
     samples: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("width", "height", "subframes"):
+        for name in ("width", "height"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ConfigError(f"camera {name} must be an integer >= 1, got {v!r}")
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 0:
             raise ConfigError(f"camera samples must be an integer >= 0, got {self.samples!r}")
         _num("fovy (deg)", self.fovy, 0.0, 179.0)
-        _num("fps (Hz)", self.fps, 0.0, 1000.0)
+        R.SUBFRAMES.check("camera subframes", self.subframes)
+        R.CAMERA_FPS.check("camera fps", self.fps)
+        R.EXPOSURE.check("camera exposure", self.exposure)
+        # A frame's exposure cannot outlast its frame period (the sensor reads out between).
         _num("exposure (s)", self.exposure, 0.0, 1.0 / self.fps)
         _num("cube_size (m)", self.cube_size, 0.0, 0.2)
         _num("marker_size (m)", self.marker_size, 0.0, self.cube_size)
