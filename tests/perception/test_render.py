@@ -45,19 +45,17 @@ def _settled_scene(twist_stride: int):
 def settled():
     # The twist discretisation sets each cube's roll about the cable, hence which faces this
     # camera sees head-on. This scene (a twist hinge at every node) is the one the accuracy
-    # figures were established on; the default stride's scene is the known failure below.
+    # figures were established on; the default stride's scene is tested below.
     scene, cam, truth = _settled_scene(twist_stride=1)
     yield scene, cam, truth
     cam.close()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known limit: a near-frontal 30 px marker's tilt is ill-conditioned; in this scene "
-    "cube 7 shows one face at 18 deg whose corners are 0.2 px off, the PnP normal 34 deg off "
-    "and the cube centre 9 mm off (docs/perception.md, 'Known limits')",
-)
 def test_default_twist_scene_measures_every_visible_marker_within_2_mm():
+    # Cube 7 here shows one face at 18 deg and 30 px with its edges nearly parallel to the
+    # pixel grid: the old mid-level edge crossing put it 9 mm off (5 mm of it depth from a
+    # 0.2 px corner bias, the rest a flipped tilt); the blurred-step edge fit measures it
+    # (docs/perception.md, "Near-frontal markers").
     scene, cam, truth = _settled_scene(twist_stride=SimSettings.twist_stride)
     try:
         frame = measure(cam.render())

@@ -12,6 +12,7 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
+from cablefx.perception.cable_prior import CablePrior, constrained_pose, tangents
 from cablefx.perception.camera import CameraSpec
 from cablefx.perception.markers import DICTIONARY
 from cablefx.perception.refine import refine_corners
@@ -25,6 +26,16 @@ MIN_COS_VIEW = 0.5
 MIN_SIDE_PX = 12.0
 # Mean reprojection error above which a marker pose is not trusted, px.
 MAX_REPROJ_PX = 1.0
+# Blur-aware rejection (refine.py fits a blurred step to each edge). A marker is dropped when
+# an edge could not be fitted at all (in rendered episodes the ArUco corners such markers kept
+# put the cube 31-56 mm off on average), or when an edge is blurred by more than
+# BLURRED_PX (1 sigma) *and* the straight blurred step explains it worse than MAX_EDGE_RMS
+# (residual RMS / contrast): such edges are motion-smeared into the bit cells, and their
+# faces were 2-8 mm off at 0.5-1 m/s. Sharp edges with a poor fit (partial occlusion by the
+# cable, shading) stayed sub-millimetre and are kept. Measured on 8 rendered 1 s episodes,
+# 0.1-1 m/s (benchmarks/bench_camera_speed.py, docs/perception.md).
+BLURRED_PX = 0.9
+MAX_EDGE_RMS = 0.03
 
 
 @dataclass(frozen=True)
@@ -96,6 +107,60 @@ def _square(size: float) -> np.ndarray:
     return np.array([[-h, h, 0], [h, h, 0], [h, -h, 0], [-h, -h, 0]], dtype=np.float64)
 
 
+@dataclass(frozen=True)
+class _Observation:
+    """One decoded marker: refined corners and IPPE's pose solutions (best first)."""
+
+    corners: np.ndarray  # (4, 2) px
+    solutions: list[tuple[np.ndarray, np.ndarray, float]]  # (R, t, reprojection px)
+    blur_px: np.ndarray  # (4,) fitted edge blur, px
+    edge_rms: np.ndarray  # (4,) edge-fit residual / contrast
+
+
+def _observe(
+    image: np.ndarray, camera: CameraSpec, marker_size: float, dictionary: int
+) -> tuple[dict[int, _Observation], list[int]]:
+    """Decoded markers with refined corners and poses, and the IDs rejected on the way
+    (seen twice, edges not fitted or blurred past a step, too small)."""
+    gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+    corners, ids, _ = _detector(dictionary).detectMarkers(np.ascontiguousarray(gray))
+    if ids is None:
+        return {}, []
+    ids = ids.ravel()
+    counts = {int(i): int(np.sum(ids == i)) for i in ids}
+    obj = _square(marker_size)
+    out, rejected = {}, []
+    for c, i in zip(corners, ids, strict=True):
+        if counts[int(i)] > 1:
+            rejected.append(int(i))
+            continue
+        refined = refine_corners(gray, c.reshape(4, 2))
+        if not refined.ok or (
+            np.max(refined.blur_px) > BLURRED_PX and np.max(refined.rms) > MAX_EDGE_RMS
+        ):
+            rejected.append(int(i))
+            continue
+        c = refined.corners
+        if np.min(np.linalg.norm(c - np.roll(c, 1, axis=0), axis=1)) < MIN_SIDE_PX:
+            rejected.append(int(i))
+            continue
+        n, rvecs, tvecs, errs = cv2.solvePnPGeneric(
+            obj,
+            c.reshape(4, 1, 2).astype(np.float64),
+            camera.K,
+            camera.dist,
+            flags=cv2.SOLVEPNP_IPPE_SQUARE,
+        )
+        if not n:
+            rejected.append(int(i))
+            continue
+        errs = np.ravel(errs)
+        sols = [(cv2.Rodrigues(rvecs[k])[0], np.ravel(tvecs[k]), float(errs[k])) for k in range(n)]
+        sols.sort(key=lambda sol: sol[2])
+        out[int(i)] = _Observation(c, sols, refined.blur_px, refined.rms)
+    return out, sorted(set(rejected))
+
+
 def marker_poses(
     image: np.ndarray, camera: CameraSpec, marker_size: float, dictionary: int = DICTIONARY
 ) -> dict[int, tuple[np.ndarray, np.ndarray, float]]:
@@ -113,83 +178,26 @@ def marker_poses(
     -------
     dict
         ``{id: (R (3, 3), t (3,), reprojection error px)}``: marker frame to camera frame
-        (OpenCV convention), t in m. IDs seen more than once are left out (ambiguous).
+        (OpenCV convention), t in m; IPPE's solution with the smaller reprojection error. IDs
+        seen more than once are left out (ambiguous).
     """
-    gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
-    corners, ids, _ = _detector(dictionary).detectMarkers(np.ascontiguousarray(gray))
-    if ids is None:
-        return {}
-    ids = ids.ravel()
-    counts = {int(i): int(np.sum(ids == i)) for i in ids}
-    obj = _square(marker_size)
-    out = {}
-    for c, i in zip(corners, ids, strict=True):
-        if counts[int(i)] > 1:
-            continue
-        c = refine_corners(gray, c.reshape(4, 2))
-        if np.min(np.linalg.norm(c - np.roll(c, 1, axis=0), axis=1)) < MIN_SIDE_PX:
-            continue
-        n, rvecs, tvecs, errs = cv2.solvePnPGeneric(
-            obj,
-            c.reshape(4, 1, 2).astype(np.float64),
-            camera.K,
-            camera.dist,
-            flags=cv2.SOLVEPNP_IPPE_SQUARE,
-        )
-        if not n:
-            continue
-        k = int(np.argmin(np.ravel(errs)))
-        r, _ = cv2.Rodrigues(rvecs[k])
-        out[int(i)] = (r, np.ravel(tvecs[k]), float(np.ravel(errs)[k]))
-    return out
+    obs, _ = _observe(image, camera, marker_size, dictionary)
+    return {i: o.solutions[0] for i, o in obs.items()}
 
 
-def detect_markers(
-    image: np.ndarray,
+def _fuse(
+    poses: dict[int, tuple[np.ndarray, np.ndarray, float]],
     camera: CameraSpec,
-    marker_size: float,
     cube_size: float,
     ids_to_points: dict[int, int],
-    timestamp: float = 0.0,
-    n_points: int | None = None,
-    max_spread: float = 0.004,
-    dictionary: int = DICTIONARY,
-) -> MarkerFrame:
-    """Measure the world positions of the marker cubes' centres in one image.
-
-    Each detected marker's pose comes from ``cv2.solvePnP`` (IPPE_SQUARE) with the known marker
-    size; the cube centre lies half the cube edge behind the face centre, along the face's
-    inward normal; it is moved to the world with ``camera.pose``. The faces seen of one cube are
-    averaged, weighted by the cosine of their viewing angle.
-
-    Parameters
-    ----------
-    image : ndarray (h, w) or (h, w, 3)
-        Grey or RGB image, uint8, undistorted or with ``camera.dist`` describing it.
-    camera : CameraSpec
-        Intrinsics and ``T_world_camera``.
-    marker_size, cube_size : float
-        Black-square side and cube edge, m.
-    ids_to_points : dict
-        ``{marker id: feature-point index}``; other IDs are ignored.
-    timestamp : float
-        Capture time, s, copied into the result.
-    n_points : int, optional
-        Number of feature points (default: largest index in ``ids_to_points`` + 1).
-    max_spread : float
-        Faces of a cube whose estimates lie farther than this from their mean make the point
-        NaN ("inconsistent"): a missing point is safer than a wrong one. m.
-
-    Returns
-    -------
-    MarkerFrame
-        ``positions`` (m, 3), world frame, m, NaN where not measured; per-point ``info``.
-    """
-    m = n_points if n_points is not None else max(ids_to_points.values(), default=-1) + 1
+    m: int,
+    max_spread: float,
+) -> tuple[np.ndarray, list[PointInfo], list[int]]:
+    """Cube centres (m, 3) world m from marker poses: reject, step inwards, fuse faces."""
     r_wc, t_wc = camera.pose[:3, :3], camera.pose[:3, 3]
     per_point: dict[int, list[tuple[int, np.ndarray, float, float]]] = {}
     ignored = []
-    for mid, (r, t, err) in marker_poses(image, camera, marker_size, dictionary).items():
+    for mid, (r, t, err) in poses.items():
         if mid not in ids_to_points:
             ignored.append(mid)
             continue
@@ -214,4 +222,99 @@ def detect_markers(
             continue
         positions[j] = fused
         info[j] = PointInfo(ids, "ok", spread, reproj)
-    return MarkerFrame(float(timestamp), positions, info, tuple(sorted(ignored)))
+    return positions, info, ignored
+
+
+def _prior_poses(
+    obs: dict[int, _Observation],
+    camera: CameraSpec,
+    marker_size: float,
+    ids_to_points: dict[int, int],
+    prior: CablePrior,
+    positions: np.ndarray,
+) -> dict[int, tuple[np.ndarray, np.ndarray, float]]:
+    """Marker poses re-fitted under the tangent prior, the tangents from ``positions``."""
+    tau_world = tangents(positions, prior.along)
+    r_cw = camera.pose[:3, :3].T
+    obj = _square(marker_size)
+    out = {}
+    for mid, o in obs.items():
+        j = ids_to_points.get(mid)
+        axis = prior.axes.get(mid)
+        if j is None or axis is None or j >= len(tau_world) or np.isnan(tau_world[j, 0]):
+            out[mid] = o.solutions[0]
+            continue
+        pts = o.corners.reshape(4, 1, 2).astype(np.float64)
+        normalized = cv2.undistortPoints(pts, camera.K, camera.dist).reshape(4, 2)
+        starts = [(r, t) for r, t, _ in o.solutions]
+        out[mid] = constrained_pose(
+            obj,
+            normalized,
+            camera.fx,
+            starts,
+            np.asarray(axis, float),
+            r_cw @ tau_world[j],
+            prior.sigma,
+        )
+    return out
+
+
+def detect_markers(
+    image: np.ndarray,
+    camera: CameraSpec,
+    marker_size: float,
+    cube_size: float,
+    ids_to_points: dict[int, int],
+    timestamp: float = 0.0,
+    n_points: int | None = None,
+    max_spread: float = 0.004,
+    dictionary: int = DICTIONARY,
+    prior: CablePrior | None = None,
+) -> MarkerFrame:
+    """Measure the world positions of the marker cubes' centres in one image.
+
+    Each detected marker's pose comes from ``cv2.solvePnP`` (IPPE_SQUARE) with the known marker
+    size; the cube centre lies half the cube edge behind the face centre, along the face's
+    inward normal; it is moved to the world with ``camera.pose``. The faces seen of one cube are
+    averaged, weighted by the cosine of their viewing angle. With a ``prior``, the poses are
+    then re-fitted twice with the cable's tangent (from the points just measured) pinning the
+    faces' tilt (:mod:`cablefx.perception.cable_prior`).
+
+    Parameters
+    ----------
+    image : ndarray (h, w) or (h, w, 3)
+        Grey or RGB image, uint8, undistorted or with ``camera.dist`` describing it.
+    camera : CameraSpec
+        Intrinsics and ``T_world_camera``.
+    marker_size, cube_size : float
+        Black-square side and cube edge, m.
+    ids_to_points : dict
+        ``{marker id: feature-point index}``; other IDs are ignored.
+    timestamp : float
+        Capture time, s, copied into the result.
+    n_points : int, optional
+        Number of feature points (default: largest index in ``ids_to_points`` + 1).
+    max_spread : float
+        Faces of a cube whose estimates lie farther than this from their mean make the point
+        NaN ("inconsistent"): a missing point is safer than a wrong one. m.
+    prior : CablePrior, optional
+        The cubes' places along the cable and their faces' cable axes
+        (:meth:`cablefx.perception.MarkerCubes.cable_prior`); None: every face on its own.
+
+    Returns
+    -------
+    MarkerFrame
+        ``positions`` (m, 3), world frame, m, NaN where not measured; per-point ``info``.
+    """
+    m = n_points if n_points is not None else max(ids_to_points.values(), default=-1) + 1
+    if prior is not None and len(prior.along) != m:
+        raise ValueError(f"prior.along has {len(prior.along)} points, the frame {m}")
+    obs, rejected = _observe(image, camera, marker_size, dictionary)
+    poses = {i: o.solutions[0] for i, o in obs.items()}
+    positions, info, ignored = _fuse(poses, camera, cube_size, ids_to_points, m, max_spread)
+    if prior is not None:
+        # Twice: the first tangents come from points some of which have a wrong tilt.
+        for _ in range(2):
+            poses = _prior_poses(obs, camera, marker_size, ids_to_points, prior, positions)
+            positions, info, ignored = _fuse(poses, camera, cube_size, ids_to_points, m, max_spread)
+    return MarkerFrame(float(timestamp), positions, info, tuple(sorted({*ignored, *rejected})))

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from cablefx.perception.cable_prior import CablePrior
+
 DICTIONARY = cv2.aruco.DICT_4X4_50
 MARKER_BITS = 4  # inner bits per side of DICT_4X4_*
 
@@ -93,6 +95,17 @@ class MarkerCubes:
     def marker_id(self, cube: int, face: str) -> int:
         """ArUco ID on ``face`` of cube ``cube``."""
         return self.first_id + cube * len(self.faces) + self.faces.index(face)
+
+    def cable_prior(self, sigma: float = 0.03) -> CablePrior:
+        """The tangent prior of :func:`cablefx.perception.detect_markers` for these cubes:
+        their nodes as positions along the cable, and each marker's cable axis (the cube's x
+        axis in the marker frame). ``sigma``: trust in the tangent, rad."""
+        axes = {
+            self.marker_id(j, f): FACE_FRAMES[f][0, :].copy()
+            for j in range(len(self.nodes))
+            for f in self.faces
+        }
+        return CablePrior(tuple(float(n) for n in self.nodes), axes, sigma)
 
     def ids_to_points(self) -> dict[int, int]:
         """``{marker id: feature-point index}`` for :func:`cablefx.perception.detect_markers`."""
