@@ -14,10 +14,15 @@ def test_industrial_camera_settings_are_valid_and_round_trip():
     assert CameraConfig.from_dict(cam.to_dict()) == cam
 
 
-def test_defaults_are_unchanged():
-    # Stored data sets and the quick reproduce rely on these (docs/perception.md).
+def test_defaults_and_stored_settings():
+    # 60 Hz / 3 ms since issue 13 (docs/perception.md, "Exposure and blur"); a data set
+    # recorded with the former defaults stores them and loads them back unchanged.
     cam = CameraConfig()
-    assert (cam.fps, cam.exposure, cam.subframes) == (30.0, 0.01, 4)
+    assert (cam.fps, cam.exposure, cam.subframes) == (60.0, 0.003, 3)
+    old = {**cam.to_dict(), "fps": 30.0, "exposure": 0.01, "subframes": 4}
+    old["nodes"] = list(old["nodes"])  # as JSON stores it
+    back = CameraConfig.from_dict(old)
+    assert (back.fps, back.exposure, back.subframes) == (30.0, 0.01, 4)
 
 
 @pytest.mark.parametrize(

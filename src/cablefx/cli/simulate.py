@@ -63,8 +63,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--camera",
         action="store_true",
         help="also record the camera-measured feature points (rendered ArUco marker cubes, "
-        "30 Hz, motion blur); needs OpenCV (pip install 'cablefx[camera]') and MUJOCO_GL=egl "
-        "without a display",
+        "60 Hz, 3 ms exposure, motion blur); needs OpenCV (pip install 'cablefx[camera]') and "
+        "MUJOCO_GL=egl without a display",
     )
     parser.add_argument(
         "--feature-config",
@@ -75,13 +75,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--exposure",
         metavar="S",
-        help=with_range("with --camera: exposure time, s (default 0.01)", R.EXPOSURE),
+        help=with_range("with --camera: exposure time, s (default 0.003)", R.EXPOSURE),
     )
     parser.add_argument(
         "--subframes",
         metavar="N",
         help=with_range(
-            "with --camera: renders averaged per frame for motion blur (default 4)", R.SUBFRAMES
+            "with --camera: renders averaged per frame for motion blur (default 3)", R.SUBFRAMES
         ),
     )
     parser.add_argument(

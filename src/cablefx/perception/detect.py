@@ -32,10 +32,13 @@ MAX_REPROJ_PX = 1.0
 # BLURRED_PX (1 sigma) *and* the straight blurred step explains it worse than MAX_EDGE_RMS
 # (residual RMS / contrast): such edges are motion-smeared into the bit cells, and their
 # faces were 2-8 mm off at 0.5-1 m/s. Sharp edges with a poor fit (partial occlusion by the
-# cable, shading) stayed sub-millimetre and are kept. Measured on 8 rendered 1 s episodes,
-# 0.1-1 m/s (benchmarks/bench_camera_speed.py, docs/perception.md).
-BLURRED_PX = 0.9
-MAX_EDGE_RMS = 0.03
+# cable, shading) stayed sub-millimetre and are kept. Chosen on 8 rendered 1 s episodes,
+# 0.1-1 m/s (benchmarks/bench_camera_speed.py; the trade-off table is in docs/perception.md):
+# at 60 Hz / 3 ms and 0.65 m/s point speed, (1.2 px, 0.06) missed 12 % of the points at
+# 0.51 / 1.7 mm (mean / p95); (0.9, 0.03) 31 % at 0.30 / 1.1 mm; no such rule 3 % at
+# 0.90 / 3.6 mm.
+BLURRED_PX = 1.2
+MAX_EDGE_RMS = 0.06
 
 
 @dataclass(frozen=True)

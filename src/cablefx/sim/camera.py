@@ -219,13 +219,17 @@ class CameraConfig:
         Camera position and the point it looks at, world frame, m; image "up" is world +z.
         The default views the workspace from +x, in front of the robot, ~1.1 m from the cable.
     fps : float
-        Frame rate, Hz (the paper's camera: 30). Frame ``k`` ends its exposure at ``k / fps``
-        s after recording starts (k >= 1).
+        Frame rate, Hz. Frame ``k`` ends its exposure at ``k / fps`` s after recording starts
+        (k >= 1). Default 60 Hz at 3 ms, as industrial cameras run (the paper's camera ran at
+        30 Hz; this class's defaults until issue 13 were 30 Hz, 10 ms, 4 sub-frames: at
+        1 m/s a 10 mm smear lost most markers, docs/perception.md "Exposure and blur").
     exposure : float
         Exposure time, s (<= 1 / fps). Motion blur is approximated by averaging ``subframes``
-        renders taken at the midpoints of equal slices of the exposure.
+        renders taken at the midpoints of equal slices of the exposure (each rounded to a
+        physics step, so a slice must be at least one step long).
     subframes : int
-        Renders averaged per frame (1: no blur; the image is the mid-exposure state).
+        Renders averaged per frame (1: no blur; the image is the mid-exposure state). 3 over
+        3 ms: about 1 px of image motion between sub-frames at 1 m/s.
     nodes : tuple of int
         Cable nodes carrying a marker cube (interior nodes only), i.e. the configured feature
         points minus the two clamped ends.
@@ -245,9 +249,9 @@ class CameraConfig:
     fovy: float = 45.0
     eye: tuple[float, float, float] = (1.45, 0.0, 0.1)
     target: tuple[float, float, float] = (0.4, 0.0, 0.05)
-    fps: float = 30.0
-    exposure: float = 0.01
-    subframes: int = 4
+    fps: float = 60.0
+    exposure: float = 0.003
+    subframes: int = 3
     nodes: tuple[int, ...] = DEFAULT_CAMERA_NODES
     cube_size: float = 0.04
     marker_size: float = 0.03
@@ -375,7 +379,10 @@ class CameraRecorder:
         for k in useful:
             if k < 0:
                 continue
-            steps = ends[k] - np.round(offs / timestep).astype(int)
+            # Half-up rounding: offsets exactly between two steps (3 ms over 3 sub-frames at
+            # 1 kHz: 2.5, 1.5, 0.5 steps) go to distinct steps; np.round's half-to-even put
+            # two of them on the same step. Offsets off the half keep their old steps.
+            steps = ends[k] - np.floor(offs / timestep + 0.5 + 1e-9).astype(int)
             if steps.min() < 1:
                 continue  # exposure began before recording: no frame
             for s in steps:
