@@ -5,7 +5,8 @@ import cv2
 import numpy as np
 import pytest
 
-from cablefx.perception import MarkerCubes
+from cablefx.config.errors import ConfigError
+from cablefx.perception import CameraSpec, MarkerCubes, detect_markers
 from cablefx.perception.cable_prior import CablePrior, constrained_pose, tangents
 from cablefx.perception.detect import _square
 
@@ -22,9 +23,9 @@ def test_tangents_of_a_parabola_are_exact_and_nan_without_neighbours():
 
 
 def test_prior_settings_are_validated():
-    with pytest.raises(ValueError, match="distinct"):
+    with pytest.raises(ConfigError, match="distinct"):
         CablePrior((1.0, 1.0, 2.0))
-    with pytest.raises(ValueError, match="sigma"):
+    with pytest.raises(ConfigError, match="sigma"):
         CablePrior((1.0, 2.0, 3.0), sigma=0.0)
     prior = MarkerCubes(nodes=(5, 9, 14)).cable_prior()
     # Lateral faces hold the cable's direction in their plane (no normal component).
@@ -61,3 +62,14 @@ def test_prior_pins_the_tilt_of_near_frontal_markers():
     free, pinned = np.array([_normal_errors(seed, 0.01) for seed in range(20)]).T
     assert pinned.mean() < 0.5 * free.mean(), (free.mean(), pinned.mean())
     assert pinned.max() < free.max()
+
+
+def test_a_prior_for_other_cubes_is_refused():
+    cubes = MarkerCubes(nodes=(5, 9, 14, 18))
+    img = np.full((96, 128), 200, np.uint8)
+    camera = CameraSpec.from_fovy(128, 96, 45.0, np.eye(4))
+    with pytest.raises(ConfigError, match="cable prior describes 3 points, the markers 4"):
+        detect_markers(
+            img, camera, cubes.marker_size, cubes.cube_size, cubes.ids_to_points(),
+            prior=MarkerCubes(nodes=(5, 9, 14)).cable_prior(),
+        )  # fmt: skip

@@ -23,6 +23,8 @@ import cv2
 import numpy as np
 from scipy.optimize import least_squares
 
+from cablefx.config.errors import ConfigError
+
 #: Corner noise assumed by the prior's weighting, px (refined corners of rendered markers are
 #: 0.02-0.2 px off).
 SIGMA_PX = 0.1
@@ -49,11 +51,19 @@ class CablePrior:
     sigma: float = 0.03
 
     def __post_init__(self) -> None:
-        along = tuple(float(a) for a in self.along)
+        try:
+            along = tuple(float(a) for a in self.along)
+        except (TypeError, ValueError):
+            along = ()
         if len(along) < 3 or len(set(along)) != len(along) or not np.all(np.isfinite(along)):
-            raise ValueError(f"along must be >= 3 distinct finite positions, got {along}")
-        if not np.isfinite(self.sigma) or self.sigma <= 0:
-            raise ValueError(f"sigma must be a positive angle (rad), got {self.sigma!r}")
+            raise ConfigError(
+                f"cable prior: along must be >= 3 distinct finite positions, got {self.along!r}"
+            )
+        sigma = self.sigma
+        if isinstance(sigma, bool) or not isinstance(sigma, (int, float)) or not sigma > 0:
+            raise ConfigError(f"cable prior: sigma must be an angle > 0 (rad), got {sigma!r}")
+        if not np.isfinite(sigma):
+            raise ConfigError(f"cable prior: sigma must be finite (rad), got {sigma!r}")
         object.__setattr__(self, "along", along)
 
 

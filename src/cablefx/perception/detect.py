@@ -12,6 +12,7 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
+from cablefx.config.errors import ConfigError
 from cablefx.perception.cable_prior import CablePrior, constrained_pose, tangents
 from cablefx.perception.camera import CameraSpec
 from cablefx.perception.markers import DICTIONARY
@@ -311,7 +312,10 @@ def detect_markers(
     """
     m = n_points if n_points is not None else max(ids_to_points.values(), default=-1) + 1
     if prior is not None and len(prior.along) != m:
-        raise ValueError(f"prior.along has {len(prior.along)} points, the frame {m}")
+        raise ConfigError(
+            f"the cable prior describes {len(prior.along)} points, the markers {m} "
+            "(build it with MarkerCubes.cable_prior() of the same cubes)"
+        )
     obs, rejected = _observe(image, camera, marker_size, dictionary)
     poses = {i: o.solutions[0] for i, o in obs.items()}
     positions, info, ignored = _fuse(poses, camera, cube_size, ids_to_points, m, max_spread)
