@@ -4,13 +4,15 @@ Per tick (see ``docs/drsmc.md`` for the equations):
 
 1. the tracking differentiator turns the given joint target into a smooth reference
    (q̃_d, q̃d_d, q̃dd_d);
-2. the nominal model gives M(q), h(q, qd) = C qd + g + B qd and J(q); the cable feedforward
-   is ``tau_fw = -J(q)^T ŵ`` for the most recent cable-wrench estimate ŵ (wrench ON the clamp);
-3. the ESO, fed the position and last tick's applied nominal acceleration, estimates the
-   residual lumped disturbance d̂ (what the nominal model and ŵ do not explain);
+2. the nominal model gives M(q), h(q, qd) = C qd + g + B qd and J(q); the most recent
+   cable-wrench estimate ŵ (wrench ON the clamp), low-passed on a schedule (fast while moving,
+   frozen at a hold), is the *known* disturbance ``d_k = M^{-1} J(q)^T ŵ`` (rad/s²);
+3. the ESO, fed the position and last tick's applied acceleration ``u + d_k``, estimates the
+   residual lumped disturbance d̂_r (what the nominal model and ŵ do not explain);
 4. sliding surface ``s = ė + λ e`` (``e = q̃_d - q``) and reaching law
-   ``ṡ = -k sat(s/φ) - η s`` give ``tau = M (q̃dd_d + λ ė + k sat(s/φ) + η s - d̂) + h + tau_fw``,
-   saturated at the torque limits.
+   ``ṡ = -k sat(s/φ) - η s`` give
+   ``tau = M (q̃dd_d + λ ė + k sat(s/φ) + η s - d_k - d̂_r) + h``, saturated at the torque
+   limits (``M d_k = J^T ŵ``: the feedforward ``tau_fw = -J^T ŵ``).
 """
 
 from __future__ import annotations
@@ -30,9 +32,14 @@ FEEDFORWARD_MODES = ("model", "none", "oracle")
 
 
 def _lowpass_factor(dt: float, time_constant: float, name: str) -> float:
-    if not (np.isfinite(time_constant) and time_constant >= 0):
-        raise ConfigError(f"drsmc {name} must be a time constant >= 0 s, got {time_constant}")
-    return 1.0 if time_constant == 0 else float(1.0 - np.exp(-dt / time_constant))
+    """Factor ``a`` of ``w_f += a (w - w_f)``: 1 for 0 s (no filter), 0 for inf (frozen)."""
+    try:
+        tc = float(time_constant)
+    except (TypeError, ValueError):
+        tc = float("nan")
+    if not tc >= 0:  # NaN fails too
+        raise ConfigError(f"drsmc {name} must be a time constant >= 0 s, got {time_constant!r}")
+    return 1.0 if tc == 0 else float(1.0 - np.exp(-dt / tc))
 
 
 class DRSMC(Controller):
@@ -69,9 +76,14 @@ class DRSMC(Controller):
         before it is fed forward (0: use it as is).  A 10 Hz estimate otherwise reaches the
         joints as a staircase, and each noisy step is a fresh disturbance for the ESO.
     wrench_filter_hold : float
-        The same time constant while the smoothed reference is at rest (s).  At a hold the cable
-        is quasi-static, the ESO alone cancels a constant load exactly, and the only thing a
-        fresh estimate can add is its noise; a long average keeps that out of the joints.
+        The same time constant once the smoothed reference has been at rest for ``hold_after``
+        s (``inf``: the feedforward is frozen).  At a hold the cable is quasi-static, the ESO
+        alone cancels a constant load exactly, and all a fresh estimate can add is its noise:
+        a changing feedforward is a ramp disturbance for the ESO, which leaves a position
+        error proportional to its rate (docs/drsmc.md).
+    hold_after : float
+        Rest time of the smoothed reference before ``wrench_filter_hold`` applies, s: right
+        after a move the cable still swings, and the fast feedforward still helps.
     wrench_timeout : float, optional
         Drop the feedforward if the newest wrench is older than this, s (default: never).
     """
@@ -91,8 +103,9 @@ class DRSMC(Controller):
         td_h0: float | None = None,
         use_td: bool = True,
         feedforward: str = "model",
-        wrench_filter: float = 0.1,
-        wrench_filter_hold: float = 1.0,
+        wrench_filter: float = 1.0 / 30.0,
+        wrench_filter_hold: float = float("inf"),
+        hold_after: float = 0.5,
         wrench_timeout: float | None = None,
         torque_limit: np.ndarray | None = None,
     ) -> None:
@@ -120,6 +133,9 @@ class DRSMC(Controller):
         # Discrete first-order low-pass w_f += a (w - w_f), exact for a held input.
         self.wrench_alpha = _lowpass_factor(dt, wrench_filter, "wrench_filter")
         self.wrench_alpha_hold = _lowpass_factor(dt, wrench_filter_hold, "wrench_filter_hold")
+        if not (np.isfinite(hold_after) and hold_after >= 0):
+            raise ConfigError(f"drsmc hold_after must be a time >= 0 s, got {hold_after!r}")
+        self.hold_after = float(hold_after)
         self.wrench_timeout = wrench_timeout
         self.use_td = use_td
         self.td = TrackingDifferentiator(dt, td_r, td_h0)
@@ -133,7 +149,9 @@ class DRSMC(Controller):
         self.wrench: np.ndarray | None = None
         self.wrench_time: float | None = None
         self.wrench_filtered: np.ndarray | None = None
+        self.rest_since: float | None = None  # when the smoothed reference came to rest, s
         self.tau_fw = np.zeros(6)
+        self.d_known = np.zeros(6)  # M^-1 J^T ŵ: the cable's known acceleration, rad/s²
         self.reference = (np.zeros(6), np.zeros(6), np.zeros(6))
         self.surface = np.zeros(6)
 
@@ -157,7 +175,12 @@ class DRSMC(Controller):
             # The first estimate is taken as is: ramping it in would be a disturbance too.
             self.wrench_filtered = self.wrench.copy()
         else:
-            a = self.wrench_alpha_hold if at_rest else self.wrench_alpha
+            if not at_rest:
+                self.rest_since = None
+            elif self.rest_since is None:
+                self.rest_since = t
+            hold = at_rest and t - self.rest_since >= self.hold_after - 1e-12
+            a = self.wrench_alpha_hold if hold else self.wrench_alpha
             self.wrench_filtered += a * (self.wrench - self.wrench_filtered)
         return self.wrench_filtered
 
@@ -180,25 +203,32 @@ class DRSMC(Controller):
 
         terms = dynamics_terms(st.q, st.qd, self.robot, check=False)
         w = self._active_wrench(t, bool(np.abs(qd_r).max() < 1e-3))
-        # The cable's joint torque is J^T w; cancelling it takes -J^T w.
-        self.tau_fw = np.zeros(6) if w is None else -(terms.jacobian.T @ w)
+        # The cable's joint torque is J^T w: its known part, as an acceleration, goes to the
+        # ESO as a known input, so that the ESO estimates only the residual (docs/drsmc.md).
+        if w is None:
+            self.tau_fw, self.d_known = np.zeros(6), np.zeros(6)
+        else:
+            jtw = terms.jacobian.T @ w
+            self.tau_fw, self.d_known = -jtw, np.linalg.solve(terms.mass, jtw)
 
         if self.eso.z is None:
             self.eso.reset(st.q, st.qd)
         z = self.eso.step(st.q, self.u_prev)
-        d_hat = z[2]
+        d_total = self.d_known + z[2]  # known + residual
 
         e = q_r - st.q
         ed = qd_r - st.qd
         s = ed + self.lam * e
         self.surface = s
         reach = self.k_switch * np.clip(s / self.phi, -1.0, 1.0) + self.eta * s
-        v = qdd_r + self.lam * ed + reach - d_hat
-        tau = terms.mass @ v + terms.bias + self.tau_fw
+        v = qdd_r + self.lam * ed + reach - d_total  # the acceleration the joints should get
+        tau = terms.mass @ v + terms.bias
         tau_sat = self.saturate(tau)
         if self.saturated.any():
             # Tell the observer what was really applied, so saturation is not mistaken for a
             # disturbance (the ESO analogue of anti-windup).
             v = v + np.linalg.solve(terms.mass, tau_sat - tau)
-        self.u_prev = v
+        # The ESO's model qdd = u + d_residual: u is the applied nominal acceleration plus
+        # the known cable acceleration.
+        self.u_prev = v + self.d_known
         return tau_sat

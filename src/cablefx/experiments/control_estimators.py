@@ -1,7 +1,8 @@
 """Stand-in cable-effect estimators for the positioning benchmark (when no trained run exists).
 
-Anything with ``node_indices`` and ``step(t, positions) -> (6,)`` can drive ``drsmc``; these
-two never look at the simulator's state, only at the measured feature points they are handed.
+Anything with ``node_indices`` and ``step(t, positions, frame_time=...) -> (6,)`` can drive
+``drsmc``; these two never look at the simulator's state, only at the measured feature points
+they are handed.
 """
 
 from __future__ import annotations
@@ -29,10 +30,13 @@ class ConstantEstimator:
         self.wrench = np.asarray(wrench, float).reshape(6)
         self.node_indices = np.asarray(node_indices, int)
         self.calls: list[tuple[float, np.ndarray]] = []
+        self.frame_times: list[float] = []
 
-    def step(self, t: float, positions: np.ndarray) -> np.ndarray:
-        """The fixed wrench (6,); ``positions`` (m, 3) m are only recorded."""
+    def step(self, t: float, positions: np.ndarray, frame_time: float | None = None) -> np.ndarray:
+        """The fixed wrench (6,); ``positions`` (m, 3) m and ``frame_time`` (s, default ``t``)
+        are only recorded."""
         self.calls.append((float(t), np.array(positions, float)))
+        self.frame_times.append(float(t if frame_time is None else frame_time))
         return self.wrench.copy()
 
 
@@ -82,8 +86,9 @@ class StaticTableEstimator:
             table.append(sol.gripper_wrench)
         self.table = np.array(table)
 
-    def step(self, t: float, positions: np.ndarray) -> np.ndarray:
-        """Tabulated wrench (6,) of the waypoint nearest to measured node 0 (positions (m, 3))."""
+    def step(self, t: float, positions: np.ndarray, frame_time: float | None = None) -> np.ndarray:
+        """Tabulated wrench (6,) of the waypoint nearest to measured node 0 (positions (m, 3));
+        a static table has no use for the capture time ``frame_time``."""
         p0 = np.asarray(positions, float)[self._col]
         if not np.isfinite(p0).all():
             raise ConfigError("feature node 0 is missing from the measurement")

@@ -82,8 +82,9 @@ def run_benchmark(
     task = task or PositioningTask()
     wall0, cpu0 = time.perf_counter(), time.process_time()
     runs, rows = [], []
+    nodes = getattr(estimator, "node_indices", None) if hasattr(estimator, "step") else None
     for cable in cable_modes:
-        bench = PositioningBench(task, cable=cable, **bench_kw)
+        bench = PositioningBench(task, cable=cable, feature_nodes=nodes, **bench_kw)
         if cable and estimator is not None and not hasattr(estimator, "step"):
             estimator = estimator(bench)  # a factory that needs the settled scene
         for name in controllers:
@@ -115,11 +116,7 @@ def run_benchmark(
         "seed": seed,
         "controllers": list(controllers),
         "controller_params": CONTROLLER_PARAMS,
-        "measurement": {
-            "rate_hz": 1.0 / (ref_bench.every * ref_bench.dt),
-            "noise_m": ref_bench.noise,
-            "drop": ref_bench.drop,
-        },
+        "measurement": ref_bench.source.describe(),
         "estimator": getattr(estimator, "description", type(estimator).__name__)
         if estimator is not None
         else None,

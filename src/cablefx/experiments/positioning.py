@@ -3,9 +3,11 @@
 The gripper carries the cable end from a start pose to three targets in turn (tool pointing
 down, average Cartesian speed 0.8 m/s, each target held), under joint-torque control at 1 kHz.
 The scene uses torque actuation (no MuJoCo gravity compensation) and the cable's far end is
-clamped in a fixed fixture. ``drsmc`` is fed the estimator's output from noisy, gappy 10 Hz
-feature-point measurements; ``drsmc-oracle`` the simulator's true cable wrench; ``pid`` and
-``drsmc-nomodel`` nothing. See ``docs/drsmc.md``, "Positioning benchmark".
+clamped in a fixed fixture. ``drsmc`` is fed the estimator's output from the feature points of a
+camera at the camera's rate (``experiments.feature_sources``: a modelled camera by default, the
+rendered camera chain, or the earlier σ = 5 mm, 10 Hz white noise); ``drsmc-oracle`` the
+simulator's true cable wrench; ``pid`` and ``drsmc-nomodel`` nothing. See ``docs/drsmc.md``,
+"Positioning benchmark".
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from cablefx.config.errors import ConfigError, DataError, SimulationError
 from cablefx.config.robot import UR5E, RobotSpec
 from cablefx.control import make, positioning_metrics
 from cablefx.control.metrics import clamp_positions
+from cablefx.experiments.feature_sources import DEFAULT_SOURCE, Frame, make_feature_source
 from cablefx.robot.kinematics import ik_position
 from cablefx.sim.config import SimSettings
 from cablefx.sim.episode import untwisted_fixture_pose
@@ -36,12 +39,13 @@ class Estimator(Protocol):
 
     node_indices: Any  # cable node indices of the feature points (0 = gripper node)
 
-    def step(self, t: float, positions: np.ndarray) -> np.ndarray:
+    def step(self, t: float, positions: np.ndarray, *, frame_time: float) -> np.ndarray:
         """Wrench (6,) the cable exerts on the clamp (world, N, N·m) from positions (m, 3).
 
-        An estimator whose ``gripper_velocity`` attribute is not ``"difference"`` (a
-        ``CableEffectEstimator`` trained on the twist) is also given ``twist=`` (6,), the
-        clamp twist at ``t`` from the scene, m/s and rad/s, world frame.
+        ``t`` is the tick the frame arrived at, ``frame_time`` its capture time (s; earlier by
+        the camera's latency). An estimator whose ``gripper_velocity`` attribute is not
+        ``"difference"`` (a ``CableEffectEstimator`` trained on the twist) is also given
+        ``twist=`` (6,), the clamp twist at the capture, m/s and rad/s, world frame.
         """
 
 
@@ -155,37 +159,6 @@ def build_reference(task: PositioningTask, dt: float = 0.001, robot: RobotSpec =
     return Reference(t, q, qd, qdd, clamp_positions(q, robot), segments, qs[0])
 
 
-class FeatureCamera:
-    """The measurement path: feature points at 10 Hz with white noise and dropped points.
-
-    Parameters
-    ----------
-    node_indices : sequence of int
-        Cable nodes to measure (0 = gripper node, never dropped).
-    noise : float
-        Standard deviation of the position noise, m, per axis.
-    drop : float
-        Probability that a point is missing from a frame (NaN row).
-    rng : numpy.random.Generator
-    """
-
-    def __init__(
-        self, node_indices: Any, noise: float, drop: float, rng: np.random.Generator
-    ) -> None:
-        self.idx = np.asarray(node_indices, dtype=int).ravel()
-        if self.idx.size == 0:
-            raise ConfigError("the estimator has no feature points (node_indices is empty)")
-        self.noise, self.drop, self.rng = float(noise), float(drop), rng
-        self.droppable = self.idx != 0
-
-    def measure(self, nodes: np.ndarray) -> np.ndarray:
-        """Noisy, gappy positions (m, 3), m, of the feature nodes from all nodes (n, 3)."""
-        pts = nodes[self.idx] + self.rng.normal(0.0, self.noise, (self.idx.size, 3))
-        lost = self.droppable & (self.rng.random(self.idx.size) < self.drop)
-        pts[lost] = np.nan
-        return pts
-
-
 @dataclass
 class Run:
     """One controller on one scene: time series at 1 kHz and per-target metrics.
@@ -209,20 +182,22 @@ class Run:
     metrics: list[dict[str, float]] = field(default_factory=list)
     wall_s: float = 0.0
     cpu_s: float = 0.0
-    measurements: list[tuple[float, np.ndarray]] = field(default_factory=list)
+    #: (arrival tick time, capture time, positions (m, 3)) per frame, when recorded
+    measurements: list[tuple[float, float, np.ndarray]] = field(default_factory=list)
     skipped_estimates: int = 0  # estimator frames that gave no (finite) wrench
+    frames: int = 0  # feature frames handed to the estimator
 
 
-def _estimate(
-    estimator: Estimator, t: float, points: np.ndarray, twist: np.ndarray | None
-) -> np.ndarray:
+def _estimate(estimator: Estimator, t: float, frame: Frame, twist_of: bool) -> np.ndarray:
     """The estimator's wrench (6,) for a camera frame; all NaN for an unusable frame.
 
-    ``twist`` (6,), the gripper twist read with the frame, is passed when given (a
-    twist-trained estimator needs it)."""
-    kw = {} if twist is None else {"twist": twist}
+    The frame's capture time goes with it (``frame_time``: the estimator differences over
+    capture times) and, for a twist-trained estimator (``twist_of``), the twist read with it."""
+    kw: dict[str, Any] = {"frame_time": frame.capture_time}
+    if twist_of:
+        kw["twist"] = frame.twist
     try:
-        w = np.asarray(estimator.step(t, points, **kw), float)
+        w = np.asarray(estimator.step(t, frame.positions, **kw), float)
     except DataError:
         w = np.full(6, np.nan)  # the estimator's "unusable frame"
     if w.shape != (6,):
@@ -239,8 +214,15 @@ class PositioningBench:
     cable : bool
         Include the cable (else robot and gripper only).
     settings : SimSettings
-    noise, drop, rate : float
-        Measurement noise (m), drop probability, measurement rate (Hz).
+    source : str or feature source
+        Where ``drsmc``'s feature points come from (``experiments.feature_sources``): a name
+        ("model", the default: the modelled 30 Hz camera; "white": σ = 5 mm, 10 Hz, 10 %
+        dropped; "rendered": the rendered camera chain) or a source object.
+    source_params : dict, optional
+        Constructor parameters of a source given by name.
+    feature_nodes : sequence of int, optional
+        The estimator's feature nodes: needed by a source that puts marker cubes into the
+        scene ("rendered"), which the scene is then built with (for every controller).
     """
 
     def __init__(
@@ -248,19 +230,32 @@ class PositioningBench:
         task: PositioningTask | None = None,
         cable: bool = True,
         settings: SimSettings | None = None,
-        noise: float = 0.005,
-        drop: float = 0.1,
-        rate: float = 10.0,
         spec: CableSpec | None = None,
+        source: Any = DEFAULT_SOURCE,
+        source_params: dict[str, Any] | None = None,
+        feature_nodes: Any = None,
     ) -> None:
         self.task = task or PositioningTask()
         self.settings = settings or SimSettings()
-        self.cable, self.noise, self.drop = cable, noise, drop
+        self.cable = cable
         self.dt = self.settings.timestep
-        self.every = int(round(1.0 / (rate * self.dt)))
-        self.scene = Scene(
-            spec or CableSpec(), self.settings, UR5E, actuation="torque", with_cable=cable
-        )
+        if isinstance(source, str):
+            source = make_feature_source(source, **(source_params or {}))
+        elif source_params:
+            raise ConfigError("source_params go with a source given by name, not an object")
+        if not callable(getattr(source, "poll", None)):
+            raise ConfigError(f"a feature source needs start() and poll(); got {source!r}")
+        self.source = source
+        spec = spec or CableSpec()
+        extra: dict[str, Any] = {}
+        if cable and getattr(source, "needs_camera_scene", False):
+            if feature_nodes is None:
+                raise ConfigError(
+                    f"the {source.name!r} feature source needs the estimator's feature nodes "
+                    "(a trained run, not an estimator factory) to place its marker cubes"
+                )
+            extra = source.scene_kwargs(feature_nodes, spec.n_segments + 1)
+        self.scene = Scene(spec, self.settings, UR5E, actuation="torque", with_cable=cable, **extra)
         self.ref = build_reference(self.task, self.dt)
         self._settle()
 
@@ -295,27 +290,37 @@ class PositioningBench:
         wants = ctrl.wants_wrench if self.cable else None
         if ctrl.wants_wrench == "estimate" and estimator is None:
             raise ConfigError(f"controller {name!r} needs an estimator (a trained run)")
-        camera = None
-        if wants == "estimate":
-            camera = FeatureCamera(
-                estimator.node_indices, self.noise, self.drop, np.random.default_rng(seed)
-            )
         s, m, d = self.scene, self.scene.model, self.scene.data
         self._restore_settled()
-        qadr, dadr = s.robot_qpos_index, s.robot_dof_index
-        clamp = s.clamp_body_id
-        ref = self.ref
-        n = len(ref.t)
+        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+            raise SimulationError("initial state is non-finite (NaN or inf in qpos/qvel)")
+        if wants == "estimate":
+            mujoco.mj_forward(m, d)  # the source checks its nodes against a consistent state
+            self.source.start(s, estimator.node_indices, seed)
+            if callable(getattr(estimator, "reset", None)):
+                estimator.reset()  # a fresh stream: no frames from an earlier run
         # A twist-trained estimator needs the gripper twist with each frame: the robot's
         # encoders know it; here the scene's clamp body velocity is that reading.
         twist_of = getattr(estimator, "gripper_velocity", "difference") != "difference"
+        try:
+            return self._loop(name, ctrl, wants, estimator, twist_of, record_measurements)
+        finally:
+            if wants == "estimate" and callable(getattr(self.source, "close", None)):
+                self.source.close()
+
+    def _loop(
+        self, name: str, ctrl: Any, wants: Any, estimator: Any, twist_of: bool, record: bool
+    ) -> Run:
+        """The 1 kHz loop: split MuJoCo step, feature frames when they arrive, controller."""
+        s, m, d = self.scene, self.scene.model, self.scene.data
+        qadr, dadr = s.robot_qpos_index, s.robot_dof_index
+        clamp, ref, source = s.clamp_body_id, self.ref, self.source
+        n = len(ref.t)
         pos, tau_log, q_log = np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 6))
         w_log = np.full((n, 6), np.nan)
         held = np.full(6, np.nan)
-        meas: list[tuple[float, np.ndarray]] = []
-        skipped = 0
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
-            raise SimulationError("initial state is non-finite (NaN or inf in qpos/qvel)")
+        meas: list[tuple[float, float, np.ndarray]] = []
+        skipped = frames = 0
         ctrl.reset()
         wall0, cpu0 = time.perf_counter(), time.process_time()
         for k in range(n):
@@ -330,16 +335,19 @@ class PositioningBench:
                 # Acceleration-stage sensors hold the previous step's value: a 1 ms old truth.
                 held = s.cable_wrench()
                 state["cable_wrench"], state["wrench_time"] = held, tk
-            elif wants == "estimate" and k % self.every == 0:
-                pts = camera.measure(d.xpos[s.node_body_ids])
-                if record_measurements:
-                    meas.append((tk, pts.copy()))
-                w = _estimate(estimator, tk, pts, s.clamp_twist() if twist_of else None)
-                if np.isfinite(w).all():
-                    held = w
-                    state["cable_wrench"], state["wrench_time"] = w, tk
-                else:
-                    skipped += 1  # keep the previous estimate
+            elif wants == "estimate":
+                frame = source.poll(k, tk)
+                if frame is not None:
+                    frames += 1
+                    if record:
+                        meas.append((tk, frame.capture_time, frame.positions.copy()))
+                    w = _estimate(estimator, tk, frame, twist_of)
+                    if np.isfinite(w).all():
+                        # The estimate describes the cable when the frame was captured.
+                        held = w
+                        state["cable_wrench"], state["wrench_time"] = w, frame.capture_time
+                    else:
+                        skipped += 1  # keep the previous estimate
             tau = ctrl.update(tk, state, {"q": ref.q[k], "qd": ref.qd[k], "qdd": ref.qdd[k]})
             d.ctrl[:6] = tau
             pos[k], tau_log[k], q_log[k], w_log[k] = d.xpos[clamp], tau, q, held
@@ -362,6 +370,7 @@ class PositioningBench:
             cpu_s=time.process_time() - cpu0,
             measurements=meas,
             skipped_estimates=skipped,
+            frames=frames,
         )
         run.metrics = self.metrics(run)
         return run
