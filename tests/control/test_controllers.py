@@ -85,6 +85,8 @@ def test_drsmc_with_noisy_asynchronous_estimate():
     """A 10 Hz estimate with 20 % gain error and the paper's error level still holds < 0.01 mm.
 
     The noise (0.5 N, 0.09 N·m per sample) is the paper's mean estimation error at low speed.
+    The feedforward filter is set to the estimate's period, as the benchmark does, and the
+    freeze comes after 0.5 s at rest: this hold is only 1.7 s long.
     """
     rng = np.random.default_rng(0)
     sigma = np.array([0.5, 0.5, 0.5, 0.09, 0.09, 0.09])
@@ -92,10 +94,103 @@ def test_drsmc_with_noisy_asynchronous_estimate():
     def estimate(t, obs):
         return 0.8 * obs["cable_wrench"] + rng.normal(0.0, sigma)
 
-    res = run("drsmc", CABLE_WRENCH, wrench_fn=estimate, wrench_period=0.1)
+    res = run(
+        "drsmc",
+        CABLE_WRENCH,
+        wrench_fn=estimate,
+        wrench_period=0.1,
+        wrench_filter=0.1,
+        hold_after=0.5,
+    )
     assert steady_mm(res) < 0.01
     held = res.wrench[~np.isnan(res.wrench[:, 0])]
     assert len(np.unique(held[:, 2])) == int(T_FINAL / 0.1) + 1  # refreshed at 10 Hz only
+
+
+def test_known_part_goes_to_the_eso_which_estimates_only_the_residual():
+    """ESO input u + d_k with d_k = M^-1 J^T ŵ: with ŵ = 0.8 w the ESO carries 0.2 w."""
+    terms = dynamics_terms(Q1)
+    full = np.linalg.solve(terms.mass, terms.jacobian.T @ CABLE_WRENCH)  # rad/s²
+    ctrl = make("drsmc")
+    plant = NumpyPlant(Q1, external_wrench=CABLE_WRENCH)
+    simulate(
+        plant.step,
+        ctrl,
+        lambda t: Q1,
+        1.0,
+        initial_state=plant.observe(),
+        wrench_fn=lambda t, o: 0.8 * o["cable_wrench"],
+        wrench_period=0.1,
+    )
+    np.testing.assert_allclose(ctrl.d_known, 0.8 * full, rtol=1e-3, atol=1e-6)
+    np.testing.assert_allclose(ctrl.eso.disturbance, 0.2 * full, rtol=0.02, atol=1e-3)
+    np.testing.assert_allclose(ctrl.tau_fw, -0.8 * terms.jacobian.T @ CABLE_WRENCH, rtol=1e-3)
+
+
+def test_feedforward_follows_while_moving_and_freezes_at_a_hold():
+    """Fast low-pass while the reference moves; frozen once it has rested ``hold_after`` s."""
+    ctrl = make("drsmc", wrench_filter=0.01, hold_after=0.2)
+    ramp = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    plant = NumpyPlant(Q0)
+    res = simulate(
+        plant.step,
+        ctrl,
+        quintic_reference,
+        T_FINAL,
+        initial_state=plant.observe(),
+        wrench_fn=lambda t, o: ramp * t,  # an estimate that keeps changing
+        wrench_period=0.01,
+    )
+    assert res.wrench[-1, 0] == pytest.approx(T_FINAL - 0.01, abs=0.011)  # handed over
+    # while moving the filtered feedforward is within ~2 filter constants of the estimate
+    ctrl2 = make("drsmc", wrench_filter=0.01, hold_after=0.2)
+    plant2 = NumpyPlant(Q0)
+    seen = []
+
+    def record(t, o):
+        seen.append((t, None if ctrl2.wrench_filtered is None else ctrl2.wrench_filtered[0]))
+        return ramp * t
+
+    simulate(
+        plant2.step,
+        ctrl2,
+        quintic_reference,
+        T_FINAL,
+        initial_state=plant2.observe(),
+        wrench_fn=record,
+        wrench_period=0.01,
+    )
+    moving = [(t, w) for t, w in seen if 0.1 < t < MOVE_S - 0.05]
+    assert all(abs(w - t) < 0.05 for t, w in moving)
+    frozen = [w for t, w in seen if t > MOVE_S + 0.3]
+    assert max(frozen) - min(frozen) < 1e-12 and frozen[0] < MOVE_S + 0.3  # no longer follows
+    # a slow hold filter instead of the freeze keeps following, slowly
+    slow = make("drsmc", wrench_filter=0.01, wrench_filter_hold=1.0, hold_after=0.2)
+    plant3 = NumpyPlant(Q0)
+    simulate(
+        plant3.step,
+        slow,
+        quintic_reference,
+        T_FINAL,
+        initial_state=plant3.observe(),
+        wrench_fn=lambda t, o: ramp * t,
+        wrench_period=0.01,
+    )
+    assert frozen[-1] < slow.wrench_filtered[0] < T_FINAL
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"hold_after": -1.0}, "hold_after"),
+        ({"hold_after": float("nan")}, "hold_after"),
+        ({"wrench_filter_hold": float("nan")}, "wrench_filter_hold"),
+        ({"wrench_filter": "fast"}, "wrench_filter"),
+    ],
+)
+def test_feedforward_schedule_refuses_bad_times(kw, match):
+    with pytest.raises(ConfigError, match=match):
+        make("drsmc", **kw)
 
 
 def test_constant_joint_disturbance_estimated():

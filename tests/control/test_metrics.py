@@ -43,3 +43,20 @@ def test_clamp_positions_match_kinematics():
     np.testing.assert_allclose(clamp_positions(q)[2], clamp_pose(q[2])[:3, 3])
     np.testing.assert_allclose(clamp_position_error(q, q[0])[0], 0.0)
     assert clamp_position_error(q, q).max() == 0.0
+
+
+def test_rms_during_the_move_counts_the_move_and_its_transient_only():
+    t = np.arange(0, 3.0001, 1e-3)
+    ref = np.zeros((len(t), 3))
+    pos = ref.copy()
+    pos[(t >= 0.5) & (t <= 1.0), 0] = 2e-3  # 2 mm during the move
+    pos[t > 2.0, 0] = 1e-3  # 1 mm long after the arrival (the hold)
+    m = positioning_metrics(t, pos, np.zeros(3), 0.5, 3.0, ref_pos=ref, t_arrive=1.0, transient=0.5)
+    # [0.5, 1.5] s: 501 samples at 2 mm of 1001
+    assert m.rms_move_mm == pytest.approx(2.0 * np.sqrt(501 / 1001), rel=1e-9)
+    assert m.rms_error_mm < m.rms_move_mm
+    assert np.isnan(positioning_metrics(t, pos, np.zeros(3), 0.5, 3.0).rms_move_mm)
+    with pytest.raises(ConfigError, match="outside the segment"):
+        positioning_metrics(t, pos, np.zeros(3), 0.5, 3.0, t_arrive=4.0)
+    with pytest.raises(ConfigError, match="transient"):
+        positioning_metrics(t, pos, np.zeros(3), 0.5, 3.0, t_arrive=1.0, transient=-1.0)

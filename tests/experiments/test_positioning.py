@@ -1,5 +1,6 @@
 """Positioning benchmark in MuJoCo: torque limits, refused states, steady error, and a
-measurement path for drsmc that only ever sees noisy, gappy 10 Hz feature points."""
+measurement path for drsmc that only ever sees measured feature points (the 10 Hz white-noise
+source here; the camera sources in test_feature_sources.py)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ import pytest
 from cablefx.config.errors import ConfigError, SimulationError
 from cablefx.config.robot import UR5E
 from cablefx.experiments.control_estimators import ConstantEstimator
-from cablefx.experiments.positioning import FeatureCamera, PositioningBench, PositioningTask
+from cablefx.experiments.feature_sources import WhiteNoiseSource
+from cablefx.experiments.positioning import PositioningBench, PositioningTask
 from cablefx.sim.scene import Scene
 
 # One 0.27 m move and a short hold: a few thousand ticks per run.
@@ -24,7 +26,7 @@ def free_bench():
 
 @pytest.fixture(scope="module")
 def cable_bench():
-    return PositioningBench(SHORT, cable=True)
+    return PositioningBench(SHORT, cable=True, source="white")
 
 
 def test_reference_moves_at_the_requested_average_speed(free_bench):
@@ -77,10 +79,15 @@ def test_drsmc_needs_an_estimator(cable_bench):
         cable_bench.run("drsmc")
 
 
-def test_feature_camera_noise_and_drops():
-    nodes = np.zeros((51, 3))
-    cam = FeatureCamera([0, 10, 25, 40, 50], 0.005, 0.1, np.random.default_rng(1))
-    frames = np.array([cam.measure(nodes) for _ in range(4000)])
+def test_white_noise_source_noise_and_drops(cable_bench):
+    src = WhiteNoiseSource(noise=0.005, drop=0.1, rate=10.0)
+    src.start(cable_bench.scene, [0, 10, 25, 40, 50], seed=1)
+    true = cable_bench.scene.data.xpos[cable_bench.scene.node_body_ids[[0, 10, 25, 40, 50]]]
+    frames = []
+    for k in range(4000):
+        src._next = 0.0  # a frame at every call: the statistics need many
+        frames.append(src.poll(k, 0.0).positions - true)
+    frames = np.array(frames)
     lost = np.isnan(frames[..., 0])
     assert not lost[:, 0].any()  # the gripper node is never dropped
     assert lost[:, 1:].mean() == pytest.approx(0.1, abs=0.01)
@@ -126,9 +133,9 @@ class _TwistEstimator(ConstantEstimator):
 
     gripper_velocity = "twist"
 
-    def step(self, t, positions, *, twist):
+    def step(self, t, positions, *, twist, frame_time):
         self.twists.append(np.asarray(twist, float).copy())
-        return super().step(t, positions)
+        return super().step(t, positions, frame_time=frame_time)
 
 
 def test_twist_run_gets_the_clamp_twist_with_every_frame(cable_bench):

@@ -32,6 +32,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--seed", default="0", metavar="S", help=with_range("measurement noise seed", R.SEED)
     )
     parser.add_argument(
+        "--source",
+        default="model",
+        metavar="NAME",
+        help="where drsmc's feature points come from: model (modelled 30 Hz camera, default) | "
+        "rendered (the rendered camera chain, slow) | white (σ = 5 mm, 10 Hz)",
+    )
+    parser.add_argument(
         "--estimator",
         default=None,
         metavar="KIND",
@@ -73,6 +80,9 @@ def run(args: argparse.Namespace) -> int:
     )
     from cablefx.experiments.control_estimators import static_estimator_for
     from cablefx.experiments.control_report import run_benchmark, write_all
+    from cablefx.experiments.feature_sources import make_feature_source
+
+    make_feature_source(args.source)  # an unknown name fails before any simulation
 
     estimator: Any = None
     if args.run:
@@ -88,7 +98,11 @@ def run(args: argparse.Namespace) -> int:
     if out is None:
         out = Path("control-results")
     result = run_benchmark(
-        controllers, (False,) if args.no_cable else (False, True), estimator, seed
+        controllers,
+        (False,) if args.no_cable else (False, True),
+        estimator,
+        seed,
+        source=args.source,
     )
     files = write_all(result, out)
     print(files[0].read_text(), end="")

@@ -105,7 +105,7 @@ class DRSMC(Controller):
         feedforward: str = "model",
         wrench_filter: float = 1.0 / 30.0,
         wrench_filter_hold: float = float("inf"),
-        hold_after: float = 0.5,
+        hold_after: float = 1.5,
         wrench_timeout: float | None = None,
         torque_limit: np.ndarray | None = None,
     ) -> None:

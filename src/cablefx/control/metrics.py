@@ -43,6 +43,9 @@ class PositioningMetrics:
         The same, in % of the move length.
     rms_error_mm : float
         RMS distance to the (moving) reference over the segment.
+    rms_move_mm : float
+        RMS distance to the reference during the move: from ``t_start`` to ``transient`` s
+        after the reference arrives (NaN when ``t_arrive`` is not given).
     """
 
     steady_error_mm: float
@@ -50,6 +53,7 @@ class PositioningMetrics:
     overshoot_mm: float
     overshoot_pct: float
     rms_error_mm: float
+    rms_move_mm: float = float("nan")
 
 
 def positioning_metrics(
@@ -62,6 +66,8 @@ def positioning_metrics(
     ref_pos: np.ndarray | None = None,
     window: float = 0.2,
     tol_mm: float = 0.1,
+    t_arrive: float | None = None,
+    transient: float = 0.5,
 ) -> PositioningMetrics:
     """Metrics of the segment ``[t_start, t_end]`` of a move to ``target``.
 
@@ -83,6 +89,11 @@ def positioning_metrics(
         Averaging window at the end of the hold, s.
     tol_mm : float
         Settling band, mm.
+    t_arrive : float, optional
+        When the reference reaches ``target``, s (``t_start <= t_arrive <= t_end``).
+    transient : float
+        How long after ``t_arrive`` the move's transient (the overshoot, the cable's swing)
+        is counted in ``rms_move_mm``, s.
     """
     t = np.asarray(t, float)
     pos = np.asarray(pos, float)
@@ -111,5 +122,15 @@ def positioning_metrics(
     else:
         over, over_pct = 0.0, 0.0
     ref = target if ref_pos is None else np.asarray(ref_pos, float)[seg]
-    rms = float(np.sqrt(np.mean(np.sum((ps - ref) ** 2, axis=-1)))) * 1e3
-    return PositioningMetrics(steady, settling, over, over_pct, rms)
+    sq = np.sum((ps - ref) ** 2, axis=-1)
+    rms = float(np.sqrt(np.mean(sq))) * 1e3
+    rms_move = float("nan")
+    if t_arrive is not None:
+        if not (np.isfinite(t_arrive) and t_start <= t_arrive <= t_end):
+            raise ConfigError(
+                f"t_arrive {t_arrive} s lies outside the segment [{t_start}, {t_end}] s"
+            )
+        if not (np.isfinite(transient) and transient >= 0):
+            raise ConfigError(f"transient must be a time >= 0 s, got {transient}")
+        rms_move = float(np.sqrt(np.mean(sq[ts <= t_arrive + transient + 1e-12]))) * 1e3
+    return PositioningMetrics(steady, settling, over, over_pct, rms, rms_move)

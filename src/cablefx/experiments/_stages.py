@@ -280,23 +280,24 @@ def run_control(ctx: StageContext) -> dict[str, Any] | None:
     wanted = ctx.config["controllers"]
     controllers = report.CONTROLLERS if wanted == "all" else tuple(wanted)
     result = report.run_benchmark(
-        controllers, (False, True), estimator, ctx.seed, log=lambda s: None
+        controllers,
+        (False, True),
+        estimator,
+        ctx.seed,
+        log=lambda s: None,
+        source=ctx.config.get("source", "model"),
+        source_params=ctx.config.get("source_params") or None,
     )
     files = report.write_all(result, ctx.out_dir)
-    steady: dict[str, list[float]] = {}
-    for r in result.rows:
-        key = f"{r['controller'].replace('-', '_')}{'' if r['cable'] else '_nocable'}_error_mm"
-        steady.setdefault(key, []).append(float(r["steady_error_mm"]))
-    metrics = {k: float(np.mean(v)) for k, v in steady.items()}
     columns = list(report.COLUMNS)
     return {
         "experiment": "control",
-        "title": "Positioning benchmark: steady error per target",
-        "metrics": {**metrics, "wall_seconds": result.wall_s},
+        "title": "Positioning benchmark: hold and transients per target",
+        "metrics": {**report.headline_metrics(result.rows), "wall_seconds": result.wall_s},
         "columns": columns,
         "rows": [[r.get(c) for c in columns] for r in result.rows],
         "figures": [f.name for f in files if f.suffix == ".png"],
-        "notes": "steady error = mean distance to the target over the last 0.2 s of each hold",
+        "notes": report.NOTES + f" Feature points: {result.config['measurement']}.",
     }
 
 
@@ -436,9 +437,14 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
         Stage(
             "control",
             ("simulate", "configure", "train"),
-            {"controllers": "all", "run": "rcen", "noise_mm": 5.0, "rate_hz": 10.0},
+            # source: the modelled 30 Hz camera (experiments.feature_sources), cheap to run.
+            {"controllers": "all", "run": "rcen", "noise_mm": 5.0, "source": "model"},
             run_control,
-            ("cablefx.experiments.positioning", "cablefx.experiments.control_report"),
+            (
+                "cablefx.experiments.positioning",
+                "cablefx.experiments.control_report",
+                "cablefx.experiments.feature_sources",
+            ),
         )
     )
     stages.append(

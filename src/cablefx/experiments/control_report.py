@@ -37,6 +37,7 @@ COLUMNS = (
     "settling_time_s",
     "overshoot_mm",
     "rms_error_mm",
+    "rms_move_mm",
     "final_dx_mm",
     "final_dy_mm",
 )
@@ -91,7 +92,11 @@ def run_benchmark(
             if name == "drsmc" and estimator is None:
                 log("note: skipping drsmc (no estimator: pass --run RUN or --estimator static)")
                 continue
-            run = bench.run(name, estimator=estimator, seed=seed, **CONTROLLER_PARAMS.get(name, {}))
+            params = dict(CONTROLLER_PARAMS.get(name, {}))
+            if name == "drsmc":
+                # The feedforward's low-pass while moving: one camera frame.
+                params.setdefault("wrench_filter", 1.0 / bench.source.rate)
+            run = bench.run(name, estimator=estimator, seed=seed, **params)
             run.final_xy_mm = final_offset_mm(bench, run)  # type: ignore[attr-defined]
             runs.append(run)
             for m in run.metrics:
@@ -115,7 +120,10 @@ def run_benchmark(
         "task": asdict(task),
         "seed": seed,
         "controllers": list(controllers),
-        "controller_params": CONTROLLER_PARAMS,
+        "controller_params": {
+            **CONTROLLER_PARAMS,
+            "drsmc": {"wrench_filter": 1.0 / ref_bench.source.rate},
+        },
         "measurement": ref_bench.source.describe(),
         "estimator": getattr(estimator, "description", type(estimator).__name__)
         if estimator is not None
@@ -127,6 +135,47 @@ def run_benchmark(
     return BenchmarkResult(
         runs, rows, time.perf_counter() - wall0, time.process_time() - cpu0, config
     )
+
+
+NOTES = (
+    "steady error = mean distance to the target over the last 0.2 s of each hold; "
+    "rms_move = RMS distance to the reference from the move's start to 0.5 s after arrival; "
+    "overshoot = largest excursion past the target along the move; settling = time after "
+    "arrival until the error stays within 0.1 mm."
+)
+
+
+def headline_metrics(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """Means over the targets per controller and cable setting, and the ratios the claims use.
+
+    Keys ``{controller}[_nocable]_{error,rms_move,overshoot,settling}_{mm,s}`` (``-`` becomes
+    ``_``; settling averages the targets that settled), and with the cable
+    ``feedforward_gain_rms_move`` / ``feedforward_gain_overshoot`` (drsmc-nomodel over drsmc:
+    > 1 when the learned feedforward helps during the moves) and ``pid_over_drsmc`` (PID's
+    steady error over DRSMC's).
+    """
+    cols = {
+        "error_mm": "steady_error_mm",
+        "rms_move_mm": "rms_move_mm",
+        "overshoot_mm": "overshoot_mm",
+        "settling_s": "settling_time_s",
+    }
+    out: dict[str, float] = {}
+    groups: dict[tuple[str, bool], list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault((r["controller"], bool(r["cable"])), []).append(r)
+    for (name, cable), rs in groups.items():
+        stem = f"{name.replace('-', '_')}{'' if cable else '_nocable'}"
+        for key, col in cols.items():
+            v = np.array([float(r[col]) for r in rs])
+            out[f"{stem}_{key}"] = float(np.nanmean(v)) if np.isfinite(v).any() else float("nan")
+    for key in ("rms_move", "overshoot"):
+        a, b = out.get(f"drsmc_nomodel_{key}_mm"), out.get(f"drsmc_{key}_mm")
+        if a is not None and b is not None and b > 0:
+            out[f"feedforward_gain_{key}"] = a / b
+    if out.get("drsmc_error_mm", 0) > 0 and "pid_error_mm" in out:
+        out["pid_over_drsmc"] = out["pid_error_mm"] / out["drsmc_error_mm"]
+    return out
 
 
 def _fmt(v: Any) -> str:
@@ -146,8 +195,8 @@ def write_table(result: BenchmarkResult, out: Path) -> list[Path]:
         "|" + "---|" * len(COLUMNS),
         *("| " + " | ".join(_fmt(r[c]) for c in COLUMNS) + " |" for r in result.rows),
         "",
-        f"Whole benchmark: {result.wall_s:.1f} s wall, {result.cpu_s:.1f} s CPU. Settling: "
-        "time after the reference arrives until the error stays within 0.1 mm (– : never).",
+        f"Whole benchmark: {result.wall_s:.1f} s wall, {result.cpu_s:.1f} s CPU. {NOTES} "
+        "– : never settled.",
     ]
     md.write_text("\n".join(lines) + "\n")
     path_csv = out / "positioning.csv"

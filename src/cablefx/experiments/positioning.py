@@ -31,6 +31,9 @@ from cablefx.sim.episode import untwisted_fixture_pose
 from cablefx.sim.scene import Scene
 from cablefx.sim.trajectory import DOWN, Q_HOME
 
+#: The move's transient, for the RMS error "during the move": the move itself and this long
+#: after the reference arrives (the overshoot and most of the cable's swing), s.
+TRANSIENT_S = 0.5
 _BAD_STATE = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
 
 
@@ -384,7 +387,8 @@ class PositioningBench:
 
     def metrics(self, run: Run) -> list[dict[str, float]]:
         """Per-target metrics: steady error (last 0.2 s), settling after arrival (0.1 mm band),
-        overshoot and RMS tracking error over move + hold, mm / s."""
+        overshoot, RMS tracking error over move + hold and during the move (to
+        ``TRANSIENT_S`` after arrival), mm / s."""
         out = []
         for i, seg in enumerate(self.ref.segments):
             pm = positioning_metrics(
@@ -395,6 +399,8 @@ class PositioningBench:
                 seg["t_end"],
                 start=seg["start"],
                 ref_pos=self.ref.pos,
+                t_arrive=seg["t_arrive"],
+                transient=TRANSIENT_S,
             )
             settle = pm.settling_time_s - (seg["t_arrive"] - seg["t_move"])
             out.append(
@@ -404,6 +410,7 @@ class PositioningBench:
                     "settling_time_s": max(0.0, settle) if np.isfinite(settle) else float("nan"),
                     "overshoot_mm": pm.overshoot_mm,
                     "rms_error_mm": pm.rms_error_mm,
+                    "rms_move_mm": pm.rms_move_mm,
                     "max_abs_tau_ratio": float(
                         np.max(np.abs(run.tau) / UR5E.torque_limit[None, :])
                     ),
