@@ -317,11 +317,9 @@ class PositioningBench:
         """The 1 kHz loop: split MuJoCo step, feature frames when they arrive, controller."""
         s, m, d = self.scene, self.scene.model, self.scene.data
         qadr, dadr = s.robot_qpos_index, s.robot_dof_index
-        clamp, ref, source = s.clamp_body_id, self.ref, self.source
-        n = len(ref.t)
+        clamp, ref, source, n = s.clamp_body_id, self.ref, self.source, len(self.ref.t)
         pos, tau_log, q_log = np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 6))
-        w_log = np.full((n, 6), np.nan)
-        held = np.full(6, np.nan)
+        w_log, held = np.full((n, 6), np.nan), np.full(6, np.nan)
         meas: list[tuple[float, float, np.ndarray]] = []
         skipped = frames = 0
         ctrl.reset()
@@ -338,19 +336,17 @@ class PositioningBench:
                 # Acceleration-stage sensors hold the previous step's value: a 1 ms old truth.
                 held = s.cable_wrench()
                 state["cable_wrench"], state["wrench_time"] = held, tk
-            elif wants == "estimate":
-                frame = source.poll(k, tk)
-                if frame is not None:
-                    frames += 1
-                    if record:
-                        meas.append((tk, frame.capture_time, frame.positions.copy()))
-                    w = _estimate(estimator, tk, frame, twist_of)
-                    if np.isfinite(w).all():
-                        # The estimate describes the cable when the frame was captured.
-                        held = w
-                        state["cable_wrench"], state["wrench_time"] = w, frame.capture_time
-                    else:
-                        skipped += 1  # keep the previous estimate
+            elif wants == "estimate" and (frame := source.poll(k, tk)) is not None:
+                frames += 1
+                if record:
+                    meas.append((tk, frame.capture_time, frame.positions.copy()))
+                w = _estimate(estimator, tk, frame, twist_of)
+                if np.isfinite(w).all():
+                    # The estimate describes the cable when the frame was captured.
+                    held = w
+                    state["cable_wrench"], state["wrench_time"] = w, frame.capture_time
+                else:
+                    skipped += 1  # keep the previous estimate
             tau = ctrl.update(tk, state, {"q": ref.q[k], "qd": ref.qd[k], "qdd": ref.qdd[k]})
             d.ctrl[:6] = tau
             pos[k], tau_log[k], q_log[k], w_log[k] = d.xpos[clamp], tau, q, held
