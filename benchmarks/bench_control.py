@@ -1,6 +1,7 @@
 """Whole positioning benchmark (all controllers, with and without cable) and its cost.
 
-    python benchmarks/bench_control.py [--run RUN | --estimator static] [--out DIR] [--profile]
+    python benchmarks/bench_control.py [--run RUN | --estimator static] [--source NAME]
+        [--out DIR] [--profile]
 
 Prints the table, the wall and CPU time of the whole benchmark (target: < 5 min on 2 cores) and,
 with ``--profile``, the cost per 1 kHz tick split into controller update and MuJoCo step.
@@ -52,6 +53,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--run", help="trained run (CableEffectEstimator.load)")
     p.add_argument("--estimator", choices=["static"], help="stand-in when there is no run")
+    p.add_argument("--source", default="model", help="feature source: model | rendered | white")
     p.add_argument("--out", default="control-bench", help="output directory")
     p.add_argument("--profile", action="store_true")
     args = p.parse_args()
@@ -65,7 +67,7 @@ def main() -> None:
         est = static_estimator_for
     else:
         est = None
-    result = run_benchmark(estimator=est)
+    result = run_benchmark(estimator=est, source=args.source)
     files = write_all(result, Path(args.out))
     print(files[0].read_text())
     print(f"whole benchmark: {result.wall_s:.1f} s wall, {result.cpu_s:.1f} s CPU (target < 300 s)")
