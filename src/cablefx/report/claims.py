@@ -253,26 +253,63 @@ def _pid(get: Results) -> Outcome:
 
 
 def _feedforward(get: Results) -> Outcome:
+    """No worse than no model at the hold, and (where the stage measured the moves) ≥ 2×
+    better during them, in RMS error or overshoot (issue 13's goal)."""
     model, none = get("control", "drsmc_error_mm"), get("control", "drsmc_nomodel_error_mm")
-    ok = model < none
-    ours = f"{fmt_value(model)} with vs {fmt_value(none)} without"
-    why = f"with the learned feedforward the hold error is {model / none:.1f}× that without it"
+    hold_ok = model <= none
+    try:
+        gain = max(
+            get("control", "feedforward_gain_rms_move"),
+            get("control", "feedforward_gain_overshoot"),
+        )
+    except Missing:
+        gain = None
+    ours = f"hold {fmt_value(model)} vs {fmt_value(none)} without"
+    if gain is not None:
+        ours += f"; moves {fmt_value(gain)}× better"
+    ok = hold_ok and (gain is None or gain >= FEEDFORWARD_GAIN)
+    why = (
+        f"at the hold the learned feedforward gives {model / none:.2f}× the error without it"
+        if not hold_ok
+        else f"during the moves it is {gain:.2f}× better than no model, under "
+        f"{FEEDFORWARD_GAIN:g}× (a 30 Hz camera delays the estimate; docs/drsmc.md)"
+    )
     return Outcome(ours, MET if ok else NOT_MET, "" if ok else why)
 
 
+#: The feedforward's required gain over no model during the moves (RMS or overshoot).
+FEEDFORWARD_GAIN = 2.0
+#: Largest camera/true-point force-error ratio by speed (m/s, upper end of the band).
+CAMERA_RATIO = ((0.25, 1.2), (0.5, 1.5), (math.inf, 2.0))
+#: Largest share of markers missing at the top speed.
+CAMERA_MISSING = 0.2
+
+
 def _camera(get: Results) -> Outcome:
+    """Camera over true-point RCEN force error per speed, tracked points where measured."""
     tags = sorted(
         (float(m.group(1).replace("p", ".")), m.group(1))
         for k in get.keys("camera")
-        if (m := re.fullmatch(r"rcen_force_camera_([0-9p]+)", k))
+        if (m := re.fullmatch(r"rcen_force_truth_([0-9p]+)", k))
     )
     if not tags:
-        raise Missing("camera: rcen_force_camera_*")
-    speed, tag = tags[-1]
-    cam, truth = get("camera", f"rcen_force_camera_{tag}"), get("camera", f"rcen_force_truth_{tag}")
-    ours = f"{fmt_value(cam)} vs {fmt_value(truth)} (true points) at {speed:g} m/s"
-    why = f"camera points raise RCEN's force error {cam / truth:.1f}× at {speed:g} m/s"
-    return Outcome(ours, NOT_COMPARABLE, why)
+        raise Missing("camera: rcen_force_truth_*")
+    tracked = all(f"rcen_force_tracked_{t}" in get.keys("camera") for _, t in tags)
+    kind = "tracked" if tracked else "camera"
+    ratios, bad = [], []
+    for speed, tag in tags:
+        r = get("camera", f"rcen_force_{kind}_{tag}") / get("camera", f"rcen_force_truth_{tag}")
+        ratios.append(r)
+        bound = next(b for top, b in CAMERA_RATIO if speed <= top)
+        if r > bound:
+            bad.append(f"{r:.2f}× at {speed:g} m/s (goal ≤ {bound:g}×)")
+    top_speed, top = tags[-1]
+    missing = get("camera", f"missing_rate_{top}")
+    if missing > CAMERA_MISSING:
+        bad.append(f"{missing:.0%} of markers missing at {top_speed:g} m/s")
+    speeds = " / ".join(f"{v:g}" for v, _ in tags)
+    ours = f"{' / '.join(f'{r:.2f}' for r in ratios)} at {speeds} m/s ({kind})"
+    return Outcome(ours, NOT_MET if bad else MET, "; ".join(bad))
 
 
 _F_T = ("N", "N·m")
@@ -329,17 +366,16 @@ CLAIMS: list[ClaimSpec] = [
         "our PID gains and cable differ from the paper's (docs/drsmc.md)",
     ),
     ClaimSpec(
-        "Learned feedforward beats no model at the hold (DRSMC)",
+        "Learned feedforward (project goal): no worse at the hold, ≥ 2× better in the moves",
         "implied",
-        "mm",
+        "mm / ×",
         _feedforward,
-        "at a hold the ESO rejects a constant residual exactly, so an estimate's error only "
-        "adds to it; the feedforward's value is in the transients; see docs/drsmc.md, section 4",
+        "the paper shows the feedforward helps; it reports no hold-vs-move split (docs/drsmc.md)",
     ),
     ClaimSpec(
-        "RCEN on camera-measured points at speed",
+        "RCEN on camera points (project goal): force error ≤ 1.2× / 1.5× / 2.0× true points",
         "not reported",
-        "N",
+        "× true points",
         _camera,
         "the paper's real-robot data are all camera-measured, with no true-point reference",
     ),
