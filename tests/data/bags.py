@@ -11,14 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-UR = (
-    "shoulder_pan_joint",
-    "shoulder_lift_joint",
-    "elbow_joint",
-    "wrist_1_joint",
-    "wrist_2_joint",
-    "wrist_3_joint",
-)
+from cablefx.data.importers.rosbag import UR_JOINTS as UR
+
 EPISODE_GAP_S = 5.0
 T0_S = 1_700_000_000  # a wall-clock epoch, as a real bag has
 

@@ -169,7 +169,7 @@ def test_bad_poses_files(tmp_path, noiseless):
     with pytest.raises(DataError, match="does not exist"):
         load_poses(tmp_path / "none.npz")
     (tmp_path / "p.npz").write_text("not a zip")
-    with pytest.raises(DataError, match=r"p.npz is not a readable \.npz file"):
+    with pytest.raises(DataError, match=r"cannot read .*p\.npz as an \.npz file"):
         load_poses(tmp_path / "p.npz")
     np.savez(tmp_path / "o.npz", wrench=np.array([{"a": 1}], dtype=object))
     with pytest.raises(DataError, match=r"o.npz is not a readable \.npz file"):

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import json
 import os
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +31,7 @@ from scipy.spatial.transform import Rotation
 from cablefx.config.cable import CableSpec
 from cablefx.config.errors import ConfigError, DataError
 from cablefx.config.jsonio import atomic_write_bytes, write_json
+from cablefx.config.npz import read_npz
 from cablefx.sim.scene import check_pose
 from cablefx.sim.static import clamp_frame, static_wrench
 
@@ -182,7 +182,7 @@ def load_poses(path: str | os.PathLike[str]) -> StaticPoses:
     if not path.is_file():
         raise DataError(f"poses file {path} does not exist")
     if path.suffix.lower() == ".npz":
-        raw = _read_npz(path)
+        raw = read_npz(path)
     elif path.suffix.lower() == ".json":
         try:
             raw = json.loads(path.read_text(encoding="utf-8"))
@@ -206,21 +206,6 @@ def load_poses(path: str | os.PathLike[str]) -> StaticPoses:
         return StaticPoses(**{k: raw.get(k) for k in (*REQUIRED_KEYS, *MARKER_KEYS)})
     except DataError as exc:
         raise DataError(f"{path}: {exc}") from None
-
-
-def _read_npz(path: Path) -> dict[str, np.ndarray]:
-    """The arrays of an ``.npz`` file, never unpickling (object arrays are refused)."""
-    out = {}
-    try:
-        with zipfile.ZipFile(path) as zf:
-            for name in zf.namelist():
-                if not name.endswith(".npy"):
-                    raise DataError(f"{path}: {name!r} is not an array (.npy) entry")
-                with zf.open(name) as fh:
-                    out[name[: -len(".npy")]] = np.lib.format.read_array(fh, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise DataError(f"{path} is not a readable .npz file ({exc})") from None
-    return out
 
 
 def _nulls_to_nan(value: object) -> object:

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -13,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from cablefx.config.errors import ConfigError, DataError
+from cablefx.config.npz import read_npz
 from cablefx.data.recording import INPUTS, RecordingWriter
 
 #: Keys of an ``.npz`` recording besides the ``INPUTS`` (docs/recordings.md).
@@ -156,22 +156,6 @@ def _write(
     writer.finalize()
 
 
-def _read_npz(path: Path) -> dict[str, np.ndarray]:
-    """The arrays of an ``.npz`` (a zip of ``.npy`` files), each read with pickles refused
-    (``np.lib.format.read_array(allow_pickle=False)``): nothing read is ever executed."""
-    out = {}
-    try:
-        with zipfile.ZipFile(path) as zf:
-            for name in zf.namelist():
-                if not name.endswith(".npy"):
-                    raise DataError(f"{path}: {name!r} is not an array (.npy) member")
-                with zf.open(name) as fh:
-                    out[name[:-4]] = np.lib.format.read_array(fh, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile) as exc:
-        raise DataError(f"cannot read {path} as an .npz recording: {exc}") from None
-    return out
-
-
 def from_npz(path: str | os.PathLike[str], root: str | os.PathLike[str], **options: Any) -> Path:
     """:func:`from_arrays` on the arrays of an ``.npz`` file (read without pickles).
 
@@ -179,7 +163,7 @@ def from_npz(path: str | os.PathLike[str], root: str | os.PathLike[str], **optio
     in ``options``, ``arc_lengths``, ``cable_length`` and ``marker_names``; another key is
     refused (a typo would otherwise drop a column silently).
     """
-    arrays = _read_npz(Path(path))
+    arrays = read_npz(Path(path))
     unknown = sorted(set(arrays) - set(NPZ_KEYS) - set(INPUTS))
     if unknown:
         raise DataError(f"{path}: unknown arrays {unknown}; valid: {[*NPZ_KEYS, *INPUTS]}")
