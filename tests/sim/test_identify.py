@@ -172,7 +172,7 @@ def test_bad_poses_files(tmp_path, noiseless):
     with pytest.raises(DataError, match=r"cannot read .*p\.npz as an \.npz file"):
         load_poses(tmp_path / "p.npz")
     np.savez(tmp_path / "o.npz", wrench=np.array([{"a": 1}], dtype=object))
-    with pytest.raises(DataError, match=r"o.npz is not a readable \.npz file"):
+    with pytest.raises(DataError, match=r"cannot read .*o\.npz as an \.npz file"):
         load_poses(tmp_path / "o.npz")  # object arrays would need unpickling: refused
     (tmp_path / "p.csv").write_text("1,2\n")
     with pytest.raises(DataError, match=r"must end in \.json or \.npz"):
