@@ -18,7 +18,14 @@ def test_stats_json_holds_the_coverage_histograms(dataset_dir, config):
     stats = json.loads((dataset_dir / "meta/stats.json").read_text())
     cov = stats["coverage"]
     frames = config.n_episodes * config.frames_per_episode
-    for key in ("speed_m_s", "tilt_x_deg", "tilt_y_deg", "clamp_x_m", "clamp_z_m"):
+    for key in (
+        "speed_m_s",
+        "clamp_acc_m_s2",
+        "tilt_x_deg",
+        "tilt_y_deg",
+        "clamp_x_m",
+        "clamp_z_m",
+    ):
         h = cov["histograms"][key]
         assert sum(h["counts"]) + h["outside"] == frames
         assert len(h["edges"]) == len(h["counts"]) + 1
@@ -95,3 +102,19 @@ def test_a_trajectory_without_a_name_is_refused_before_anything_is_written(tmp_p
     with pytest.raises(ConfigError, match="trajectory must have a name"):
         generate(config, tmp_path / "x", workers=1, progress=False, trajectory=lambda *a: None)
     assert not (tmp_path / "x").exists()
+
+
+def test_acceleration_histogram_differentiates_the_clamp_velocity_over_time():
+    acc = CoverageStats()
+    t = np.linspace(0.0, 2.0, 41)
+    twist = np.zeros((41, 6))
+    twist[:, 0] = 3.2 * t  # 3.2 m/s² along x (inside a bin, not on an edge)
+    quat = np.tile([0.0, 0.0, 1.0, 0.0], (41, 1))
+    acc.update(
+        {"time": t, "clamp_twist": twist, "clamp_quat": quat, "clamp_pos": np.zeros((41, 3))}, {}
+    )
+    h = acc.to_dict()["histograms"]["clamp_acc_m_s2"]
+    k = int(np.argmax(h["counts"]))
+    assert h["counts"][k] == 41 and h["edges"][k] < 3.2 < h["edges"][k + 1]
+    acc.update({"clamp_twist": twist, "clamp_quat": quat, "clamp_pos": np.zeros((41, 3))}, {})
+    assert sum(acc.to_dict()["histograms"]["clamp_acc_m_s2"]["counts"]) == 41  # no time: left out

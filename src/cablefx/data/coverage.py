@@ -1,6 +1,7 @@
 """Coverage summary of a data set: what motions it holds (``meta/stats.json["coverage"]``).
 
-Histograms on fixed bin edges (so that they add up one episode at a time) of the clamp speed,
+Histograms on fixed bin edges (so that they add up one episode at a time) of the clamp speed
+and acceleration,
 the tool tilt about world x and y and its yaw, the clamp position and the fixture position,
 plus the episodes per motion family; :func:`plot_coverage` draws them for the report and
 :func:`coverage_result` gives a stage-style table. See docs/trajectories.md, "Coverage".
@@ -16,9 +17,11 @@ import numpy as np
 
 from cablefx.config.errors import DataError
 
-#: Bin edges: speed m/s, angles deg, positions m (robot base frame).
+#: Bin edges: speed m/s, acceleration m/s², angles deg, positions m (robot base frame).
 EDGES: dict[str, np.ndarray] = {
     "speed_m_s": np.linspace(0.0, 2.0, 41),
+    # the clamp's acceleration: what a small workspace region changes at a given speed
+    "clamp_acc_m_s2": np.linspace(0.0, 20.0, 41),
     "tilt_x_deg": np.linspace(-30.0, 30.0, 31),
     "tilt_y_deg": np.linspace(-30.0, 30.0, 31),
     "yaw_deg": np.linspace(-30.0, 30.0, 31),
@@ -60,11 +63,16 @@ class CoverageStats:
         self.outside[key] += int(len(values) - c.sum())
 
     def update(self, arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any] | None) -> None:
-        """Add one episode: its arrays (``clamp_twist``, ``clamp_quat``, ``clamp_pos``) and the
+        """Add one episode: its arrays (``clamp_twist``, ``clamp_quat``, ``clamp_pos``; ``time``
+        for the acceleration, which is left out without it) and the
         ``meta`` of its episodes.jsonl record (``fixture_position``, ``motion``)."""
         from cablefx.sim.orientation import tool_angles
 
-        self._add("speed_m_s", np.linalg.norm(np.asarray(arrays["clamp_twist"])[:, :3], axis=1))
+        v = np.asarray(arrays["clamp_twist"], dtype=float)[:, :3]
+        self._add("speed_m_s", np.linalg.norm(v, axis=1))
+        t = np.asarray(arrays.get("time", ()), dtype=float)
+        if len(t) == len(v) >= 2 and np.all(np.diff(t) > 0):
+            self._add("clamp_acc_m_s2", np.linalg.norm(np.gradient(v, t, axis=0), axis=1))
         ang = np.degrees(tool_angles(_quat_to_rot(np.asarray(arrays["clamp_quat"], float))))
         for k, name in enumerate(("tilt_x_deg", "tilt_y_deg", "yaw_deg")):
             self._add(name, ang[:, k])
@@ -144,7 +152,7 @@ def coverage_result(stats_or_dir: Any) -> dict[str, Any]:
 
 def _label(key: str) -> str:
     """'speed_m_s' -> 'speed (m/s)', 'tilt_x_deg' -> 'tilt x (°)', 'clamp_x_m' -> 'clamp x (m)'."""
-    for suffix, unit in (("_m_s", "m/s"), ("_deg", "°"), ("_m", "m")):
+    for suffix, unit in (("_m_s2", "m/s²"), ("_m_s", "m/s"), ("_deg", "°"), ("_m", "m")):
         if key.endswith(suffix):
             return f"{key[: -len(suffix)].replace('_', ' ')} ({unit})"
     return key.replace("_", " ")
