@@ -63,3 +63,24 @@ def test_stage_is_in_the_reproduce_graph():
     stages = {s.name: s for s in default_stages(tiny_budget(), finish=(report_stage,))}
     assert stages["generalization"].deps == ("simulate", "configure", "train")
     assert "generalization" in stages["report"].deps
+
+
+def test_heldout_families_do_not_follow_the_training_distribution():
+    """The held-out motions are fixed definitions: a training set drawn with sub-regions,
+    edge-held tilts, another box or fixture box still gets the same held-out configuration."""
+    from dataclasses import replace
+
+    from cablefx.sim.config import FixtureConfig, SimConfig, TrajectoryConfig
+
+    base = SimConfig(episode_duration=3.0)
+    other = base.replace(
+        trajectory=TrajectoryConfig(center=(0.4, 0.1, 0.3), region_scale=(0.3, 0.7), tilt_edge=1),
+        fixture=FixtureConfig(center=(0.35, 0.0, -0.2), half_size=(0.1, 0.1, 0.05)),
+    )
+    for fam in g.FAMILIES:
+        a, b = (g.heldout_config(c, fam, 2, 3.0, 0) for c in (base, other))
+        assert a.trajectory == b.trajectory and a.fixture == b.fixture
+        assert a.trajectory.region_scale == (1.0, 1.0) and a.trajectory.tilt_edge == 0.0
+        assert replace(a.fixture, twist_range=0.3) == FixtureConfig(**g.HELDOUT_FIXTURE)
+    shifted = g.heldout_config(other, "shifted_region", 2, 3.0, 0).trajectory
+    assert shifted.center == g.FAMILIES["shifted_region"]["center"]

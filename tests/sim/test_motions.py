@@ -10,6 +10,7 @@ from cablefx.sim.episode import episode_trajectory
 from cablefx.sim.motions import (
     Trajectory,
     check_names,
+    episode_region,
     get_trajectory,
     register_trajectory,
     timed_reference,
@@ -177,6 +178,12 @@ def test_legacy_episode_draws_exactly_what_the_old_episode_did():
         ({"yaw": -0.1}, "yaw"),
         ({"tilt_floor": 1.0}, "tilt_floor"),
         ({"orientation_spacing": 0.0}, "orientation_spacing"),
+        ({"tilt_edge": 1.5}, "tilt_edge"),
+        ({"tilt_edge": float("nan")}, "tilt_edge"),
+        ({"region_scale": (0.0, 1.0)}, "region_scale"),
+        ({"region_scale": (0.8, 0.5)}, "region_scale"),
+        ({"region_scale": (0.5, 1.2)}, "region_scale"),
+        ({"region_scale": 0.5}, "region_scale"),
     ],
 )
 def test_orientation_settings_are_validated(bad, match):
@@ -188,3 +195,64 @@ def test_motions_from_json_lists_compare_equal():
     cfg = TrajectoryConfig(motions=[["chaotic", 1], ["lissajous", 2]])
     assert cfg.motions == (("chaotic", 1), ("lissajous", 2))
     assert SimConfig.from_dict(SimConfig(trajectory=cfg).to_dict()).trajectory == cfg
+
+
+def test_tilt_edge_holds_an_axis_at_the_edge_of_its_range():
+    from cablefx.sim.orientation import EDGE_BAND
+
+    cfg = TrajectoryConfig(tilt=0.4, tilt_edge=1.0)
+    for seed in range(4):
+        rng = np.random.default_rng(seed)
+        ang = tool_angles(orientation_along(cfg, np.linspace(0, 20, 2001), rng))
+        assert np.abs(ang[:, :2]).min() >= EDGE_BAND * 0.4 - 1e-9
+        assert np.abs(ang[:, :2]).max() <= 0.4 + 1e-9
+        assert np.all(np.abs(np.sign(ang[:, :2]).sum(axis=0)) == len(ang))  # one side each
+
+
+def test_tilt_edge_puts_more_frames_near_the_edge_than_uniform_knots():
+    s = np.linspace(0, 10, 1001)
+
+    def beyond(edge):
+        cfg = TrajectoryConfig(tilt=0.4, tilt_edge=edge)
+        ang = [tool_angles(orientation_along(cfg, s, np.random.default_rng(k))) for k in range(60)]
+        return float((np.abs(np.vstack(ang)[:, :2]) > 0.8 * 0.4).mean())
+
+    uniform, edged = beyond(0.0), beyond(0.4)
+    assert uniform < 0.05 and edged > 2 * uniform
+
+
+def test_episode_region_is_a_sub_box_and_draws_nothing_when_whole():
+    cfg = TrajectoryConfig(region_scale=(0.5, 0.8))
+    c, h = np.asarray(cfg.center), np.asarray(cfg.half_size)
+    for seed in range(20):
+        sub = episode_region(cfg, np.random.default_rng(seed))
+        scale = np.asarray(sub.half_size) / h
+        assert np.allclose(scale, scale[0]) and 0.5 <= scale[0] <= 0.8
+        lo, hi = np.asarray(sub.center) - sub.half_size, np.asarray(sub.center) + sub.half_size
+        assert np.all(lo >= c - h - 1e-12) and np.all(hi <= c + h + 1e-12)
+        assert sub.region_scale == (1.0, 1.0) and episode_region(sub, None) is sub
+    whole = TrajectoryConfig(region_scale=(1.0, 1.0))
+    rng = np.random.default_rng(3)
+    before = rng.bit_generator.state
+    assert episode_region(whole, rng) is whole and rng.bit_generator.state == before
+
+
+def test_episode_records_its_region_and_the_clamp_stays_inside_it():
+    config = SimConfig(episode_duration=4.0, trajectory=TrajectoryConfig(region_scale=(0.5, 0.6)))
+    for i in range(3):
+        tr, _, _, _ = episode_trajectory(config, i)
+        reg = tr.motion["region"]
+        pos, _ = _clamp(tr)
+        # the chaotic orbit may reach 1.3 x the box (docs/trajectories.md, section 1)
+        out = np.abs(pos - reg["center"]) / np.asarray(reg["half_size"])
+        assert out.max() <= 1.3 + 1e-6, (tr.motion["family"], out.max())
+
+
+def test_data_sets_without_the_new_fields_draw_as_before():
+    """An info.json written before region_scale / tilt_edge: the whole box, uniform knots."""
+    d = SimConfig(episode_duration=3.0).to_dict()
+    for key in ("region_scale", "tilt_edge"):
+        del d["trajectory"][key]
+    old = SimConfig.from_dict(d).trajectory
+    assert old.region_scale == (1.0, 1.0) and old.tilt_edge == 0.0
+    assert old.orientation == "independent" and len(old.motions) == 3

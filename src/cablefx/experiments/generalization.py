@@ -42,12 +42,24 @@ FAMILIES: dict[str, dict[str, Any]] = {
     },
     "edge_tilt": {"motions": (("chaotic", 0.5), ("lissajous", 0.5)), "tilt_floor": 0.8},
 }
+#: What every held-out family starts from, whatever the training set drew: the workspace box
+#: and fixture box of the data sets issue 12 was measured on, no per-episode region or edge-held
+#: tilt. The families are fixed definitions, so a change to the training distribution is
+#: measured on the same held-out motions (bit for bit: the same draws, the same seed).
+HELDOUT_BASE: dict[str, Any] = {
+    "center": (0.45, 0.0, 0.33),
+    "half_size": (0.25, 0.45, 0.2),
+    "region_scale": (1.0, 1.0),
+    "tilt_edge": 0.0,
+}
+HELDOUT_FIXTURE: dict[str, Any] = {"center": (0.4, 0.0, -0.3), "half_size": (0.12, 0.15, 0.0)}
 FEATURES = ["time", "node_pos", "wrench", "clamp_twist"]
 
 
 def heldout_config(train_config: Any, family: str, episodes: int, seconds: float, seed: int):
-    """The SimConfig of one held-out family: the training set's cable, physics, speed range
-    and fixture box, with the family's motion, ``episodes`` x ``seconds`` s."""
+    """The SimConfig of one held-out family: the training set's cable, physics and speed
+    range, ``HELDOUT_BASE``/``HELDOUT_FIXTURE`` and the family's motion, ``episodes`` x
+    ``seconds`` s."""
     from dataclasses import replace
 
     from cablefx.sim.config import LEGACY_TRAJECTORY
@@ -57,9 +69,10 @@ def heldout_config(train_config: Any, family: str, episodes: int, seconds: float
         defaults = type(traj)()
         legacy = {k: getattr(defaults, k) for k in LEGACY_TRAJECTORY}
         traj = replace(traj, **legacy, tilt=defaults.tilt)
-    traj = replace(traj, **FAMILIES[family])
+    traj = replace(traj, **{**HELDOUT_BASE, **FAMILIES[family]})
     return train_config.replace(
         trajectory=traj,
+        fixture=replace(train_config.fixture, **HELDOUT_FIXTURE),
         n_episodes=int(episodes),
         episode_duration=float(seconds),
         seed=HELDOUT_SEED + int(seed),

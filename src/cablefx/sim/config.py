@@ -20,7 +20,14 @@ ORIENTATIONS = ("independent", "orbit")
 #: episodes, smooth closed curves and point-to-point moves with rests for the rest.
 DEFAULT_MOTIONS = (("chaotic", 0.5), ("lissajous", 0.25), ("point_to_point", 0.25))
 #: What a data set written before the motion families existed was made with (SimConfig.from_dict).
-LEGACY_TRAJECTORY = {"motions": (("chaotic", 1.0),), "orientation": "orbit", "yaw": 0.0}
+LEGACY_TRAJECTORY = {
+    "motions": (("chaotic", 1.0),),
+    "orientation": "orbit",
+    "yaw": 0.0,
+    # Written before the per-episode region and tilt window: the whole box, uniform knots.
+    "region_scale": (1.0, 1.0),
+    "tilt_edge": 0.0,
+}
 
 
 def _finite(name: str, *values: float) -> None:
@@ -143,6 +150,17 @@ class SimSettings:
         return round(1.0 / (self.timestep * self.record_hz))
 
 
+def _fraction_range(cfg: Any, name: str) -> None:
+    """Check ``cfg.<name>`` is (low, high) with 0 < low <= high <= 1; store it as a tuple."""
+    v = getattr(cfg, name)
+    if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) != 2:
+        raise ConfigError(f"{name} must be (low, high) fractions, got {v!r}")
+    _finite(name, *v)
+    if not 0 < v[0] <= v[1] <= 1:
+        raise ConfigError(f"{name} must satisfy 0 < low <= high <= 1, got {tuple(v)}")
+    object.__setattr__(cfg, name, (float(v[0]), float(v[1])))
+
+
 @dataclass(frozen=True)
 class TrajectoryConfig:
     """Gripper trajectories inside a workspace box (robot base frame, m).
@@ -158,6 +176,11 @@ class TrajectoryConfig:
         or 'logistic'.
     center, half_size : tuple of 3 floats
         Workspace box for the clamp origin, m.
+    region_scale : (float, float)
+        Per episode, the motion runs in a sub-box of the workspace box: its half-size is the
+        box's times a factor drawn uniformly in this range, placed uniformly inside the box
+        (smaller regions: tighter turns, higher accelerations at a given speed, and clamp
+        positions near the box's faces). ``(1, 1)``: the whole box, nothing drawn.
     orientation : str
         'independent' (default): the tool tilts about world x and about world y, and spins
         about its own axis, each drawn independently of the others and of the path.
@@ -168,6 +191,11 @@ class TrajectoryConfig:
         'orbit': largest tilt of the tool axis away from straight down, rad.
     yaw : float
         Largest spin of the tool about its own axis ('independent'), rad.
+    tilt_edge : float
+        'independent': per episode and tilt axis, the probability that the axis keeps to the
+        edge of its range for the whole episode (knots in [0.6, 1] x ``tilt`` on one side,
+        ``cablefx.sim.orientation.EDGE_BAND``); otherwise its knots are uniform over the range.
+        0: always uniform, nothing drawn.
     tilt_floor : float
         In [0, 1): with > 0 every orientation knot tilts by at least ``tilt_floor * tilt`` about
         each axis (a fixed sign per episode): the edge of the range, for held-out tests.
@@ -194,9 +222,11 @@ class TrajectoryConfig:
     system: str = "lorenz"
     center: tuple[float, float, float] = (0.45, 0.0, 0.33)
     half_size: tuple[float, float, float] = (0.25, 0.45, 0.2)
+    region_scale: tuple[float, float] = (0.5, 1.0)
     orientation: str = "independent"
     tilt: float = 0.42
     yaw: float = 0.35
+    tilt_edge: float = 0.4
     tilt_floor: float = 0.0
     orientation_spacing: float = 0.5
     speed_range: tuple[float, float] = (0.1, 1.0)
@@ -275,12 +305,15 @@ class TrajectoryConfig:
             )
         if self.orientation == "orbit" and [n for n, _ in self.motions] != ["chaotic"]:
             raise ConfigError("orientation 'orbit' exists only for motions (('chaotic', 1.0),)")
-        for name in ("yaw", "tilt_floor", "orientation_spacing"):
+        for name in ("yaw", "tilt_edge", "tilt_floor", "orientation_spacing"):
             _finite(name, getattr(self, name))
         if not 0 <= self.tilt < math.pi / 2 or not 0 <= self.yaw <= math.pi:
             raise ConfigError(
                 f"tilt must be in [0, pi/2) and yaw in [0, pi] rad, got {self.tilt}, {self.yaw}"
             )
+        _fraction_range(self, "region_scale")
+        if not 0 <= self.tilt_edge <= 1:
+            raise ConfigError(f"tilt_edge must be a probability in [0, 1], got {self.tilt_edge}")
         if not 0 <= self.tilt_floor < 1:
             raise ConfigError(f"tilt_floor must be in [0, 1), got {self.tilt_floor}")
         if self.orientation_spacing <= 0:

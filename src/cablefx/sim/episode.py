@@ -17,7 +17,13 @@ from cablefx.config.errors import ConfigError, SimulationError
 from cablefx.config.robot import UR5E
 from cablefx.sim.config import SimConfig
 from cablefx.sim.initial_shape import initial_frames
-from cablefx.sim.motions import choose_family, describe, get_trajectory
+from cablefx.sim.motions import (
+    BUILTIN_FAMILIES,
+    choose_family,
+    describe,
+    episode_region,
+    get_trajectory,
+)
 from cablefx.sim.scene import Scene
 from cablefx.sim.schema import CAMERA_FEATURES, FEATURES, EpisodeResult, frame_shape
 
@@ -90,15 +96,21 @@ def episode_trajectory(config: SimConfig, index: int, trajectory=None):
         gen = get_trajectory(name)
     else:
         gen, name = trajectory, getattr(trajectory, "name", describe(trajectory)["name"])
+    # the episode's sub-box of the workspace: built-in families only (a custom generator keeps
+    # the configured box, its geometry is its own)
+    builtin = trajectory is None and name in BUILTIN_FAMILIES
+    region = episode_region(traj_cfg, rng) if builtin else traj_cfg
     legacy = traj_cfg.orientation == "orbit"  # old data sets: one draw, as they were made
     for attempt in range(1, 2 if legacy else ATTEMPTS + 1):
         try:
-            traj = gen(traj_cfg, config.episode_duration, speed, rng, dt=dt)
+            traj = gen(region, config.episode_duration, speed, rng, dt=dt)
             break
         except SimulationError:
             if legacy or attempt == ATTEMPTS:
                 raise
     traj.motion = {**traj.motion, "family": name}  # the name it was drawn by
+    if region is not traj_cfg:
+        traj.motion["region"] = {"center": list(region.center), "half_size": list(region.half_size)}
     return traj, speed, rng, attempt
 
 

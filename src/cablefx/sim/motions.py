@@ -124,6 +124,34 @@ def choose_family(cfg: TrajectoryConfig, rng: np.random.Generator) -> str:
     return names[int(rng.choice(len(names), p=w / w.sum()))]
 
 
+def episode_region(cfg: TrajectoryConfig, rng: np.random.Generator) -> TrajectoryConfig:
+    """The episode's workspace region: ``cfg`` with a sub-box of its box (``region_scale``).
+
+    The half-size is the box's times a factor uniform in ``cfg.region_scale``; the centre is
+    uniform where the sub-box fits inside the box. ``region_scale = (1, 1)`` returns ``cfg``
+    unchanged and draws nothing (older data sets keep their random stream).
+
+    Returns
+    -------
+    TrajectoryConfig
+        With ``center``/``half_size`` of the region (m) and ``region_scale = (1, 1)``, so that
+        a generator handed it draws no region again.
+    """
+    if tuple(cfg.region_scale) == (1.0, 1.0):
+        return cfg
+    from dataclasses import replace
+
+    scale = float(rng.uniform(*cfg.region_scale))
+    half = np.asarray(cfg.half_size, dtype=float)
+    centre = np.asarray(cfg.center, dtype=float) + (1.0 - scale) * half * rng.uniform(-1, 1, 3)
+    return replace(
+        cfg,
+        center=tuple(float(c) for c in centre),
+        half_size=tuple(float(h) for h in scale * half),
+        region_scale=(1.0, 1.0),
+    )
+
+
 def describe(generator: Any) -> dict[str, Any]:
     """JSON description of a generator for ``meta/info.json``: name and class."""
     cls = type(generator)
@@ -363,3 +391,5 @@ class Chaotic:
 
 for _gen in (Chaotic(), Lissajous(), PointToPoint()):
     register_trajectory(_gen.name, _gen)
+#: The families that draw their workspace region per episode (:func:`episode_region`).
+BUILTIN_FAMILIES = ("chaotic", "lissajous", "point_to_point")

@@ -16,6 +16,9 @@ from scipy.interpolate import BSpline
 from cablefx.sim.config import TrajectoryConfig
 
 # Clamp x axis straight down, y along world +y, z = x cross y = world +x ... (right-handed).
+#: Inner edge of the band an edge-held tilt axis keeps to, as a fraction of the tilt range
+#: (0.6 x 24 deg = 14.4 deg: the frames sit at 15-24 deg, where uniform knots rarely go).
+EDGE_BAND = 0.6
 DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 
 
@@ -55,12 +58,21 @@ def tool_angles(rot: np.ndarray) -> np.ndarray:
 
 
 def _knots(cfg: TrajectoryConfig, n: int, rng: np.random.Generator) -> np.ndarray:
-    """Knot angles (n, 3): tilt x, tilt y, yaw, rad, independent uniform draws."""
+    """Knot angles (n, 3): tilt x, tilt y, yaw, rad, independent uniform draws (a tilt axis
+    may keep to the edge of its range for the episode, see ``TrajectoryConfig.tilt_edge``)."""
     if cfg.tilt_floor > 0:
         # edge of the range: |tilt| in [floor, 1] x tilt, one sign per axis and episode (a sign
         # change inside would pass through the middle the held-out test wants to avoid)
         sign = rng.choice([-1.0, 1.0], size=2)
         tilt = sign * cfg.tilt * rng.uniform(cfg.tilt_floor, 1.0, (n, 2))
+    elif cfg.tilt_edge > 0:
+        # per axis and episode, with probability tilt_edge the knots keep to the outer band
+        # [EDGE_BAND, 1] x tilt on one side: uniform knots reach the edge of the range in ~2 % of
+        # the frames only (the spline averages neighbouring knots), a held tilt is a real use
+        edge = rng.uniform(size=2) < cfg.tilt_edge
+        sign = rng.choice([-1.0, 1.0], size=2)
+        band = sign * rng.uniform(EDGE_BAND, 1.0, (n, 2))
+        tilt = cfg.tilt * np.where(edge, band, rng.uniform(-1.0, 1.0, (n, 2)))
     else:
         tilt = cfg.tilt * rng.uniform(-1.0, 1.0, (n, 2))
     return np.hstack([tilt, cfg.yaw * rng.uniform(-1.0, 1.0, (n, 1))])
