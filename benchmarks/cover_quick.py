@@ -6,8 +6,9 @@ Simulates ``EPISODES`` x ``DURATION`` s (seed 0; default: the quick preset), run
 (m = 10, as the configure stage), trains PLSR1 and the headline RCEN with the quick budget
 (``experiments.budget.PRESETS['quick']``: 30 epochs, cosine schedule), then prints
 
-* Fig. 8's error ratios (the validation episode nearest 0.25 m/s) and the whole validation
-  split's force / torque error ratios (the train stage's ``evaluate``);
+* Fig. 8's error ratios (the validation episode nearest 0.25 m/s), the ratios over the
+  validation frames at window speeds <= 0.25 m/s (Fig. 9's first two bins) and the whole
+  validation split's force / torque error ratios (the train stage's ``evaluate``);
 * RCEN's mean force error below PLSR1's (Table 3's clean reduction);
 * the generalization stage's rows for both runs (its default config: 4 families x 2 x 10 s);
 * every stage's wall time.
@@ -20,6 +21,8 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 from cablefx.data.generate import generate
 from cablefx.estimator.evaluate import evaluate
@@ -37,6 +40,17 @@ def _ctx(root: Path, name: str, budget, workers: int, config=None) -> StageConte
     inputs = {n: root / n for n in ("simulate", "configure", "train")}
     return StageContext(name=name, out_dir=out, inputs=inputs, config=config or {},
                         budget=budget, results_dir=root, seed=0, workers=workers)  # fmt: skip
+
+
+def slow_ratios(run: Path, data: Path, top: float = 0.25) -> tuple[float, float]:
+    """RCEN's force / torque error ratios over the validation frames whose ±0.5 s window speed
+    is <= ``top`` m/s (Fig. 9's first two bins together; the issue's "<= 0.25 m/s")."""
+    from cablefx.experiments._headline import predict_val
+    from cablefx.models.metrics import error_ratio
+
+    p = predict_val(run, data)
+    sel = np.asarray(p["info"]["window_speed"]) <= top
+    return error_ratio(p["y"][sel], p["pred"][sel])
 
 
 def main() -> None:
@@ -66,12 +80,14 @@ def main() -> None:
         res[name] = evaluate(run, root / "simulate", latency_calls=0).get("overall")
         print(f"{name}: {wall[f'train {name}']:.0f} s, {res[name]}", flush=True)
     f8 = fig8.run(_ctx(root, "fig8", budget, workers, {"run": "rcen"}))["metrics"]
+    slow = slow_ratios(root / "train" / "rcen", root / "simulate")
     red = 1 - res["rcen"]["force_mae_N"] / res["plsr1"]["force_mae_N"]
     print(
         f"fig8 (episode {f8['episode']}, {f8['episode_mean_speed']:.3f} m/s): force "
         f"{f8['error_ratio_force']:.4f}, torque {f8['error_ratio_torque']:.4f}; whole split: "
         f"force {res['rcen']['force_error_ratio']:.4f}, torque "
-        f"{res['rcen']['torque_error_ratio']:.4f}; below PLSR1: {red:.4f}",
+        f"{res['rcen']['torque_error_ratio']:.4f}; windows <= 0.25 m/s (Fig. 9's bins): force "
+        f"{slow[0]:.4f}, torque {slow[1]:.4f}; below PLSR1: {red:.4f}",
         flush=True,
     )
     t0 = time.time()
