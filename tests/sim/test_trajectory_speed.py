@@ -11,7 +11,9 @@ from cablefx.sim.trajectory import joint_trajectory
 
 @pytest.mark.parametrize("speed, tol", [(0.1, 0.03), (0.3, 0.05), (0.6, 0.1), (1.0, 0.15)])
 def test_mean_speed_tracks_request(speed, tol):
-    cfg = TrajectoryConfig()
+    # uniform tilt knots: an edge-held tilt may take a path out of the reach, which the episode
+    # redraws (sim.episode.ATTEMPTS); here the speed profile is under test, not the reach
+    cfg = TrajectoryConfig(tilt_edge=0.0)
     for seed in range(2):
         tr = joint_trajectory(cfg, 10.0, speed, np.random.default_rng([7, seed]))
         # clamp_speed: path length of the reference's forward kinematics / duration
