@@ -4,7 +4,8 @@ own calls; no CNN / MLP / bi-LSTM, no noisy Table 3 runs).
 
 Simulates ``EPISODES`` x ``DURATION`` s (seed 0; default: the quick preset), runs Algorithm 1
 (m = 10, as the configure stage), trains PLSR1 and the headline RCEN with the quick budget
-(``experiments.budget.PRESETS['quick']``: 30 epochs, cosine schedule), then prints
+(``experiments.budget.PRESETS['quick']``: 30 epochs, cosine schedule, as the train stage
+passes it), then prints
 
 * Fig. 8's error ratios (the validation episode nearest 0.25 m/s), the ratios over the
   validation frames at window speeds <= 0.25 m/s (Fig. 9's first two bins) and the whole
@@ -24,14 +25,18 @@ from pathlib import Path
 
 import numpy as np
 
+from cablefx.data import load_dataset
 from cablefx.data.generate import generate
 from cablefx.estimator.evaluate import evaluate
-from cablefx.experiments import fig8
+from cablefx.estimator.training import train
+from cablefx.experiments import fig8, fig9
 from cablefx.experiments import generalization as g
-from cablefx.experiments._stages import _train, generalization_config, run_configure
 from cablefx.experiments.budget import PRESETS as BUDGETS
 from cablefx.experiments.pipeline import StageContext
+from cablefx.representation import configure_feature_points
 from cablefx.sim.config import get_preset
+
+M = 10
 
 
 def _ctx(root: Path, name: str, budget, workers: int, config=None) -> StageContext:
@@ -42,15 +47,32 @@ def _ctx(root: Path, name: str, budget, workers: int, config=None) -> StageConte
                         budget=budget, results_dir=root, seed=0, workers=workers)  # fmt: skip
 
 
-def slow_ratios(run: Path, data: Path, top: float = 0.25) -> tuple[float, float]:
+def slow_ratios(ctx: StageContext, top: float = 0.25) -> tuple[float, float]:
     """RCEN's force / torque error ratios over the validation frames whose ±0.5 s window speed
-    is <= ``top`` m/s (Fig. 9's first two bins together; the issue's "<= 0.25 m/s")."""
-    from cablefx.experiments._headline import predict_val
-    from cablefx.models.metrics import error_ratio
+    is <= ``top`` m/s: Fig. 9's bins up to ``top`` pooled (Eq. 6 is a mean over frames, so the
+    frame-weighted mean of the bins is the ratio of their union)."""
+    res = fig9.run(ctx)
+    col = {name: k for k, name in enumerate(res["columns"])}
+    rows = [r for r in res["rows"] if float(str(r[col["bin_m_s"]]).split("–")[-1]) <= top]
+    n = np.array([r[col["n_samples"]] for r in rows], dtype=float)
+    f = np.array([r[col["error_ratio_force"]] for r in rows], dtype=float)
+    t = np.array([r[col["error_ratio_torque"]] for r in rows], dtype=float)
+    return float(n @ f / n.sum()), float(n @ t / n.sum())
 
-    p = predict_val(run, data)
-    sel = np.asarray(p["info"]["window_speed"]) <= top
-    return error_ratio(p["y"][sel], p["pred"][sel])
+
+def configure(root: Path) -> Path:
+    """Algorithm 1 (m = 10) on the training split, as the configure stage calls it."""
+    ds = load_dataset(root / "simulate", seed=0, features=["node_pos", "node_vel", "wrench"])
+    fr = ds.frames("train", ["node_pos", "node_vel", "wrench"])
+    step = max(1, -(-len(fr["wrench"]) // BUDGETS["quick"].configure_max_samples))
+    sl = slice(None, None, step)
+    fc = configure_feature_points(
+        fr["node_pos"][sl], fr["node_vel"][sl], fr["wrench"][sl], m=M,
+        length=ds.config.cable.length, segments=np.asarray(fr["episode_index"][sl]),
+    )  # fmt: skip
+    (root / "configure").mkdir(parents=True, exist_ok=True)
+    fc.save(root / "configure" / "feature_config.json")
+    return root / "configure" / "feature_config.json"
 
 
 def main() -> None:
@@ -67,20 +89,23 @@ def main() -> None:
     wall["simulate"] = time.time() - t0
     print(f"simulate: {s.n_finished}/{n_ep} x {dur:g} s, {wall['simulate']:.0f} s", flush=True)
     t0 = time.time()
-    run_configure(_ctx(root, "configure", budget, workers))
+    fc = configure(root)
     wall["configure"] = time.time() - t0
-    fc = root / "configure" / "feature_config.json"
     res = {}
     for name, (model, rep) in {"plsr1": ("plsr", "rf"), "rcen": ("rcen", "efm")}.items():
         t0 = time.time()
-        run, _ = _train(_ctx(root, "train", budget, workers), name, root / "train" / name,
-                        model=model, representation=rep, m=10, noise_mm=0.0,
-                        headline=name == "rcen", feature_config=fc)  # fmt: skip
+        head = name == "rcen"  # the train stage's budget of each run
+        run = train(root / "simulate", root / "train" / name, model=model, representation=rep,
+                    m=M, noise_mm=0.0, seed=0, feature_config=fc, threads=workers,
+                    n_runs=budget.headline_runs if head else budget.model_runs,
+                    max_epochs=budget.headline_max_epochs if head else budget.model_max_epochs,
+                    gripper_velocity=budget.gripper_velocity, progress=False,
+                    **budget.run_params.get(name, {}))  # fmt: skip
         wall[f"train {name}"] = time.time() - t0
         res[name] = evaluate(run, root / "simulate", latency_calls=0).get("overall")
         print(f"{name}: {wall[f'train {name}']:.0f} s, {res[name]}", flush=True)
     f8 = fig8.run(_ctx(root, "fig8", budget, workers, {"run": "rcen"}))["metrics"]
-    slow = slow_ratios(root / "train" / "rcen", root / "simulate")
+    slow = slow_ratios(_ctx(root, "fig9", budget, workers, {"run": "rcen"}))
     red = 1 - res["rcen"]["force_mae_N"] / res["plsr1"]["force_mae_N"]
     print(
         f"fig8 (episode {f8['episode']}, {f8['episode_mean_speed']:.3f} m/s): force "
@@ -91,7 +116,8 @@ def main() -> None:
         flush=True,
     )
     t0 = time.time()
-    gen = g.run(_ctx(root, "generalization", budget, workers, generalization_config(budget)))
+    config = {"families": list(g.FAMILIES), "episodes": 2, "seconds": min(10.0, dur), "runs": "all"}
+    gen = g.run(_ctx(root, "generalization", budget, workers, config))  # the stage's default
     wall["generalization"] = time.time() - t0
     for row in gen["rows"]:
         print("generalization", row[0], row[1], f"v={row[3]:.3f} force x {row[6]:.3f} "
