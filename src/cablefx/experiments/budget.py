@@ -310,8 +310,9 @@ _QUICK_SWEEP_PARAMS: dict[str, dict[str, Any]] = {
 PRESETS: dict[str, ReproduceBudget] = {
     "quick": ReproduceBudget(
         preset="quick",
-        n_episodes=40,
-        episode_duration=25.0,
+        # the simulator's quick preset (sim.config.PRESETS): 20,000 frames in 80 episodes
+        n_episodes=80,
+        episode_duration=12.5,
         headline_runs=1,
         # The cosine schedule spans the cap, so the cap sets the length of the decay.
         headline_max_epochs=30,

@@ -401,8 +401,10 @@ class SimConfig:
 
 
 PRESETS: dict[str, dict[str, Any]] = {
-    # 40 x 25 s at 20 Hz = 20,000 samples: the small built-in default.
-    "quick": {"n_episodes": 40, "episode_duration": 25.0},
+    # 80 x 12.5 s at 20 Hz = 20,000 samples: the small built-in default. As many frames as
+    # 40 x 25 s, twice the per-episode draws (fixture, region, edge-held tilts, family, speed)
+    # for +4 % simulated time (settling); docs/trajectories.md, section 12.
+    "quick": {"n_episodes": 80, "episode_duration": 12.5},
     # ~1.2 M samples as in the paper: 2,400 x 25 s at 20 Hz.
     "paper": {"n_episodes": 2400, "episode_duration": 25.0},
 }
