@@ -79,3 +79,57 @@ def test_table1_can_take_the_headline_budget():
     assert experiment_config("table1", plain)["max_epochs"] == 3
     with pytest.raises(ConfigError, match="table1_headline_budget"):
         ReproduceBudget(preset="x", table1_headline_budget="yes")
+
+
+def _table1_ctx(results, name, **changes):
+    b = tiny_budget().replace(table1_headline_budget=True)
+    cfg = {**experiment_config("table1", b), "rows": [["efm", "configured"]], **changes}
+    return make_ctx(results, name, b, cfg)
+
+
+def test_table1_reuses_the_headline_run_with_the_same_predictions(results):
+    """The EFM-configured row under the headline budget is the train stage's RCEN: reusing
+    it gives the very predictions a fresh training gives (same code, data, seed, threads)."""
+    import numpy as np
+
+    from cablefx.experiments import _common as c
+    from cablefx.experiments import table1
+
+    reused = table1.run(_table1_ctx(results, "t1_reused"))
+    assert reused["budget"]["trainings"] == {"efm configured": "train/rcen"}
+    fresh = table1.run(_table1_ctx(results, "t1_fresh", reuse_run=None))
+    assert fresh["budget"]["trainings"]["efm configured"].startswith("trained here")
+    fit_col = table1.COLUMNS.index("fit_s")
+    strip = [[v for i, v in enumerate(r) if i != fit_col] for r in reused["rows"]]
+    assert strip == [[v for i, v in enumerate(r) if i != fit_col] for r in fresh["rows"]]
+    assert reused["metrics"] == fresh["metrics"]
+    # Per frame, bit for bit: the reused run's model and a new fit of the same row.
+    ctx = _table1_ctx(results, "t1_direct")
+    c.set_threads(ctx)
+    ds = c.load_split(ctx.data_dir, 0.0, 0)
+    nodes = c.node_indices(ctx)
+    Xtr, ytr, _ = c.encode(ds, "train", nodes, "efm", 0.1, 0)
+    Xv, yv, _ = c.encode(ds, "val", nodes, "efm")
+    params = c.sweep_params(ctx, "rcen")
+    run = table1._same_run(ctx, ds, "rcen", "efm", nodes, params, 0.1, len(ytr))
+    assert run == results / "train" / "rcen"
+    old = c.eval_run(run, (Xtr, ytr), (Xv, yv))["model"]
+    new = c.fit_eval("rcen", params, (Xtr, ytr), (Xv, yv))["model"]
+    assert np.array_equal(old.predict(Xv), new.predict(Xv))
+    assert np.array_equal(old.predict(Xtr), new.predict(Xtr))
+
+
+def test_table1_trains_itself_when_the_headline_run_differs(results):
+    from cablefx.experiments import _common as c
+    from cablefx.experiments import table1
+
+    ctx = _table1_ctx(results, "t1_differs")
+    ds = c.load_split(ctx.data_dir, 0.0, 0)
+    nodes = c.node_indices(ctx)
+    params = {**c.sweep_params(ctx, "rcen"), "patience": 7}
+    why = table1._same_run(ctx, ds, "rcen", "efm", nodes, params, 0.1, 10**6)
+    assert isinstance(why, str)
+    assert "model_params" in why and "n_train_samples" in why
+    assert "augment" in table1._same_run(ctx, ds, "rcen", "efm", nodes, params, 0.5, 1)
+    # The flat rows never match a train-stage run (their layout is Table 1's own).
+    assert isinstance(table1._same_run(ctx, ds, "rcen", "rf", nodes, params, 0.1, 1), str)

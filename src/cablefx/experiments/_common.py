@@ -131,6 +131,43 @@ def fit_eval(
     }
 
 
+def eval_run(
+    run_dir: Path,
+    train_xy: tuple[np.ndarray, np.ndarray],
+    val_xy: tuple[np.ndarray, np.ndarray],
+) -> dict[str, Any]:
+    """:func:`fit_eval`'s summary of an already trained run (``cablefx train``'s directory)
+    instead of a new fit: its model evaluated on these splits, its recorded epochs and fit time.
+
+    Parameters
+    ----------
+    run_dir : Path
+        A finished run whose model takes these X arrays.
+    train_xy, val_xy : (ndarray, ndarray)
+        X (N, ...) as the run's model takes it and y (N, 6), N and N·m.
+
+    Returns
+    -------
+    dict
+        As :func:`fit_eval`; ``fit_s`` is the run's recorded fit wall time, s.
+    """
+    import json
+
+    from cablefx.estimator.run_config import read_run
+    from cablefx.models.metrics import summary
+
+    cfg, est, _ = read_run(Path(run_dir))
+    a = getattr(est, "a_", None)
+    hist = json.loads((Path(run_dir) / "history.json").read_text())
+    return {
+        "train": summary(train_xy[1], est.predict(train_xy[0]), a=a),
+        "val": summary(val_xy[1], est.predict(val_xy[0]), a=a),
+        "fit_s": (cfg.get("timing") or {}).get("fit_wall_s"),
+        "epochs": len(hist.get("val_loss", [])),
+        "model": est,
+    }
+
+
 def rms_signal_mm(ds: Any, nodes: Sequence[int]) -> float:
     """RMS of the training positions of the measured feature points (node 0, known from the
     robot, left out) about each episode's mean, mm: the motion a camera must resolve."""

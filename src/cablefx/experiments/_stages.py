@@ -311,10 +311,13 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
     }
     table1 = dict(sweep)
     if b.table1_headline_budget:
+        # Its EFM-configured row is then the headline training itself: table1 reuses the
+        # train stage's run when its recorded settings match (table1._same_run checks).
         table1.update(
             max_epochs=b.headline_max_epochs,
             max_samples=0,
             model_params={"rcen": dict(b.run_params.get("rcen", {}))},
+            reuse_run="rcen",
         )
     return {
         # (representation, points): "all" = every node, "configured" = Algorithm 1's m points.
@@ -417,8 +420,9 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             (TRAINING,),
         ),
     ]
+    # Table 1 reads the train stage only to reuse its headline run (table1_headline_budget).
     deps = {
-        "table1": ("simulate", "configure"),
+        "table1": ("simulate", "configure", *(("train",) if b.table1_headline_budget else ())),
         "table2": ("simulate", "configure"),
     }
     for name in EXPERIMENTS:

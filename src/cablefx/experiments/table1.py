@@ -8,7 +8,9 @@ arrangement of the features differs.
 
 from __future__ import annotations
 
+import json
 import time
+from pathlib import Path
 from typing import Any
 
 from cablefx.experiments import _common as c
@@ -35,6 +37,68 @@ def _rep_for_map(rep: str) -> str:
     return f"{rep}_map" if rep in ("of", "rf") else rep
 
 
+def _same_run(
+    ctx: Any,
+    ds: Any,
+    model: str,
+    rep: str,
+    nodes: list[int],
+    params: dict[str, Any],
+    augment: float,
+    n_train: int,
+) -> Path | str:
+    """The ``train`` stage's run that *is* this row's training, or why there is none.
+
+    The row may reuse run ``ctx.config["reuse_run"]`` (the headline RCEN) only when that run
+    was specified exactly as the row would train: same model, representation, feature nodes,
+    hyperparameters (epoch cap, runs, seed, schedule...), data set and split, clean data, the
+    same augmentation, gripper velocity and every training frame. Its fitted network is then
+    the one this row would fit (the same code on the same arrays; bit for bit when the thread
+    count is the same too, see docs/experiments.md, "Wall time").
+
+    Returns
+    -------
+    Path or str
+        The run directory, or a short reason (shown in the result's budget).
+    """
+    from cablefx.estimator.feature_path import DEFAULT_GRIPPER_VELOCITY
+    from cablefx.estimator.run_files import info_hash
+
+    name = ctx.config.get("reuse_run")
+    if not name or "train" not in ctx.inputs or rep in ("of", "rf"):
+        return "no train-stage run to reuse"
+    run = Path(ctx.run_dir(name))
+    try:
+        cfg = json.loads((run / "config.json").read_text())
+    except (OSError, ValueError):
+        return f"train/{name} has no readable config.json"
+    want = {
+        "model": model,
+        "representation": rep,
+        "node_indices": list(nodes),
+        "model_params": json.loads(json.dumps(params)),
+        "noise_mm": 0.0,
+        "missing": 0.0,
+        "augment": augment,
+        "seed": int(ctx.seed),
+        "history": 1,
+        "gripper_velocity": DEFAULT_GRIPPER_VELOCITY,
+        "n_train_samples+n_augmented_samples": n_train,
+        "data.info_hash": info_hash(ctx.data_dir),
+        "data.train_index": list(ds.train_index),
+        "data.val_index": list(ds.val_index),
+    }
+    data = cfg.get("data") or {}
+    have = {k: cfg.get(k) for k in want}
+    have["n_train_samples+n_augmented_samples"] = (cfg.get("n_train_samples") or 0) + (
+        cfg.get("n_augmented_samples") or 0
+    )
+    for k in ("info_hash", "train_index", "val_index"):
+        have[f"data.{k}"] = data.get(k)
+    differ = [k for k in want if have[k] != want[k]]
+    return f"train/{name} differs in {', '.join(differ)}" if differ else run
+
+
 def run(ctx: Any) -> dict[str, Any]:
     """Train one RCEN per representation row and tabulate train / val (test) loss and MAE.
 
@@ -56,15 +120,21 @@ def run(ctx: Any) -> dict[str, Any]:
     n_max = int(cfg.get("max_samples", 0))
     t0 = time.perf_counter()
     ds = c.load_split(ctx.data_dir, 0.0, ctx.seed)
-    rows, metrics = [], {}
+    augment = float(cfg.get("augment", 0.1))
+    rows, metrics, reused = [], {}, {}
     for k, (rep, points) in enumerate(cfg["rows"]):
         ctx.progress(k / len(cfg["rows"]), f"{rep} {points}")
         nodes = c.node_indices(ctx, points)
-        Xtr, ytr, _ = c.encode(
-            ds, "train", nodes, _rep_for_map(rep), float(cfg.get("augment", 0.1)), ctx.seed
-        )
+        Xtr, ytr, _ = c.encode(ds, "train", nodes, _rep_for_map(rep), augment, ctx.seed)
         Xv, yv, _ = c.encode(ds, "val", nodes, _rep_for_map(rep))
-        fit = c.fit_eval(model, params, c.subsample(Xtr, ytr, n_max, ctx.seed), (Xv, yv))
+        train_xy = c.subsample(Xtr, ytr, n_max, ctx.seed)
+        run = _same_run(ctx, ds, model, rep, nodes, params, augment, len(train_xy[1]))
+        if isinstance(run, Path):
+            fit = c.eval_run(run, train_xy, (Xv, yv))
+            reused[f"{rep} {points}"] = f"train/{run.name}"
+        else:
+            fit = c.fit_eval(model, params, train_xy, (Xv, yv))
+            reused[f"{rep} {points}"] = f"trained here ({run})"
         label = f"{LABELS.get(rep, rep.upper())} {points}"
         tr, va = fit["train"], fit["val"]
         rows.append(
@@ -90,7 +160,8 @@ def run(ctx: Any) -> dict[str, Any]:
         "model_params": params,
         "max_samples": n_max,
         "threads": threads,
-        "augmentation": f"{float(cfg.get('augment', 0.1)):g} x train, as cablefx train",
+        "augmentation": f"{augment:g} x train, as cablefx train",
+        "trainings": reused,
         "wall_s": time.perf_counter() - t0,
     }
     notes = (
