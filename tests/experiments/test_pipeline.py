@@ -198,5 +198,8 @@ def test_default_graph_is_well_formed():
     assert [s.name for s in stages] == list(STAGE_ORDER)
     pipe = Pipeline(stages, "/nonexistent", get_budget("quick"), stream=None)
     assert pipe.descendants(["train"]) >= {"table3", "fig8", "control", "report"}
-    assert "train" not in pipe.ancestors(["table1"])
+    # Table 1 reads the train stage only to reuse its headline run (the headline budget).
+    assert "train" in pipe.ancestors(["table1"]) and "train" not in pipe.ancestors(["table2"])
+    plain = default_stages(ReproduceBudget(preset="x"))
+    assert next(s for s in plain if s.name == "table1").deps == ("simulate", "configure")
     json.dumps([s.config for s in stages])  # configs are JSON (they are hashed)

@@ -244,14 +244,21 @@ def run_train(ctx: StageContext) -> dict[str, Any]:
 
 
 # -- experiments and the control benchmark ----------------------------------------------------
-def experiment_runner(modname: str) -> Any:
+class ExperimentRunner:
+    """A stage function that calls ``<modname>.run(ctx)``; a class (not a closure) so that
+    the stage can run in a process of its own (``Pipeline`` pickles it)."""
+
+    def __init__(self, modname: str) -> None:
+        self.modname = modname
+        self.__name__ = f"run_{modname.rsplit('.', 1)[-1]}"
+
+    def __call__(self, ctx: StageContext) -> dict[str, Any] | None:
+        return importlib.import_module(self.modname).run(ctx)
+
+
+def experiment_runner(modname: str) -> ExperimentRunner:
     """A stage function that calls ``<modname>.run(ctx)``."""
-
-    def run(ctx: StageContext) -> dict[str, Any] | None:
-        return importlib.import_module(modname).run(ctx)
-
-    run.__name__ = f"run_{modname.rsplit('.', 1)[-1]}"
-    return run
+    return ExperimentRunner(modname)
 
 
 def run_control(ctx: StageContext) -> dict[str, Any] | None:
@@ -395,7 +402,16 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
     report lives above the experiments and adds itself, so this package never imports it)."""
     data = {"sim": sim_config_dict(b)}
     stages = [
-        Stage("simulate", (), data, run_simulate, ("cablefx.data.generate",), resumable=True),
+        # alone: the simulation's process pool uses every core itself
+        Stage(
+            "simulate",
+            (),
+            data,
+            run_simulate,
+            ("cablefx.data.generate",),
+            resumable=True,
+            alone=True,
+        ),
         Stage(
             "configure",
             ("simulate",),
@@ -434,6 +450,8 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
                 experiment_config(name, b),
                 experiment_runner(mod),
                 (mod,),
+                # timing measures latency: another stage beside it would slow every call
+                alone=name == "timing",
             )
         )
     stages.append(
@@ -452,6 +470,7 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             experiment_config("camera", b),
             experiment_runner("cablefx.experiments.camera"),
             ("cablefx.experiments.camera", "cv2"),
+            alone=True,  # renders in a pool of every core and reports its ms per frame
         )
     )
     # -- generalization (issue 12): held-out motions through the real-time path --------------
@@ -462,6 +481,7 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             experiment_config("generalization", b),
             experiment_runner("cablefx.experiments.generalization"),
             ("cablefx.experiments.generalization",),
+            alone=True,  # simulates its held-out episodes in a pool of every core
         )
     )
     for make_stage in finish:

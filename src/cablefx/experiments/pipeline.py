@@ -19,13 +19,16 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
 from cablefx import __version__
 from cablefx.config.errors import ConfigError
+from cablefx.experiments._parallel import Child, can_send, start_child
 from cablefx.experiments._progress import StatusLine
+from cablefx.experiments._schedule import pick_next
+from cablefx.experiments._stage import Stage, StageContext
 from cablefx.experiments._store import (
     STAGE_FILE,
     _canonical,
@@ -47,87 +50,15 @@ BUDGET_FILE = "budget.json"
 STATUSES = ("done", "reused", "unavailable", "blocked", "failed", "interrupted")
 
 
-@dataclass
-class StageContext:
-    """What a running stage gets.
+def stage_slots(workers: int | None) -> int:
+    """Stages that run side by side: two when the run has two cores or more, else one.
 
-    Attributes
-    ----------
-    name : str
-        The stage's name.
-    out_dir : Path
-        Where to write (a temporary folder, renamed to ``results_dir / name`` on success).
-    inputs : dict of str to Path
-        Upstream stage -> its finished folder.
-    config : dict
-        The stage's own configuration (part of its input hash).
-    budget : ReproduceBudget
-    results_dir : Path
-    seed : int
-    workers : int or None
-        Parallel processes (None: all cores).
-    ray_address : str or None
-        Ray cluster for the simulation (``'local'`` starts one).
-    records : dict of str to dict
-        Upstream stage -> its ``stage.json`` record (status, wall time, ...).
-    progress : callable
-        ``progress(fraction, note)`` refines the time-left display; optional to call.
+    On 2 cores two stages with one torch thread each beat one stage with two threads, the more
+    so when another process competes for the cores (docs/experiments.md, "Wall time"); with
+    ``--workers 1`` the stages run one after the other, as they always did.
     """
-
-    name: str
-    out_dir: Path
-    inputs: dict[str, Path]
-    config: dict[str, Any]
-    budget: ReproduceBudget
-    results_dir: Path
-    seed: int = 0
-    workers: int | None = None
-    ray_address: str | None = None
-    records: dict[str, dict[str, Any]] = field(default_factory=dict)
-    progress: Callable[[float, str], None] = lambda fraction, note="": None
-
-    @property
-    def data_dir(self) -> Path:
-        """The simulated data set (the ``simulate`` stage's folder)."""
-        return self.inputs["simulate"]
-
-    @property
-    def feature_config(self) -> Path:
-        """Algorithm 1's ``feature_config.json`` (m = budget.m) from the ``configure`` stage."""
-        return self.inputs["configure"] / "feature_config.json"
-
-    def run_dir(self, name: str) -> Path:
-        """A trained run of the ``train`` stage, e.g. ``run_dir('rcen')``."""
-        return self.inputs["train"] / name
-
-
-@dataclass(frozen=True)
-class Stage:
-    """One node of the graph.
-
-    Parameters
-    ----------
-    name : str
-        Also the folder name under ``results/``.
-    deps : tuple of str
-        Upstream stages whose outputs this one reads.
-    config : dict
-        JSON-serialisable settings; part of the input hash.
-    run : callable
-        ``run(ctx) -> dict or None``; a returned dict is written as ``result.json`` unless the
-        stage wrote one itself.
-    requires : tuple of str
-        Modules the stage calls; one that does not exist marks the stage ``unavailable``.
-    resumable : bool
-        Keep the temporary folder after an interruption and resume into it next time.
-    """
-
-    name: str
-    deps: tuple[str, ...]
-    config: dict[str, Any]
-    run: Callable[[StageContext], dict[str, Any] | None]
-    requires: tuple[str, ...] = ()
-    resumable: bool = False
+    cores = workers or os.cpu_count() or 1
+    return 2 if cores >= 2 else 1
 
 
 class Pipeline:
@@ -143,6 +74,10 @@ class Pipeline:
         Passed to the stages through the context.
     stream : file, optional
         Where the status line goes (default stderr); None silences it.
+    slots : int, optional
+        Stages run side by side (default :func:`stage_slots` of ``workers``); each of them gets
+        ``cores // slots`` as its ``ctx.workers`` (torch threads, processes), a stage that runs
+        alone gets ``workers``.
     """
 
     def __init__(
@@ -153,6 +88,7 @@ class Pipeline:
         workers: int | None = None,
         ray_address: str | None = None,
         stream: Any = sys.stderr,
+        slots: int | None = None,
     ) -> None:
         self.stages = {s.name: s for s in stages}
         seen: set[str] = set()
@@ -166,7 +102,11 @@ class Pipeline:
         self.workers = workers
         self.ray_address = ray_address
         self.stream = stream
+        self.slots = stage_slots(workers) if slots is None else int(slots)
+        if self.slots < 1:
+            raise ConfigError(f"slots must be >= 1, got {slots!r}")
         self.records: dict[str, dict[str, Any]] = {}
+        self._alone: set[str] | None = None
 
     # -- graph ------------------------------------------------------------------------------
     def descendants(self, names: Iterable[str]) -> set[str]:
@@ -285,15 +225,16 @@ class Pipeline:
                     f"--only {order}: upstream stage(s) {sorted(set(not_done))} are not done; "
                     "run them first (drop --only)"
                 )
-        status = StatusLine(self.stream, [(n, self._estimate(n)) for n in order])
+        status = StatusLine(
+            self.stream,
+            [(n, self._estimate(n)) for n in order],
+            deps={n: self.stages[n].deps for n in order},
+            alone=self.alone(),
+            slots=self.slots,
+        )
         started = time.time()
         try:
-            for i, name in enumerate(order):
-                stage = self.stages[name]
-                status.begin(i, name)
-                rec = self._run_one(stage, name in forced, status)
-                self.records[name] = rec
-                status.end(i, rec["status"], rec.get("wall_seconds", 0.0))
+            self._schedule(order, forced, status)
         except KeyboardInterrupt:
             self._write_log(order, started, interrupted=True)
             status.close()
@@ -310,8 +251,8 @@ class Pipeline:
             return float(rec["wall_seconds"])  # measured last time: better than the preset's
         return self.budget.estimate(name)
 
-    def _context(self, stage: Stage, out_dir: Path, status: StatusLine) -> StageContext:
-        return StageContext(
+    def _context_fields(self, stage: Stage, out_dir: Path, workers: int | None) -> dict[str, Any]:
+        return dict(
             name=stage.name,
             out_dir=out_dir,
             inputs={d: self.results_dir / d for d in stage.deps},
@@ -319,12 +260,11 @@ class Pipeline:
             budget=self.budget,
             results_dir=self.results_dir,
             seed=self.budget.seed,
-            workers=self.workers,
+            workers=workers,
             ray_address=self.ray_address,
             records={
                 d: self.records.get(d, {}) for d in self.ancestors([stage.name]) - {stage.name}
             },
-            progress=status.fraction,
         )
 
     def _base_record(self, stage: Stage, hash_: str) -> dict[str, Any]:
@@ -338,7 +278,46 @@ class Pipeline:
             "versions": package_versions(),
         }
 
-    def _run_one(self, stage: Stage, forced: bool, status: StatusLine) -> dict[str, Any]:
+    # -- scheduling -------------------------------------------------------------------------
+    def alone(self) -> set[str]:
+        """Stages that run with nothing beside them: marked ``alone``, or whose function
+        cannot be sent to another process (a closure), which then runs in this one."""
+        if self._alone is None:
+            self._alone = {n for n, s in self.stages.items() if s.alone or not can_send(s)}
+        return self._alone
+
+    def _schedule(self, order: list[str], forced: set[str], status: StatusLine) -> None:
+        """Run ``order``: :func:`pick_next` decides what starts; up to ``slots`` side by side."""
+        todo, running = list(order), {}
+        deps = {n: self.stages[n].deps for n in order}
+        try:
+            while todo or running:
+                nxt = pick_next(todo, running, deps, self.alone(), self.slots)
+                if nxt is None:
+                    self._wait(running, status)
+                    continue
+                name, inline = nxt
+                todo.remove(name)
+                i = order.index(name)
+                status.begin(i, name)
+                if inline:
+                    rec = self._run_one(self.stages[name], name in forced, status, i)
+                else:
+                    rec = self._start(self.stages[name], name in forced, i, running)
+                if rec is not None:
+                    self.records[name] = rec
+                    status.end(i, rec["status"], rec.get("wall_seconds", 0.0))
+        except KeyboardInterrupt:
+            for child in running.values():
+                child.stop()
+                if not self.stages[child.name].resumable:
+                    shutil.rmtree(child.tmp, ignore_errors=True)
+                self.records[child.name] = {"stage": child.name, "status": "interrupted"}
+            raise
+
+    def _prepare(self, stage: Stage, forced: bool) -> dict[str, Any] | tuple[str, Path]:
+        """The stage's record when it need not run (blocked, reused, unavailable), else its
+        input hash and a fresh temporary folder."""
         blocked = [
             d
             for d in stage.deps
@@ -359,7 +338,6 @@ class Pipeline:
             reason = _module_missing(mod)
             if reason:
                 return self._unavailable(stage, hash_, reason)
-        final = self.results_dir / stage.name
         tmp = self.results_dir / (
             f".partial-{stage.name}" if stage.resumable else f".tmp-{stage.name}-{os.getpid()}"
         )
@@ -370,26 +348,79 @@ class Pipeline:
         tmp.mkdir(parents=True, exist_ok=True)
         if stage.resumable:
             _write_json_atomic(tmp / ".stage-hash.json", {"hash": hash_})
+        return hash_, tmp
+
+    def _run_one(
+        self, stage: Stage, forced: bool, status: StatusLine, index: int = 0
+    ) -> dict[str, Any]:
+        """Run ``stage`` in this process (with every worker) and return its record."""
+        prep = self._prepare(stage, forced)
+        if isinstance(prep, dict):
+            return prep
+        hash_, tmp = prep
+        ctx = StageContext(
+            **self._context_fields(stage, tmp, self.workers), progress=status.progress_of(index)
+        )
         t0 = time.perf_counter()
         try:
-            result = stage.run(self._context(stage, tmp, status))
+            result = stage.run(ctx)
         except KeyboardInterrupt:
             if not stage.resumable:
                 shutil.rmtree(tmp, ignore_errors=True)
             self.records[stage.name] = {"stage": stage.name, "status": "interrupted"}
             raise
         except Exception as exc:
-            if not stage.resumable:
-                shutil.rmtree(tmp, ignore_errors=True)
-            tb = traceback.format_exc()
-            print(f"\nstage {stage.name} failed:\n{tb}", file=sys.stderr)
-            return {
-                "stage": stage.name,
-                "status": "failed",
-                "reason": f"{type(exc).__name__}: {exc}",
-                "traceback": tb,
-            }
-        wall = time.perf_counter() - t0
+            return self._failed(stage, tmp, f"{type(exc).__name__}: {exc}", traceback.format_exc())
+        return self._finish(stage, hash_, tmp, result, time.perf_counter() - t0)
+
+    def _start(
+        self, stage: Stage, forced: bool, index: int, running: dict[str, Child]
+    ) -> dict[str, Any] | None:
+        """Start ``stage`` in a child process (None), or its record when it need not run."""
+        prep = self._prepare(stage, forced)
+        if isinstance(prep, dict):
+            return prep
+        hash_, tmp = prep
+        cores = self.workers or os.cpu_count() or 1
+        fields = self._context_fields(stage, tmp, max(1, cores // self.slots))
+        from cablefx.data.executors import mp_context  # the one start method (never fork)
+
+        proc, conn = start_child(mp_context(), stage, fields)
+        running[stage.name] = Child(stage.name, index, proc, conn, hash_, tmp, time.perf_counter())
+        return None
+
+    def _wait(self, running: dict[str, Child], status: StatusLine) -> None:
+        """Block until a child reports; record the stages that finished."""
+        wait([c.conn for c in running.values()] + [c.proc.sentinel for c in running.values()], 1.0)
+        for child in list(running.values()):
+            while (msg := child.receive()) is not None:
+                if msg[0] == "progress":
+                    status.progress_of(child.index)(msg[1], msg[2])
+                    continue
+                child.stop()
+                del running[child.name]
+                stage = self.stages[child.name]
+                if msg[0] == "done":
+                    rec = self._finish(stage, child.hash, child.tmp, msg[1], msg[2])
+                elif msg[0] == "interrupted":  # Ctrl-C reached the child first
+                    running[child.name] = child  # cleaned up with the others
+                    raise KeyboardInterrupt
+                else:
+                    rec = self._failed(stage, child.tmp, msg[1], msg[2])
+                self.records[child.name] = rec
+                status.end(child.index, rec["status"], rec.get("wall_seconds", 0.0))
+                break
+
+    def _failed(self, stage: Stage, tmp: Path, reason: str, tb: str) -> dict[str, Any]:
+        if not stage.resumable:
+            shutil.rmtree(tmp, ignore_errors=True)
+        print(f"\nstage {stage.name} failed:\n{tb or reason}", file=sys.stderr)
+        return {"stage": stage.name, "status": "failed", "reason": reason, "traceback": tb}
+
+    def _finish(
+        self, stage: Stage, hash_: str, tmp: Path, result: dict[str, Any] | None, wall: float
+    ) -> dict[str, Any]:
+        """Write the stage's record into ``tmp`` and rename it into place."""
         (tmp / ".stage-hash.json").unlink(missing_ok=True)
         if result is not None and not (tmp / RESULT_FILE).exists():
             _write_json_atomic(tmp / RESULT_FILE, result)
@@ -402,7 +433,7 @@ class Pipeline:
             outputs_hash=outputs_hash(tmp),
         )
         _write_json_atomic(tmp / STAGE_FILE, rec)
-        self._swap_in(tmp, final)
+        self._swap_in(tmp, self.results_dir / stage.name)
         return rec
 
     def _unavailable(self, stage: Stage, hash_: str, reason: str) -> dict[str, Any]:
