@@ -93,3 +93,21 @@ def test_pick_next_and_makespan_follow_one_rule():
     assert makespan(secs, ["t", "x", "y", "z", "lone"], deps, alone, 2) == 15.0
     assert makespan(secs, ["t", "x", "y", "z", "lone"], deps, alone, 1) == sum(secs.values())
     assert makespan(secs, ["y", "z"], deps, alone, 2, {"t": 1.0}) == 4.0
+
+
+def test_time_left_before_the_first_run_is_the_schedule_not_the_sum():
+    from cablefx.experiments._progress import StatusLine
+    from cablefx.experiments._stages import default_stages
+    from cablefx.experiments.budget import get_budget
+
+    b = get_budget("quick")
+    st = default_stages(b)
+    pipe = Pipeline(st, "/nonexistent", b, workers=2, stream=None)
+    plan = [(s.name, b.estimate(s.name)) for s in st]
+    deps = {s.name: s.deps for s in st}
+    line = StatusLine(None, plan, deps=deps, alone=pipe.alone(), slots=2)
+    total = sum(e for _, e in plan)
+    assert line.eta() == makespan(dict(plan), [n for n, _ in plan], deps, pipe.alone(), 2)
+    assert 0.5 * total < line.eta() < 0.8 * total  # two at a time, but not all of them
+    assert pipe.alone() == {"simulate", "timing"}
+    assert StatusLine(None, plan).eta() == pytest.approx(total)  # one at a time: the sum

@@ -470,7 +470,6 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             experiment_config("camera", b),
             experiment_runner("cablefx.experiments.camera"),
             ("cablefx.experiments.camera", "cv2"),
-            alone=True,  # renders in a pool of every core and reports its ms per frame
         )
     )
     # -- generalization (issue 12): held-out motions through the real-time path --------------
@@ -481,7 +480,6 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             experiment_config("generalization", b),
             experiment_runner("cablefx.experiments.generalization"),
             ("cablefx.experiments.generalization",),
-            alone=True,  # simulates its held-out episodes in a pool of every core
         )
     )
     for make_stage in finish:

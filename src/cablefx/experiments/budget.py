@@ -258,26 +258,32 @@ class ReproduceBudget:
         return out
 
 
+#: Side-by-side slow-down of a stage on 2 cores (1 torch thread, sharing the cores with another
+#: stage) against the same stage alone with 2 threads: ~1.2 in the benchmark's quietest rounds
+#: (benchmarks/bench_stage_parallel.py, docs/experiments.md "Wall time").
+_SHARED = 1.2
+
 _QUICK_ESTIMATES = {
-    # Wall seconds on 2 cores: the mean of the final quick reproduces of sessions 2 and 3
-    # (simulate: session 3's standalone runs after the speed-ups, 120-153 s). This host's speed
-    # drifted by up to 2x between them (train: 224 and 469 s). The display replaces these by
-    # the measured times after one run.
-    "simulate": 160.0,
+    # Wall seconds on 2 cores as the stages run now (up to two side by side, 1 thread each;
+    # simulate and timing alone): session 4's quiet quick reproduce, one stage at a time with
+    # 2 threads (results' stage.json), times _SHARED for a stage that shares the cores. Table 1
+    # reuses the headline RCEN (its 111 s fit) and predicts with it instead (~5 s). Camera and
+    # generalization run their process pools with 1 worker beside another stage: ~2x. The
+    # display replaces these by the measured times after one run, and its time left is the
+    # schedule's length (experiments._schedule.makespan), not their sum.
+    "simulate": 60.0,
     "configure": 2.0,
-    "train": 350.0,
-    "table1": 325.0,
-    "table2": 180.0,
-    "table3": 250.0,
-    "fig8": 2.0,
-    "fig9": 2.0,
-    "timing": 10.0,
-    "control": 205.0,
-    "camera": 40.0,
-    # held-out motions: 4 families x 2 episodes x 10 s simulated plus every model's predictions;
-    # 15-20 s wall measured with 1 worker and 2 models (benchmarks/generalization_small.py), the
-    # quick preset's 6 feature-point models predict a few seconds more
-    "generalization": 30.0,
+    "train": 227.0 * _SHARED,
+    "table1": (302.0 - 111.0 + 5.0) * _SHARED,
+    "table2": 188.0 * _SHARED,
+    "table3": 189.0 * _SHARED,
+    # tiny stages: mostly the start of their own process (imports, ~3-5 s)
+    "fig8": 5.0,
+    "fig9": 5.0,
+    "timing": 8.0,
+    "control": 130.0 * _SHARED,
+    "camera": 57.0 * 2.0,
+    "generalization": 11.0 * 2.0,
     "report": 2.0,
 }
 
