@@ -133,3 +133,19 @@ def test_table1_trains_itself_when_the_headline_run_differs(results):
     assert "augment" in table1._same_run(ctx, ds, "rcen", "efm", nodes, params, 0.5, 1)
     # The flat rows never match a train-stage run (their layout is Table 1's own).
     assert isinstance(table1._same_run(ctx, ds, "rcen", "rf", nodes, params, 0.1, 1), str)
+
+
+def test_encode_with_the_clean_episodes_given_equals_its_own_reload(results):
+    """Table 2 loads the clean data once for every level's augmentation: the same arrays."""
+    import numpy as np
+
+    from cablefx.experiments import _common as c
+
+    ctx = make_ctx(results, "t2_clean", tiny_budget(), {})
+    nodes = c.node_indices(ctx)
+    clean = c.load_split(ctx.data_dir, 0.0, 0)
+    noisy = c.load_split(ctx.data_dir, 5.0, 0)
+    Xa, ya, _ = c.encode(noisy, "train", nodes, "efm", 0.1, 0, clean=clean.train)
+    Xb, yb, _ = c.encode(noisy, "train", nodes, "efm", 0.1, 0)
+    assert len(ya) > len(noisy.frames("train", ["wrench"])["wrench"])  # augmented
+    assert np.array_equal(Xa, Xb) and np.array_equal(ya, yb)

@@ -57,6 +57,7 @@ def encode(
     representation: str,
     augment: float = 0.0,
     seed: int = 0,
+    clean: list[dict[str, np.ndarray]] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """X, y, info of one split, through the feature path ``train`` uses. ``of``/``rf`` given as
     ``"of_map"``/``"rf_map"`` become (N, 6, 1, m) maps: the same vector, points along one row,
@@ -64,7 +65,9 @@ def encode(
 
     ``augment`` > 0 (training split) appends ``cablefx train``'s augmentation, through the same
     function (``estimator.training.augment_samples``) with the same noise rule; ``info`` then
-    covers the un-augmented samples only.
+    covers the un-augmented samples only. The augmentation re-encodes the *clean* training
+    episodes: ``clean`` gives them (``load_split(root, 0, seed).train``, loaded once by a
+    caller that encodes many noise levels), else they are loaded here when ``ds`` is noisy.
     """
     from cablefx.estimator.features import build_xy
     from cablefx.estimator.training import CLEAN_AUGMENT_NOISE_MM, augment_samples
@@ -82,7 +85,10 @@ def encode(
     X, y, info = build(eps, idx)
     if augment > 0 and split == "train":
         noise = ds.noise_mm if ds.noise_mm > 0 else CLEAN_AUGMENT_NOISE_MM
-        clean = ds.train if ds.noise_mm == 0 else load_split(ds.root, 0.0, ds.seed).train
+        if ds.noise_mm == 0:
+            clean = ds.train
+        elif clean is None:
+            clean = load_split(ds.root, 0.0, ds.seed).train
         Xa, ya, _ = augment_samples(clean, ds.train_index, noise, augment, seed, build)
         X, y = np.concatenate([X, Xa]), np.concatenate([y, ya])
     if flat:  # [p1, v1, ..., pm, vm] → channels = the 6 components, width = the points

@@ -52,15 +52,17 @@ def run(ctx: Any) -> dict[str, Any]:
     n_max = int(cfg.get("max_samples", 0))
     nodes = c.node_indices(ctx, "configured")
     t0 = time.perf_counter()
-    signal = None
+    # The clean data once: the SNR's signal and every level's augmentation (which re-encodes
+    # the clean positions) read the same arrays a reload per level would give.
+    clean = c.load_split(ctx.data_dir, 0.0, ctx.seed)
+    signal = c.rms_signal_mm(clean, nodes)
     rows, metrics = [], {}
     levels = [float(s) for s in cfg["noise_mm"]]
+    augment = float(cfg.get("augment", 0.1))
     for k, sigma in enumerate(levels):
         ctx.progress(k / len(levels), f"sigma={sigma:g} mm")
-        ds = c.load_split(ctx.data_dir, sigma, ctx.seed)
-        if signal is None:
-            signal = c.rms_signal_mm(c.load_split(ctx.data_dir, 0.0, ctx.seed), nodes)
-        Xtr, ytr, _ = c.encode(ds, "train", nodes, rep, float(cfg.get("augment", 0.1)), ctx.seed)
+        ds = clean if sigma == 0 else c.load_split(ctx.data_dir, sigma, ctx.seed)
+        Xtr, ytr, _ = c.encode(ds, "train", nodes, rep, augment, ctx.seed, clean=clean.train)
         Xv, yv, _ = c.encode(ds, "val", nodes, rep)
         fit = c.fit_eval(model, params, c.subsample(Xtr, ytr, n_max, ctx.seed), (Xv, yv))
         snr = math.inf if sigma == 0 else 20 * math.log10(signal / sigma)
@@ -88,7 +90,7 @@ def run(ctx: Any) -> dict[str, Any]:
         "model_params": params,
         "max_samples": n_max,
         "threads": threads,
-        "augmentation": f"{float(cfg.get('augment', 0.1)):g} x train, as cablefx train",
+        "augmentation": f"{augment:g} x train, as cablefx train",
         "wall_s": time.perf_counter() - t0,
     }
     notes = (
