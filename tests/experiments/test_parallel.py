@@ -29,9 +29,12 @@ def test_independent_stages_run_side_by_side_with_one_worker_each(tmp_path):
     assert a["pid"] != b["pid"] and os.getpid() not in (a["pid"], b["pid"])
     assert a["t0"] < b["t1"] and b["t0"] < a["t1"]  # they overlapped
     assert a["workers"] == b["workers"] == 1
-    # Alone, or the only stage that can run: in this process, with every worker.
+    # Alone: in this process, with every worker; the only stage that can run: in this
+    # process too, but with its share, as beside another (its numbers never depend on that).
     for name in ("simulate", "timing"):
         assert ran(tmp_path, name)["pid"] == os.getpid() and ran(tmp_path, name)["workers"] == 2
+    assert ran(tmp_path, "configure")["pid"] == os.getpid()
+    assert ran(tmp_path, "configure")["workers"] == 1
     timing = ran(tmp_path, "timing")
     assert all(timing["t0"] >= ran(tmp_path, n)["t1"] for n in ("a", "b", "c"))
     assert ran(tmp_path, "c")["t0"] >= max(a["t1"], b["t1"])

@@ -286,6 +286,14 @@ class Pipeline:
             self._alone = {n for n, s in self.stages.items() if s.alone or not can_send(s)}
         return self._alone
 
+    def stage_workers(self, stage: Stage) -> int | None:
+        """``ctx.workers`` of ``stage``: every worker for a lone stage, else its share
+        (cores // slots), also when it happens to run by itself, so that its torch thread
+        count, and with it the last bits of its numbers, never depends on the schedule."""
+        if stage.name in self.alone():
+            return self.workers
+        return max(1, (self.workers or os.cpu_count() or 1) // self.slots)
+
     def _schedule(self, order: list[str], forced: set[str], status: StatusLine) -> None:
         """Run ``order``: :func:`pick_next` decides what starts; up to ``slots`` side by side."""
         todo, running = list(order), {}
@@ -353,13 +361,14 @@ class Pipeline:
     def _run_one(
         self, stage: Stage, forced: bool, status: StatusLine, index: int = 0
     ) -> dict[str, Any]:
-        """Run ``stage`` in this process (with every worker) and return its record."""
+        """Run ``stage`` in this process and return its record."""
         prep = self._prepare(stage, forced)
         if isinstance(prep, dict):
             return prep
         hash_, tmp = prep
         ctx = StageContext(
-            **self._context_fields(stage, tmp, self.workers), progress=status.progress_of(index)
+            **self._context_fields(stage, tmp, self.stage_workers(stage)),
+            progress=status.progress_of(index),
         )
         t0 = time.perf_counter()
         try:
@@ -381,8 +390,7 @@ class Pipeline:
         if isinstance(prep, dict):
             return prep
         hash_, tmp = prep
-        cores = self.workers or os.cpu_count() or 1
-        fields = self._context_fields(stage, tmp, max(1, cores // self.slots))
+        fields = self._context_fields(stage, tmp, self.stage_workers(stage))
         from cablefx.data.executors import mp_context  # the one start method (never fork)
 
         proc, conn = start_child(mp_context(), stage, fields)
