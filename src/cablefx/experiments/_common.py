@@ -24,7 +24,10 @@ SUMMARY_KEYS = ("loss", "force_mae_N", "torque_mae_Nm", "force_error_ratio", "to
 
 
 def set_threads(ctx: Any) -> int:
-    """One process using every core the run was given (``ctx.workers``, default all)."""
+    """Torch intra-op threads = the stage's ``ctx.workers`` (default all cores): the pipeline
+    gives a stage that shares the cores its share (1 of 2), as more threads than free cores
+    made the training several times slower when another process competed (docs/experiments.md,
+    "Wall time")."""
     import torch
 
     n = int(getattr(ctx, "workers", None) or os.cpu_count() or 1)
