@@ -1,0 +1,107 @@
+"""Torch threads and side-by-side stages on 2 cores: what the reproduce pipeline should do.
+
+One *job* is a small sweep training as the table stages run it: RCEN (16 channels, batch 256)
+on the EFM of the configured points, ``FRAMES`` training frames, ``EPOCHS`` epochs, through
+``experiments._common`` (load, encode, fit, evaluate). Each round runs, in turn:
+
+- ``seq2``: two jobs one after the other, 2 intra-op threads each (the pipeline today);
+- ``par1``: the same two jobs side by side in two processes, 1 thread each;
+- ``one1`` / ``one2``: a single job with 1 / 2 threads (is the second thread worth it?).
+
+With ``--load`` a CPU-bound process (``while True: pass``) runs during the whole benchmark,
+as another user of the machine would. Wall seconds are per round; the ratios are taken round
+by round against ``seq2`` / ``one2`` of the same round, and their median is printed.
+
+    python benchmarks/bench_stage_parallel.py DATA_DIR FEATURE_CONFIG [--rounds 3]
+        [--frames 4000] [--epochs 3] [--load]
+
+DATA_DIR is a simulated data set (e.g. a quick reproduce's ``results/simulate``) and
+FEATURE_CONFIG its ``results/configure/feature_config.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import time
+
+
+def job(data: str, fc: str, threads: int, frames: int, epochs: int) -> None:
+    """One training as the sweeps run it; prints its fit seconds (child process)."""
+    from types import SimpleNamespace
+
+    from cablefx.experiments import _common as c
+    from cablefx.representation import FeatureConfig
+
+    c.set_threads(SimpleNamespace(workers=threads))
+    ds = c.load_split(data, 0.0, 0)
+    nodes = list(FeatureConfig.load(fc).node_indices)
+    Xtr, ytr, _ = c.encode(ds, "train", nodes, "efm", 0.1, 0)
+    Xv, yv, _ = c.encode(ds, "val", nodes, "efm")
+    params = {"channels": 16, "batch_size": 256, "lr": 2e-3, "patience": 50}
+    params.update(max_epochs=epochs, n_runs=1, seed=0, progress=False)
+    fit = c.fit_eval("rcen", params, c.subsample(Xtr, ytr, frames, 0), (Xv[:2000], yv[:2000]))
+    print(f"fit_s {fit['fit_s']:.3f} val_loss {fit['val']['loss']:.6g}")
+
+
+def _spawn(args: argparse.Namespace, threads: int) -> subprocess.Popen:
+    cmd = [sys.executable, __file__, "--job", str(threads), args.data, args.fc]
+    cmd += ["--frames", str(args.frames), "--epochs", str(args.epochs)]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
+
+
+def _wall(args: argparse.Namespace, plan: list[list[int]]) -> tuple[float, list[str]]:
+    """Wall seconds of ``plan``: groups run in turn, the jobs of a group side by side."""
+    t0, outs = time.perf_counter(), []
+    for group in plan:
+        procs = [_spawn(args, t) for t in group]
+        for p in procs:
+            out, _ = p.communicate()
+            if p.returncode:
+                raise SystemExit(f"a job failed (exit {p.returncode})")
+            outs.append(out.strip())
+    return time.perf_counter() - t0, outs
+
+
+PLANS = {"seq2": [[2], [2]], "par1": [[1, 1]], "one2": [[2]], "one1": [[1]]}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("data")
+    ap.add_argument("fc")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--frames", type=int, default=4000)
+    ap.add_argument("--epochs", type=int, default=3)
+    ap.add_argument("--load", action="store_true")
+    ap.add_argument("--job", type=int, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.job:
+        job(args.data, args.fc, args.job, args.frames, args.epochs)
+        return
+    hog = None
+    if args.load:
+        hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    walls: dict[str, list[float]] = {k: [] for k in PLANS}
+    try:
+        for r in range(args.rounds):
+            for name, plan in PLANS.items():
+                w, outs = _wall(args, plan)
+                walls[name].append(w)
+                print(f"round {r + 1} {name}: {w:.2f} s  [{'; '.join(outs)}]", flush=True)
+    finally:
+        if hog is not None:
+            hog.kill()
+    print(f"\n{args.frames} frames x {args.epochs} epochs per job, load={args.load}")
+    for name, w in walls.items():
+        print(f"{name}: median {statistics.median(w):.2f} s (min {min(w):.2f}, max {max(w):.2f})")
+    pairs = [("par1", "seq2"), ("one1", "one2")]
+    for a, b in pairs:
+        ratios = [x / y for x, y in zip(walls[a], walls[b], strict=True)]
+        print(f"{a}/{b}: median {statistics.median(ratios):.3f} per round {ratios}")
+
+
+if __name__ == "__main__":
+    main()
