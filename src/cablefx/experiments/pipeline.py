@@ -302,6 +302,8 @@ class Pipeline:
             while todo or running:
                 nxt = pick_next(todo, running, deps, self.alone(), self.slots)
                 if nxt is None:
+                    if not running:  # cannot happen in declaration (topological) order
+                        raise ConfigError(f"no stage of {todo} can start: a dependency cycle")
                     self._wait(running, status)
                     continue
                 name, inline = nxt
