@@ -112,5 +112,5 @@ def test_time_left_before_the_first_run_is_the_schedule_not_the_sum():
     total = sum(e for _, e in plan)
     assert line.eta() == makespan(dict(plan), [n for n, _ in plan], deps, pipe.alone(), 2)
     assert 0.5 * total < line.eta() < 0.8 * total  # two at a time, but not all of them
-    assert pipe.alone() == {"simulate", "timing"}
+    assert pipe.alone() == {"simulate", "train", "timing"}
     assert StatusLine(None, plan).eta() == pytest.approx(total)  # one at a time: the sum

@@ -4,9 +4,10 @@ One rule decides both what the pipeline starts and what the time-left display pr
 prediction follows the real order. Up to ``slots`` stages run side by side, each in its own
 process; a stage that must run *alone* (it measures its own speed, or uses every core itself,
 or cannot be sent to another process) waits until nothing else runs and lets nothing start
-beside it. Among the stages whose upstream stages have finished, the first in declaration order
-that can share the machine starts first; a lone stage starts once no such stage is left
-(docs/experiments.md, "Wall time").
+beside it. On an idle machine the first stage in declaration order whose upstream stages have
+finished starts (so the training, which most stages wait for, starts as soon as it can); beside
+a running stage, the first such stage that can share the machine (docs/experiments.md, "Wall
+time").
 """
 
 from __future__ import annotations
@@ -48,12 +49,11 @@ def pick_next(
     ready = [n for n in todo if not any(d in waiting for d in deps.get(n, ()))]
     if not ready:
         return None
+    if not running:
+        first = ready[0]
+        return first, first in alone or slots == 1 or len(ready) == 1
     shared = [n for n in ready if n not in alone]
-    if shared and (running or len(ready) > 1) and slots > 1:
-        return shared[0], False
-    if running:
-        return None
-    return (shared or ready)[0], True
+    return (shared[0], False) if shared else None
 
 
 def makespan(

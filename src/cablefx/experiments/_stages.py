@@ -434,6 +434,9 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             },
             run_train,
             (TRAINING,),
+            # alone, with every core as before: torch's sums depend on the thread count, so
+            # the headline models, and every stage that reads them, keep their numbers
+            alone=True,
         ),
     ]
     # Table 1 reads the train stage only to reuse its headline run (table1_headline_budget).

@@ -265,7 +265,7 @@ _SHARED = 1.2
 
 _QUICK_ESTIMATES = {
     # Wall seconds on 2 cores as the stages run now (up to two side by side, 1 thread each;
-    # simulate and timing alone): session 4's quiet quick reproduce, one stage at a time with
+    # simulate, train and timing alone): session 4's quiet quick reproduce, one stage at a time with
     # 2 threads (results' stage.json), times _SHARED for a stage that shares the cores. Table 1
     # reuses the headline RCEN (its 111 s fit) and predicts with it instead (~5 s). Camera and
     # generalization run their process pools with 1 worker beside another stage: ~2x. The
@@ -273,7 +273,7 @@ _QUICK_ESTIMATES = {
     # schedule's length (experiments._schedule.makespan), not their sum.
     "simulate": 60.0,
     "configure": 2.0,
-    "train": 227.0 * _SHARED,
+    "train": 227.0,  # alone, 2 threads, as before
     "table1": (302.0 - 111.0 + 5.0) * _SHARED,
     "table2": 188.0 * _SHARED,
     "table3": 189.0 * _SHARED,
