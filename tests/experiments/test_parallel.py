@@ -38,7 +38,9 @@ def test_independent_stages_run_side_by_side_with_one_worker_each(tmp_path):
     timing = ran(tmp_path, "timing")
     assert all(timing["t0"] >= ran(tmp_path, n)["t1"] for n in ("a", "b", "c"))
     assert ran(tmp_path, "c")["t0"] >= max(a["t1"], b["t1"])
-    assert json.loads((tmp_path / "c" / "stage.json").read_text())["status"] == "done"
+    rec = json.loads((tmp_path / "c" / "stage.json").read_text())
+    assert rec["status"] == "done" and rec["workers"] == 1
+    assert json.loads((tmp_path / "timing" / "stage.json").read_text())["workers"] == 2
     text = out.getvalue()
     assert "[3/6] a" in text and "[4/6] b" in text and "[6/6] timing: done" in text
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".tmp")]

@@ -275,6 +275,8 @@ class Pipeline:
             "hash": hash_,
             "seed": self.budget.seed,
             "preset": self.budget.preset,
+            # its ctx.workers (torch threads): the last bits of a training depend on them
+            "workers": self.stage_workers(stage),
             "versions": package_versions(),
         }
 
