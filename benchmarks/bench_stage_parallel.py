@@ -1,10 +1,11 @@
 """Torch threads and side-by-side stages on 2 cores: what the reproduce pipeline should do.
 
-One *job* is a small sweep training as the table stages run it: RCEN (16 channels, batch 256)
-on the EFM of the configured points, ``FRAMES`` training frames, ``EPOCHS`` epochs, through
-``experiments._common`` (load, encode, fit, evaluate). Each round runs, in turn:
+One *job* is a small sweep-sized training: RCEN (16 channels, batch 256) on the EFM of the
+configured points, ``FRAMES`` training frames drawn at random, ``EPOCHS`` epochs, 2000
+validation frames, through the public calls (``load_dataset``, ``build_xy``, ``models.make``;
+no augmentation). Each round runs, in turn:
 
-- ``seq2``: two jobs one after the other, 2 intra-op threads each (the pipeline today);
+- ``seq2``: two jobs one after the other, 2 intra-op threads each (the pipeline before issue 19);
 - ``par1``: the same two jobs side by side in two processes, 1 thread each;
 - ``one1`` / ``one2``: a single job with 1 / 2 threads (is the second thread worth it?).
 
@@ -29,21 +30,33 @@ import time
 
 
 def job(data: str, fc: str, threads: int, frames: int, epochs: int) -> None:
-    """One training as the sweeps run it; prints its fit seconds (child process)."""
-    from types import SimpleNamespace
+    """One sweep-sized training; prints its fit seconds (child process)."""
+    import numpy as np
+    import torch
 
-    from cablefx.experiments import _common as c
+    import cablefx.models as models
+    from cablefx.data import load_dataset
+    from cablefx.estimator.feature_path import EPISODE_FEATURES
+    from cablefx.estimator.features import build_xy
     from cablefx.representation import FeatureConfig
 
-    c.set_threads(SimpleNamespace(workers=threads))
-    ds = c.load_split(data, 0.0, 0)
+    torch.set_num_threads(threads)
+    ds = load_dataset(data, seed=0, features=EPISODE_FEATURES)
     nodes = list(FeatureConfig.load(fc).node_indices)
-    Xtr, ytr, _ = c.encode(ds, "train", nodes, "efm", 0.1, 0)
-    Xv, yv, _ = c.encode(ds, "val", nodes, "efm")
-    params = {"channels": 16, "batch_size": 256, "lr": 2e-3, "patience": 50}
-    params.update(max_epochs=epochs, n_runs=1, seed=0, progress=False)
-    fit = c.fit_eval("rcen", params, c.subsample(Xtr, ytr, frames, 0), (Xv[:2000], yv[:2000]))
-    print(f"fit_s {fit['fit_s']:.3f} val_loss {fit['val']['loss']:.6g}")
+    meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
+
+    def xy(eps: list, idx: list) -> tuple:
+        X, y, _ = build_xy(eps, nodes, "efm", 1, 1.0 / ds.fps, [meta_of[i] for i in idx])
+        return X, y
+
+    X, y = xy(ds.train, ds.train_index)
+    Xv, yv = xy(ds.val, ds.val_index)
+    pick = np.sort(np.random.default_rng(0).choice(len(y), min(frames, len(y)), replace=False))
+    est = models.make("rcen", channels=16, batch_size=256, lr=2e-3, patience=50,
+                      max_epochs=epochs, n_runs=1, seed=0, progress=False)  # fmt: skip
+    t0 = time.perf_counter()
+    est.fit(X[pick], y[pick], Xv[:2000], yv[:2000])
+    print(f"fit_s {time.perf_counter() - t0:.3f} val_loss {est.best_val_loss_:.6g}")
 
 
 def _spawn(args: argparse.Namespace, threads: int) -> subprocess.Popen:

@@ -10,7 +10,7 @@ folder into place, as for a stage run in its own process.
 
 from __future__ import annotations
 
-import pickle
+import inspect
 import time
 import traceback
 from dataclasses import dataclass
@@ -19,13 +19,16 @@ from pathlib import Path
 from typing import Any
 
 
-def can_send(obj: Any) -> bool:
-    """True when ``obj`` pickles (a stage whose function is a closure cannot go to a child)."""
-    try:
-        pickle.dumps(obj)
-    except (pickle.PicklingError, AttributeError, TypeError):
+def can_send(stage: Any) -> bool:
+    """True when a child process can rebuild ``stage.run`` by name: a module-level function or
+    an instance of a module-level class (``ExperimentRunner``); a closure, a lambda or a bound
+    method cannot go there (the stage then runs in the pipeline's own process)."""
+    fn = stage.run
+    if inspect.ismethod(fn):
         return False
-    return True
+    target = fn if inspect.isfunction(fn) or inspect.isbuiltin(fn) else type(fn)
+    module = getattr(target, "__module__", None)
+    return bool(module) and module != "__main__" and "<" not in target.__qualname__
 
 
 def child_main(stage: Any, fields: dict[str, Any], conn: Connection) -> None:
@@ -46,7 +49,7 @@ def child_main(stage: Any, fields: dict[str, Any], conn: Connection) -> None:
         msg = ("failed", f"{type(exc).__name__}: {exc}", traceback.format_exc())
     try:
         conn.send(msg)
-    except (pickle.PicklingError, TypeError, AttributeError) as exc:
+    except Exception as exc:  # noqa: BLE001 - a result that does not pickle, in any way
         conn.send(("failed", f"the stage's result cannot be sent back: {exc}", ""))
     conn.close()
 
