@@ -12,6 +12,7 @@ time").
 
 from __future__ import annotations
 
+import os
 from collections.abc import Collection, Mapping, Sequence
 
 
@@ -95,3 +96,14 @@ def makespan(
         first = min(ends, key=ends.__getitem__)
         t = ends.pop(first)
     return t
+
+
+def stage_slots(workers: int | None) -> int:
+    """Stages that run side by side: two when the run has two cores or more, else one.
+
+    On 2 cores two stages with one torch thread each beat one stage with two threads, the more
+    so when another process competes for the cores (docs/experiments.md, "Wall time"); with
+    ``--workers 1`` the stages run one after the other, as they always did.
+    """
+    cores = workers or os.cpu_count() or 1
+    return 2 if cores >= 2 else 1

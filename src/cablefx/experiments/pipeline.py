@@ -27,7 +27,7 @@ from cablefx import __version__
 from cablefx.config.errors import ConfigError
 from cablefx.experiments._parallel import Child, can_send, start_child
 from cablefx.experiments._progress import StatusLine
-from cablefx.experiments._schedule import pick_next
+from cablefx.experiments._schedule import pick_next, stage_slots
 from cablefx.experiments._stage import Stage, StageContext
 from cablefx.experiments._store import (
     STAGE_FILE,
@@ -48,17 +48,6 @@ BUDGET_FILE = "budget.json"
 #: Stage statuses. ``done`` / ``reused``: outputs valid. ``unavailable``: the code it calls is not
 #: delivered yet. ``blocked``: an upstream stage is not done. ``failed``: it raised.
 STATUSES = ("done", "reused", "unavailable", "blocked", "failed", "interrupted")
-
-
-def stage_slots(workers: int | None) -> int:
-    """Stages that run side by side: two when the run has two cores or more, else one.
-
-    On 2 cores two stages with one torch thread each beat one stage with two threads, the more
-    so when another process competes for the cores (docs/experiments.md, "Wall time"); with
-    ``--workers 1`` the stages run one after the other, as they always did.
-    """
-    cores = workers or os.cpu_count() or 1
-    return 2 if cores >= 2 else 1
 
 
 class Pipeline:
@@ -523,4 +512,5 @@ __all__ = [
     "outputs_hash",
     "package_versions",
     "reproduce",
+    "stage_slots",
 ]
