@@ -116,3 +116,11 @@ def test_time_left_before_the_first_run_is_the_schedule_not_the_sum():
     assert 0.5 * total < line.eta() < 0.8 * total  # two at a time, but not all of them
     assert pipe.alone() == {"simulate", "train", "timing"}
     assert StatusLine(None, plan).eta() == pytest.approx(total)  # one at a time: the sum
+
+
+def test_a_forced_stage_is_estimated_at_its_last_time_not_at_zero(tmp_path):
+    Pipeline(stages(sleep=0.0), tmp_path, BUDGET, workers=1, stream=None).run()
+    pipe = Pipeline(stages(sleep=0.0), tmp_path, BUDGET, workers=1, stream=None)
+    wall = json.loads((tmp_path / "a" / "stage.json").read_text())["wall_seconds"]
+    assert pipe._estimate("a") == 0.0  # reused
+    assert pipe._estimate("a", forced=True) == wall

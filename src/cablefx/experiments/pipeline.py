@@ -216,7 +216,7 @@ class Pipeline:
                 )
         status = StatusLine(
             self.stream,
-            [(n, self._estimate(n)) for n in order],
+            [(n, self._estimate(n, n in forced)) for n in order],
             deps={n: self.stages[n].deps for n in order},
             alone=self.alone(),
             slots=self.slots,
@@ -232,10 +232,10 @@ class Pipeline:
         status.close()
         return {n: self.records[n] for n in order}
 
-    def _estimate(self, name: str) -> float:
+    def _estimate(self, name: str, forced: bool = False) -> float:
         rec = self._stored(name)
-        if rec and rec.get("status") == "done" and self.reusable(self.stages[name]):
-            return 0.0
+        if not forced and rec and rec.get("status") == "done" and self.reusable(self.stages[name]):
+            return 0.0  # reused: no time (a forced stage is redone)
         if rec and isinstance(rec.get("wall_seconds"), (int, float)):
             return float(rec["wall_seconds"])  # measured last time: better than the preset's
         return self.budget.estimate(name)

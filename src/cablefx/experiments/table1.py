@@ -65,8 +65,10 @@ def _same_run(
     from cablefx.estimator.run_files import info_hash
 
     name = ctx.config.get("reuse_run")
-    if not name or "train" not in ctx.inputs or rep in ("of", "rf"):
+    if not name or "train" not in ctx.inputs:
         return "no train-stage run to reuse"
+    if rep in ("of", "rf"):
+        return "its (6, 1, n) layout of a flat vector is Table 1's own"
     run = Path(ctx.run_dir(name))
     try:
         cfg = json.loads((run / "config.json").read_text())
