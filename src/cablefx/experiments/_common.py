@@ -24,7 +24,10 @@ SUMMARY_KEYS = ("loss", "force_mae_N", "torque_mae_Nm", "force_error_ratio", "to
 
 
 def set_threads(ctx: Any) -> int:
-    """One process using every core the run was given (``ctx.workers``, default all)."""
+    """Torch intra-op threads = the stage's ``ctx.workers`` (default all cores): the pipeline
+    gives a stage that shares the cores its share (1 of 2), as more threads than free cores
+    made the training several times slower when another process competed (docs/experiments.md,
+    "Wall time")."""
     import torch
 
     n = int(getattr(ctx, "workers", None) or os.cpu_count() or 1)
@@ -57,6 +60,7 @@ def encode(
     representation: str,
     augment: float = 0.0,
     seed: int = 0,
+    clean: list[dict[str, np.ndarray]] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """X, y, info of one split, through the feature path ``train`` uses. ``of``/``rf`` given as
     ``"of_map"``/``"rf_map"`` become (N, 6, 1, m) maps: the same vector, points along one row,
@@ -64,7 +68,9 @@ def encode(
 
     ``augment`` > 0 (training split) appends ``cablefx train``'s augmentation, through the same
     function (``estimator.training.augment_samples``) with the same noise rule; ``info`` then
-    covers the un-augmented samples only.
+    covers the un-augmented samples only. The augmentation re-encodes the *clean* training
+    episodes: ``clean`` gives them (``load_split(root, 0, seed).train``, loaded once by a
+    caller that encodes many noise levels), else they are loaded here when ``ds`` is noisy.
     """
     from cablefx.estimator.features import build_xy
     from cablefx.estimator.training import CLEAN_AUGMENT_NOISE_MM, augment_samples
@@ -82,7 +88,10 @@ def encode(
     X, y, info = build(eps, idx)
     if augment > 0 and split == "train":
         noise = ds.noise_mm if ds.noise_mm > 0 else CLEAN_AUGMENT_NOISE_MM
-        clean = ds.train if ds.noise_mm == 0 else load_split(ds.root, 0.0, ds.seed).train
+        if ds.noise_mm == 0:
+            clean = ds.train
+        elif clean is None:
+            clean = load_split(ds.root, 0.0, ds.seed).train
         Xa, ya, _ = augment_samples(clean, ds.train_index, noise, augment, seed, build)
         X, y = np.concatenate([X, Xa]), np.concatenate([y, ya])
     if flat:  # [p1, v1, ..., pm, vm] → channels = the 6 components, width = the points
@@ -126,6 +135,43 @@ def fit_eval(
         "train": summary(yt, est.predict(Xt), a=a),
         "val": summary(val_xy[1], est.predict(val_xy[0]), a=a),
         "fit_s": fit_s,
+        "epochs": len(hist.get("val_loss", [])),
+        "model": est,
+    }
+
+
+def eval_run(
+    run_dir: Path,
+    train_xy: tuple[np.ndarray, np.ndarray],
+    val_xy: tuple[np.ndarray, np.ndarray],
+) -> dict[str, Any]:
+    """:func:`fit_eval`'s summary of an already trained run (``cablefx train``'s directory)
+    instead of a new fit: its model evaluated on these splits, its recorded epochs and fit time.
+
+    Parameters
+    ----------
+    run_dir : Path
+        A finished run whose model takes these X arrays.
+    train_xy, val_xy : (ndarray, ndarray)
+        X (N, ...) as the run's model takes it and y (N, 6), N and N·m.
+
+    Returns
+    -------
+    dict
+        As :func:`fit_eval`; ``fit_s`` is the run's recorded fit wall time, s.
+    """
+    import json
+
+    from cablefx.estimator.run_config import read_run
+    from cablefx.models.metrics import summary
+
+    cfg, est, _ = read_run(Path(run_dir))
+    a = getattr(est, "a_", None)
+    hist = json.loads((Path(run_dir) / "history.json").read_text())
+    return {
+        "train": summary(train_xy[1], est.predict(train_xy[0]), a=a),
+        "val": summary(val_xy[1], est.predict(val_xy[0]), a=a),
+        "fit_s": (cfg.get("timing") or {}).get("fit_wall_s"),
         "epochs": len(hist.get("val_loss", [])),
         "model": est,
     }

@@ -250,14 +250,21 @@ def run_train(ctx: StageContext) -> dict[str, Any]:
 
 
 # -- experiments and the control benchmark ----------------------------------------------------
-def experiment_runner(modname: str) -> Any:
+class ExperimentRunner:
+    """A stage function that calls ``<modname>.run(ctx)``; a class (not a closure) so that
+    the stage can run in a process of its own (``Pipeline`` pickles it)."""
+
+    def __init__(self, modname: str) -> None:
+        self.modname = modname
+        self.__name__ = f"run_{modname.rsplit('.', 1)[-1]}"
+
+    def __call__(self, ctx: StageContext) -> dict[str, Any] | None:
+        return importlib.import_module(self.modname).run(ctx)
+
+
+def experiment_runner(modname: str) -> ExperimentRunner:
     """A stage function that calls ``<modname>.run(ctx)``."""
-
-    def run(ctx: StageContext) -> dict[str, Any] | None:
-        return importlib.import_module(modname).run(ctx)
-
-    run.__name__ = f"run_{modname.rsplit('.', 1)[-1]}"
-    return run
+    return ExperimentRunner(modname)
 
 
 def run_control(ctx: StageContext) -> dict[str, Any] | None:
@@ -320,10 +327,13 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
     }
     table1 = dict(sweep)
     if b.table1_headline_budget:
+        # Its EFM-configured row is then the headline training itself: table1 reuses the
+        # train stage's run when its recorded settings match (table1._same_run checks).
         table1.update(
             max_epochs=b.headline_max_epochs,
             max_samples=0,
             model_params={"rcen": dict(b.run_params.get("rcen", {}))},
+            reuse_run="rcen",
         )
     return {
         # (representation, points): "all" = every node, "configured" = Algorithm 1's m points.
@@ -401,7 +411,16 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
     report lives above the experiments and adds itself, so this package never imports it)."""
     data = {"sim": sim_config_dict(b)}
     stages = [
-        Stage("simulate", (), data, run_simulate, ("cablefx.data.generate",), resumable=True),
+        # alone: the simulation's process pool uses every core itself
+        Stage(
+            "simulate",
+            (),
+            data,
+            run_simulate,
+            ("cablefx.data.generate",),
+            resumable=True,
+            alone=True,
+        ),
         Stage(
             "configure",
             ("simulate",),
@@ -424,10 +443,14 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             },
             run_train,
             (TRAINING,),
+            # alone, with every core as before: torch's sums depend on the thread count, so
+            # the headline models, and every stage that reads them, keep their numbers
+            alone=True,
         ),
     ]
+    # Table 1 reads the train stage only to reuse its headline run (table1_headline_budget).
     deps = {
-        "table1": ("simulate", "configure"),
+        "table1": ("simulate", "configure", *(("train",) if b.table1_headline_budget else ())),
         "table2": ("simulate", "configure"),
     }
     for name in EXPERIMENTS:
@@ -439,6 +462,8 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
                 experiment_config(name, b),
                 experiment_runner(mod),
                 (mod,),
+                # timing measures latency: another stage beside it would slow every call
+                alone=name == "timing",
             )
         )
     stages.append(
