@@ -113,7 +113,16 @@ def options(command: str) -> dict[str, st.SearchStrategy[str]]:
             "drsmc-nomodel", "drsmc-oracle", "all")), "--estimator": bad_name(("static",)),
         },
         "reproduce": {"--workers": bad_int(R.WORKERS), "--preset": bad_name(("quick", "paper")),
-                      "--out": st.sampled_from(["FILE", "FILE/sub"])},
+                      "--out": st.sampled_from(["FILE", "FILE/sub"]), "--cable": paths},
+        "import": {
+            "--arc": st.sampled_from(["x", "0.3,,0.6", "nan", "-1", "0.3,1e999", ""]),
+            "--cable-length": bad_float(R.CABLE_LENGTH), "--cable-mass": bad_float(R.CABLE_MASS),
+            "--fps": bad_float(R.RECORD_HZ), "--payload": paths,
+        },
+        "identify": {
+            "--sigma-force": bad_float(R.FORCE_SIGMA), "--sigma-torque": bad_float(R.TORQUE_SIGMA),
+            "--sigma-marker": bad_float(R.MARKER_SIGMA), "--cable": paths,
+        },
     }[command]  # fmt: skip
 
 
@@ -130,11 +139,16 @@ def base(command: str) -> list[str]:
         "experiment": ["table1", "--out", "ROOT/results", "--quiet"],
         "control": ["--controller", "pid", "--no-cable", "--out", "ROOT/control"],
         "reproduce": ["--out", "ROOT/results", "--quiet"],
+        # import / identify check these options before reading their input, so the input need
+        # not be a real recording or poses file (one that identify could fit costs solves).
+        "import": ["npz", "FILE", "--out", "ROOT/imported", "--arc", "0.3,0.6",
+                   "--cable-length", "1"],
+        "identify": ["FILE", "--out", "ROOT/identified"],
     }[command]  # fmt: skip
 
 
 COMMANDS = ("simulate", "configure", "train", "evaluate", "export", "experiment", "control",
-            "reproduce")  # fmt: skip
+            "reproduce", "import", "identify")  # fmt: skip
 
 
 @st.composite

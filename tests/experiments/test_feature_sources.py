@@ -37,7 +37,10 @@ class RecordingModel:
 
 @pytest.fixture(scope="module")
 def bench():
-    return PositioningBench(SHORT, cable=True, source="model")
+    # A 30 Hz / 10 ms camera (not the 60 Hz default): frames that do not fall on every
+    # few ticks, and a latency of several ticks, are what these tests look at.
+    params = {"rate": 30.0, "exposure": 0.01}
+    return PositioningBench(SHORT, cable=True, source="model", source_params=params)
 
 
 def test_blur_model_error_and_dropout_follow_the_tables():
@@ -189,3 +192,12 @@ def test_rendered_camera_measures_the_cubes_at_the_camera_rate():
     # truth is read at the frame's arrival, 5 ms after the capture: up to ~8 mm of motion
     assert np.nanmedian(err) < 0.01
     assert src.describe()["detect_ms"] > 0
+
+
+def test_the_modelled_camera_defaults_to_the_project_camera():
+    """The positioning benchmark's modelled camera runs at the rate and exposure the camera
+    stage renders with (CameraConfig's defaults), not at a camera of its own."""
+    from cablefx.sim.camera import CameraConfig
+
+    cam, real = BlurCameraModel(), CameraConfig()
+    assert (cam.rate, cam.exposure) == (real.fps, real.exposure)

@@ -470,8 +470,15 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
         Stage(
             "control",
             ("simulate", "configure", "train"),
-            # source: the modelled 30 Hz camera (experiments.feature_sources), cheap to run.
-            {"controllers": "all", "run": "rcen", "noise_mm": 5.0, "source": "model"},
+            # source: the modelled camera (experiments.feature_sources), cheap to run, at the
+            # project camera's 60 Hz / 3 ms (CameraConfig's defaults; docs/drsmc.md).
+            {
+                "controllers": "all",
+                "run": "rcen",
+                "noise_mm": 5.0,
+                "source": "model",
+                "source_params": {"rate": 60.0, "exposure": 0.003},
+            },
             run_control,
             (
                 "cablefx.experiments.positioning",

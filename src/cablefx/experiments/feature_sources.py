@@ -31,6 +31,12 @@ from typing import Any, Protocol
 import numpy as np
 
 from cablefx.config.errors import ConfigError
+from cablefx.config.ranges import Range
+
+#: The modelled camera's rate (Hz) and exposure (s) by default: the project's camera, the
+#: defaults of ``cablefx.sim.camera.CameraConfig`` (60 Hz, 3 ms; docs/perception.md), so that
+#: the positioning benchmark sees the camera the camera stage measures.
+CAMERA_FPS, CAMERA_EXPOSURE = 60.0, 0.003
 
 
 @dataclass(frozen=True)
@@ -89,12 +95,8 @@ class CameraModel(Protocol):
 
 
 def _check(name: str, v: Any, lo: float, hi: float = math.inf, lo_open: bool = False) -> float:
-    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-    ok = ok and (v > lo if lo_open else v >= lo) and v <= hi
-    if not ok:
-        rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
-        raise ConfigError(f"feature source {name} must be a number in {rng}, got {v!r}")
-    return float(v)
+    """``v`` as a float when it is a finite number in the range (ConfigError naming it)."""
+    return float(Range(lo, hi, lo_open=lo_open).check(f"feature source {name}", v))
 
 
 def _table(name: str, pts: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -145,8 +147,8 @@ class BlurCameraModel:
 
     def __init__(
         self,
-        rate: float = 30.0,
-        exposure: float = 0.01,
+        rate: float = CAMERA_FPS,
+        exposure: float = CAMERA_EXPOSURE,
         processing: float = 0.0,
         error_mm: Any = BLUR_ERROR_MM,
         missing: Any = BLUR_MISSING,

@@ -20,6 +20,7 @@ from scipy.spatial.transform import Rotation
 
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError, SimulationError
+from cablefx.config.ranges import Range
 from cablefx.perception.camera import CameraSpec, look_at
 from cablefx.perception.detect import detect_markers
 from cablefx.perception.markers import FACE_FRAMES, MarkerCubes, face_texture_png
@@ -198,11 +199,8 @@ DEFAULT_CAMERA_NODES = (4, 8, 12, 15, 19, 23, 30, 40)
 
 
 def _num(name: str, v: Any, lo: float, hi: float = math.inf, lo_open: bool = True) -> None:
-    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-    ok = ok and (v > lo if lo_open else v >= lo) and v <= hi
-    if not ok:
-        rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
-        raise ConfigError(f"camera {name} must be a number in {rng}, got {v!r}")
+    """Refuse ``v`` unless it is a finite number in the range (ConfigError naming it)."""
+    Range(lo, hi, lo_open=lo_open).check(f"camera {name}", v)
 
 
 @dataclass(frozen=True)
