@@ -31,59 +31,48 @@ def data_dir(tmp_path_factory):
     return make_dataset(tmp_path_factory.mktemp("estimator") / "ds")
 
 
-@pytest.fixture(scope="session")
-def plsr_run(data_dir, tmp_path_factory):
+def _train(data_dir, tmp_path_factory, name: str, **kw):
+    """Train the tiny run ``name`` into its own temporary folder (no progress output)."""
     from cablefx.estimator.training import train
 
-    out = tmp_path_factory.mktemp("runs") / "plsr"
-    return train(data_dir, out, model="plsr", representation="rf", m=6, progress=False,
-                 n_components=4, gripper_velocity="difference")  # fmt: skip
+    return train(data_dir, tmp_path_factory.mktemp("runs") / name, progress=False, **kw)
+
+
+#: Settings of the tiny runs: a PLSR on RF, RCENs on EFM, PLSR on a 3-frame EFM history.
+PLSR = dict(model="plsr", representation="rf", m=6, n_components=4)
+RCEN = dict(model="rcen", representation="efm", m=6, threads=1, **TINY_RCEN)
+SEQ = dict(model="plsr", representation="efm_seq", history=3, nodes=[0, 2, 5, 8, 10],
+           n_components=4)  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def plsr_run(data_dir, tmp_path_factory):
+    return _train(data_dir, tmp_path_factory, "plsr", gripper_velocity="difference", **PLSR)
 
 
 @pytest.fixture(scope="session")
 def rcen_run(data_dir, tmp_path_factory):
-    from cablefx.estimator.training import train
-
-    out = tmp_path_factory.mktemp("runs") / "rcen"
-    return train(data_dir, out, model="rcen", representation="efm", m=6, progress=False,
-                 threads=1, gripper_velocity="difference", **TINY_RCEN)  # fmt: skip
+    return _train(data_dir, tmp_path_factory, "rcen", gripper_velocity="difference", **RCEN)
 
 
 @pytest.fixture(scope="session")
 def twist_run(data_dir, tmp_path_factory):
-    from cablefx.estimator.training import train
-
-    out = tmp_path_factory.mktemp("runs") / "twist"
-    return train(data_dir, out, model="rcen", representation="efm", m=6, progress=False,
-                 threads=1, **TINY_RCEN)  # fmt: skip
+    return _train(data_dir, tmp_path_factory, "twist", **RCEN)
 
 
 @pytest.fixture(scope="session")
 def seq_run(data_dir, tmp_path_factory):
-    from cablefx.estimator.training import train
-
-    out = tmp_path_factory.mktemp("runs") / "seq"
-    return train(data_dir, out, model="plsr", representation="efm_seq", history=3,
-                 nodes=[0, 2, 5, 8, 10], progress=False, n_components=4,
-                 gripper_velocity="difference")  # fmt: skip
+    return _train(data_dir, tmp_path_factory, "seq", gripper_velocity="difference", **SEQ)
 
 
 @pytest.fixture(scope="session")
 def kalman_run(data_dir, tmp_path_factory):
     """A run whose points go through the marker tracker (``point_filter="kalman"``)."""
-    from cablefx.estimator.training import train
-
-    out = tmp_path_factory.mktemp("runs") / "kalman"
-    return train(data_dir, out, model="rcen", representation="efm", m=6, progress=False,
-                 threads=1, point_filter="kalman", **TINY_RCEN)  # fmt: skip
+    return _train(data_dir, tmp_path_factory, "kalman", point_filter="kalman", **RCEN)
 
 
 @pytest.fixture(scope="session")
 def kalman_seq_run(data_dir, tmp_path_factory):
     """A history run (efm_seq) through the marker tracker."""
-    from cablefx.estimator.training import train
-
-    out = tmp_path_factory.mktemp("runs") / "kalman_seq"
-    return train(data_dir, out, model="plsr", representation="efm_seq", history=3,
-                 nodes=[0, 2, 5, 8, 10], progress=False, n_components=4,
-                 gripper_velocity="difference", point_filter="kalman")  # fmt: skip
+    return _train(data_dir, tmp_path_factory, "kalman_seq", gripper_velocity="difference",
+                  point_filter="kalman", **SEQ)  # fmt: skip
