@@ -100,7 +100,8 @@ def _tables() -> dict[str, dict[str, Any]]:
             e = ctrl.get(f"{key}{'' if cable else '_nocable'}_error_mm", 1e-3)
             for target in (0, 1, 2):
                 settle = NAN if name == "pid" and cable else 0.41
-                control.append([name, cable, target, e, settle, 0.2, 1.1, e / 2, e / 2])
+                rms_move = ctrl.get(f"{key}{'' if cable else '_nocable'}_rms_move_mm", 0.5)
+                control.append([name, cable, target, e, settle, 0.2, 1.1, rms_move, e / 2, e / 2])
     return {
         "table1": {
             "columns": list(table1.COLUMNS),
@@ -182,8 +183,10 @@ def _more() -> dict[str, dict[str, Any]]:
             0.5,
             cam["rcen_force_truth_0p1"],
             cam["rcen_force_camera_0p1"] * (1 + s),
+            cam.get("rcen_force_tracked_0p1", cam["rcen_force_camera_0p1"]) * (1 + s / 2),
             0.02,
             0.05,
+            0.03,
         ]
         for s in (0.1, 0.25, 0.5, 1.0)
     ]
