@@ -262,6 +262,18 @@ def run(ctx: Any) -> dict[str, Any]:
     )
 
 
+#: The perception figures per speed kept in the metrics (mm, mm, share).
+_PERCEPTION_KEYS = ("error_mean_mm", "error_p95_mm", "missing_rate")
+#: RCEN's errors per speed, true / raw camera / tracked points (force N, then torque N·m).
+_RCEN_KEYS = (
+    "rcen_force_truth",
+    "rcen_force_camera",
+    "rcen_force_tracked",
+    "rcen_torque_truth",
+    "rcen_torque_camera",
+    "rcen_torque_tracked",
+)
+
 #: Keys of a speed's measurements in the order of :data:`COLUMNS` after the requested speed.
 _ROW_KEYS = (
     "clamp_speed",
@@ -271,12 +283,7 @@ _ROW_KEYS = (
     "error_mean_mm",
     "error_p95_mm",
     "error_vs_record_mm",
-    "rcen_force_truth",
-    "rcen_force_camera",
-    "rcen_force_tracked",
-    "rcen_torque_truth",
-    "rcen_torque_camera",
-    "rcen_torque_tracked",
+    *_RCEN_KEYS,
 )
 
 
@@ -409,12 +416,7 @@ def _metrics(per: list[dict], errs: list[np.ndarray], cost: list[dict], seconds:
             "error_mean_mm",
             "error_p95_mm",
             "missing_rate",
-            "rcen_force_truth",
-            "rcen_force_camera",
-            "rcen_force_tracked",
-            "rcen_torque_truth",
-            "rcen_torque_camera",
-            "rcen_torque_tracked",
+            *_RCEN_KEYS,
             "camera_run_force",
         ):
             if key in p:
