@@ -1,8 +1,8 @@
-"""Tiny data set and run shared by the CLI error and fuzz tests (fake physics, 11 nodes)."""
+"""Helpers shared by the CLI tests: a tiny fake data set, and the one-line error check."""
 
 from __future__ import annotations
 
-import pytest
+from pathlib import Path
 
 from cablefx.config.cable import CableSpec
 from cablefx.data.fake import FakeEpisode
@@ -10,20 +10,13 @@ from cablefx.data.generate import generate
 from cablefx.sim.config import SimConfig
 
 
-@pytest.fixture(scope="module")
-def tiny(tmp_path_factory):
-    """(data set, plsr run, a regular file, an empty directory) under one temporary root."""
-    from cablefx.estimator.training import train
-
-    root = tmp_path_factory.mktemp("cli")
-    config = SimConfig(cable=CableSpec(n_segments=10), n_episodes=4, episode_duration=2.0, seed=1)
-    generate(config, root / "ds", workers=1, progress=False, episode_fn=FakeEpisode())
-    run = train(root / "ds", root / "run", model="plsr", representation="rf", m=4,
-                progress=False, n_components=2)  # fmt: skip
-    (root / "afile").write_text("not a directory\n")
-    (root / "empty").mkdir()
-    return {"ds": root / "ds", "run": run, "file": root / "afile", "empty": root / "empty",
-            "root": root}  # fmt: skip
+def fake_data(out: Path, n_episodes: int) -> Path:
+    """Write a fake-physics data set (11 nodes, 2 s episodes, seed 1) to ``out``; return it."""
+    config = SimConfig(
+        cable=CableSpec(n_segments=10), n_episodes=n_episodes, episode_duration=2.0, seed=1
+    )
+    generate(config, out, workers=1, progress=False, episode_fn=FakeEpisode())
+    return out
 
 
 def one_line_error(capsys, rc: int, command: str | None = None) -> str:
@@ -36,3 +29,13 @@ def one_line_error(capsys, rc: int, command: str | None = None) -> str:
     prefix = f"cablefx {command}: error: " if command else "cablefx"
     assert lines[0].startswith(prefix), lines[0]
     return lines[0]
+
+
+def fails_with(capsys, argv: list[str], *needles: str) -> str:
+    """Run ``cablefx argv``; check it fails with one error line naming every needle."""
+    from cablefx.cli import main
+
+    line = one_line_error(capsys, main(argv), argv[0])
+    for needle in needles:
+        assert needle in line, (needle, line)
+    return line

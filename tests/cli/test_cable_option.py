@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from cli_fixtures import one_line_error
+from tests.cli.cli_fixtures import one_line_error
 
 import cablefx.experiments.pipeline as pipeline
 import cablefx.report as report

@@ -7,18 +7,6 @@ import json
 import pytest
 
 from cablefx.cli import main
-from cablefx.config.cable import CableSpec
-from cablefx.data.fake import FakeEpisode
-from cablefx.data.generate import generate
-from cablefx.sim.config import SimConfig
-
-
-@pytest.fixture(scope="module")
-def data(tmp_path_factory):
-    out = tmp_path_factory.mktemp("cfg") / "ds"
-    config = SimConfig(cable=CableSpec(n_segments=10), n_episodes=5, episode_duration=2.0, seed=1)
-    generate(config, out, workers=1, progress=False, episode_fn=FakeEpisode())
-    return out
 
 
 def test_configure_prints_and_writes(data, tmp_path, capsys):

@@ -5,25 +5,15 @@ from __future__ import annotations
 import json
 
 import pytest
+from tests.cli.cli_fixtures import fails_with
 
 import cablefx.experiments.control_report as report
 from cablefx.cli import main
 from cablefx.experiments.positioning import PositioningTask
 
 
-def _one_line_error(capsys, argv, *needles):
-    rc = main(argv)
-    err = capsys.readouterr().err
-    assert rc == 2
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert lines[0].startswith("cablefx control: error: ")
-    for n in needles:
-        assert n in lines[0]
-
-
 def test_drsmc_without_run_is_a_one_line_error(capsys):
-    _one_line_error(capsys, ["control", "--controller", "drsmc"], "--run RUN")
+    fails_with(capsys, ["control", "--controller", "drsmc"], "--run RUN")
 
 
 @pytest.mark.parametrize(
@@ -36,7 +26,7 @@ def test_drsmc_without_run_is_a_one_line_error(capsys):
     ],
 )
 def test_bad_arguments(capsys, argv, needle):
-    _one_line_error(capsys, ["control", *argv], needle)
+    fails_with(capsys, ["control", *argv], needle)
 
 
 def test_short_run_without_cable_writes_table_and_figures(tmp_path, monkeypatch, capsys):

@@ -3,25 +3,20 @@ the command line, and documented ranges for every numeric option."""
 
 from __future__ import annotations
 
-import functools
-
 import pytest
-from tests.cli.cli_fixtures import one_line_error, tiny  # noqa: F401 - fixture
+from tests.cli.cli_fixtures import one_line_error
 
-import cablefx.data.generate as gen
 from cablefx.cli import main
 from cablefx.config import ranges as R
-from cablefx.data.fake import FakeEpisode
 
 
 @pytest.fixture(autouse=True)
-def _cwd(tmp_path, monkeypatch):
+def _cwd(tmp_path, monkeypatch, fake_physics):
     # Commands that default their output to the working directory must not touch the repo.
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(gen, "generate", functools.partial(gen.generate, episode_fn=FakeEpisode()))
 
 
-def _argv(tiny, argv):  # noqa: F811
+def _argv(tiny, argv):
     subs = {k.upper(): str(v) for k, v in tiny.items()}
     return [subs.get(a, a.replace("FILE/", f"{tiny['file']}/")) for a in argv]
 
@@ -115,7 +110,7 @@ CASES = [
 
 @pytest.mark.parametrize("command, argv, needle", CASES, ids=[f"{c[0]}-{i}" for i, c in
                                                                enumerate(CASES)])  # fmt: skip
-def test_expected_failure_is_one_line(tiny, capsys, command, argv, needle):  # noqa: F811
+def test_expected_failure_is_one_line(tiny, capsys, command, argv, needle):
     rc = main([command, *_argv(tiny, argv)])
     usage = needle in ("unrecognized arguments", "invalid choice")
     line = one_line_error(capsys, rc, None if usage else command)

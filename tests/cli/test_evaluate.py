@@ -7,19 +7,13 @@ import json
 import pytest
 
 from cablefx.cli import main
-from cablefx.config.cable import CableSpec
-from cablefx.data.fake import FakeEpisode
-from cablefx.data.generate import generate
 from cablefx.estimator.training import train
-from cablefx.sim.config import SimConfig
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    base = tmp_path_factory.mktemp("evaluate")
-    config = SimConfig(cable=CableSpec(n_segments=10), n_episodes=5, episode_duration=2.0, seed=1)
-    generate(config, base / "ds", workers=1, progress=False, episode_fn=FakeEpisode())
-    return base / "ds", train(base / "ds", base / "run", model="plsr", representation="rf", m=5)
+def run(data, tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("evaluate") / "run"
+    return data, train(data, run_dir, model="plsr", representation="rf", m=5)
 
 
 def test_evaluate_prints_and_writes(run, tmp_path, capsys):

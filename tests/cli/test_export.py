@@ -7,20 +7,14 @@ import pytest
 
 from cablefx import CableEffectEstimator
 from cablefx.cli import main
-from cablefx.config.cable import CableSpec
-from cablefx.data.fake import FakeEpisode
-from cablefx.data.generate import generate
 from cablefx.estimator.training import train
-from cablefx.sim.config import SimConfig
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    base = tmp_path_factory.mktemp("export")
-    config = SimConfig(cable=CableSpec(n_segments=10), n_episodes=5, episode_duration=2.0, seed=1)
-    generate(config, base / "ds", workers=1, progress=False, episode_fn=FakeEpisode())
-    return train(base / "ds", base / "run", model="mlp", representation="rf", m=5,
-                 max_epochs=2, threads=1, progress=False, hidden=(8, 8, 8, 8, 8))  # fmt: skip
+def run(data, tmp_path_factory):
+    return train(data, tmp_path_factory.mktemp("export") / "run", model="mlp",
+                 representation="rf", m=5, max_epochs=2, threads=1, progress=False,
+                 hidden=(8, 8, 8, 8, 8))  # fmt: skip
 
 
 def test_export_onnx(run, capsys):

@@ -9,19 +9,15 @@ where a directory is expected); garbage tokens make argparse's own errors.
 
 from __future__ import annotations
 
-import functools
 import math
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from tests.cli.cli_fixtures import tiny  # noqa: F401 - fixture
 from tests.fuzz_support import FAST_EXAMPLES, SLOW_EXAMPLES, count, fuzz_settings
 
-import cablefx.data.generate as gen
 from cablefx.cli import main
 from cablefx.config import ranges as R
-from cablefx.data.fake import FakeEpisode
 
 BAD_NUMBERS = ["nan", "NaN", "inf", "-inf", "1e309", "-1", "-4", "1e300", "", " ", "abc",
                "1,5", "0x1p3", "--", "None", "true", "[1]", "1e-400x"]  # fmt: skip
@@ -168,7 +164,7 @@ def bad_command_line(draw, command: str) -> list[str]:
     return [command, *argv]
 
 
-def _substitute(tiny, argv: list[str]) -> list[str]:  # noqa: F811
+def _substitute(tiny, argv: list[str]) -> list[str]:
     out = []
     for a in argv:
         for key in ("ROOT", "DS", "RUN", "FILE", "EMPTY"):
@@ -180,13 +176,12 @@ def _substitute(tiny, argv: list[str]) -> list[str]:  # noqa: F811
 
 
 @pytest.fixture
-def sandbox(tiny, monkeypatch):  # noqa: F811
+def sandbox(tiny, monkeypatch, fake_physics):
     monkeypatch.chdir(tiny["root"])
-    monkeypatch.setattr(gen, "generate", functools.partial(gen.generate, episode_fn=FakeEpisode()))
     return tiny
 
 
-def _check(tiny, capsys, argv, name):  # noqa: F811
+def _check(tiny, capsys, argv, name):
     argv = _substitute(tiny, argv)
     with count(name):
         rc = main(argv)

@@ -6,7 +6,7 @@ import json
 from dataclasses import replace
 
 import pytest
-from cli_fixtures import one_line_error
+from tests.cli.cli_fixtures import one_line_error
 
 from cablefx.cli import main
 from cablefx.config import CableSpec

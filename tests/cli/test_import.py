@@ -23,19 +23,8 @@ def _npz(path, n=12):
 
 def test_import_npz(tmp_path, capsys):
     f = _npz(tmp_path / "r.npz")
-    argv = [
-        "import",
-        "npz",
-        str(f),
-        "--out",
-        str(tmp_path / "ds"),
-        "--arc",
-        "0.3,0.6",
-        "--cable-length",
-        "1",
-        "--cable-mass",
-        "0.4",
-    ]
+    argv = ["import", "npz", str(f), "--out", str(tmp_path / "ds"),
+            *"--arc 0.3,0.6 --cable-length 1 --cable-mass 0.4".split()]  # fmt: skip
     assert main(argv) == 0
     assert "2 episodes, 12 frames at 10 Hz" in capsys.readouterr().out
     ds = load_dataset(tmp_path / "ds")
@@ -55,27 +44,11 @@ def test_import_rosbag(tmp_path, capsys):
     generate(config, tmp_path / "sim", workers=1, progress=False, episode_fn=FakeEpisode())
     sim = load_dataset(tmp_path / "sim", velocity_filter="simulator")
     bag = write_bag(tmp_path / "bag", sim.episodes, [2, 4], "mcap")
-    argv = [
-        "import",
-        "rosbag",
-        str(bag),
-        "--out",
-        str(tmp_path / "ds"),
-        "--marker-topics",
-        "/markers",
-        "--wrench-kind",
-        "cable",
-        "--tcp-topic",
-        "/tcp_pose",
-        "--arc",
-        f"{sim.cable_length / 2},{sim.cable_length}",
-        "--cable-length",
-        str(sim.cable_length),
-        "--method",
-        "nearest",
-        "--max-age",
-        "0.01",
-    ]
+    argv = ["import", "rosbag", str(bag), "--out", str(tmp_path / "ds"),
+            *"--marker-topics /markers --wrench-kind cable --tcp-topic /tcp_pose".split(),
+            "--arc", f"{sim.cable_length / 2},{sim.cable_length}",
+            "--cable-length", str(sim.cable_length),
+            *"--method nearest --max-age 0.01".split()]  # fmt: skip
     assert main(argv) == 0
     assert "2 episodes, 40 frames at 20 Hz" in capsys.readouterr().out
     rec = load_dataset(tmp_path / "ds", velocity_filter="simulator")

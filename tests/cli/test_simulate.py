@@ -2,34 +2,14 @@
 
 from __future__ import annotations
 
-import functools
 import json
 import subprocess
 import sys
 
 import pytest
+from tests.cli.cli_fixtures import fails_with
 
-import cablefx.data.generate as gen
 from cablefx.cli import main
-from cablefx.data.fake import FakeEpisode
-
-
-@pytest.fixture
-def fake_physics(monkeypatch):
-    """Make the command run the fake episode function instead of MuJoCo."""
-    monkeypatch.setattr(gen, "generate", functools.partial(gen.generate, episode_fn=FakeEpisode()))
-
-
-def _one_line_error(capsys, argv, *needles):
-    rc = main(argv)
-    err = capsys.readouterr().err
-    assert rc == 2
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert lines[0].startswith("cablefx simulate: error: ")
-    for n in needles:
-        assert n in lines[0]
-    return lines[0]
 
 
 @pytest.mark.parametrize(
@@ -55,7 +35,7 @@ def _one_line_error(capsys, argv, *needles):
     ],
 )
 def test_bad_arguments_give_one_line(capsys, tmp_path, args, needles):
-    _one_line_error(capsys, ["simulate", "--out", str(tmp_path / "ds"), *args], *needles)
+    fails_with(capsys, ["simulate", "--out", str(tmp_path / "ds"), *args], *needles)
     assert not (tmp_path / "ds").exists()
 
 
@@ -74,15 +54,13 @@ def test_speed_sets_the_trajectory_speed_range():
 
 
 def test_missing_out(capsys):
-    _one_line_error(capsys, ["simulate", "--preset", "quick"], "--out")
+    fails_with(capsys, ["simulate", "--preset", "quick"], "--out")
 
 
 def test_unwritable_directory(capsys, tmp_path, fake_physics):
     blocker = tmp_path / "file"
     blocker.write_text("")
-    _one_line_error(
-        capsys, ["simulate", "--out", str(blocker / "ds")], "cannot write", str(blocker)
-    )
+    fails_with(capsys, ["simulate", "--out", str(blocker / "ds")], "cannot write", str(blocker))
 
 
 def test_config_mismatch_on_resume(capsys, tmp_path, fake_physics):
@@ -90,25 +68,13 @@ def test_config_mismatch_on_resume(capsys, tmp_path, fake_physics):
     base = ["simulate", "--out", out, "--episodes", "2", "--duration", "0.5", "--no-progress"]
     assert main([*base, "--workers", "1"]) == 0
     capsys.readouterr()
-    _one_line_error(capsys, [*base, "--seed", "7"], "different settings", "seed")
+    fails_with(capsys, [*base, "--seed", "7"], "different settings", "seed")
 
 
 def test_run_with_fake_physics(capsys, tmp_path, fake_physics):
     out = tmp_path / "ds"
-    argv = [
-        "simulate",
-        "--out",
-        str(out),
-        "--episodes",
-        "3",
-        "--duration",
-        "1",
-        "--workers",
-        "1",
-        "--seed",
-        "5",
-        "--no-progress",
-    ]
+    argv = ["simulate", "--out", str(out),
+            *"--episodes 3 --duration 1 --workers 1 --seed 5 --no-progress".split()]  # fmt: skip
     assert main(argv) == 0
     text = capsys.readouterr().out
     assert "estimated cost: 3 episodes" in text
@@ -121,20 +87,8 @@ def test_run_with_fake_physics(capsys, tmp_path, fake_physics):
 
 
 def test_paper_preset_prints_its_cost_first(capsys, tmp_path, fake_physics):
-    argv = [
-        "simulate",
-        "--preset",
-        "paper",
-        "--out",
-        str(tmp_path / "ds"),
-        "--episodes",
-        "2",
-        "--duration",
-        "0.5",
-        "--workers",
-        "1",
-        "--no-progress",
-    ]
+    argv = ["simulate", "--preset", "paper", "--out", str(tmp_path / "ds"),
+            *"--episodes 2 --duration 0.5 --workers 1 --no-progress".split()]  # fmt: skip
     assert main(argv) == 0
     out = capsys.readouterr().out
     first = out.splitlines()[0]
@@ -180,7 +134,7 @@ def test_cable_file_is_simulated_and_saved_in_info(capsys, tmp_path, fake_physic
     capsys.readouterr()
     # the same folder with another cable is another data set: refused, never mixed
     other = CableSpec(n_segments=10).save(tmp_path / "other.json")
-    _one_line_error(capsys, [*base, "--cable", str(other)], "different settings", "cable")
+    fails_with(capsys, [*base, "--cable", str(other)], "different settings", "cable")
 
 
 @pytest.mark.parametrize(
@@ -203,7 +157,7 @@ def test_bad_cable_files_give_one_line_naming_the_field(capsys, tmp_path, conten
     elif content == "colour":
         content = json.dumps({**full, "colour": "black"})
     path.write_text(content)
-    line = _one_line_error(
+    line = fails_with(
         capsys, ["simulate", "--out", str(tmp_path / "ds"), "--cable", str(path)], *needles
     )
     assert str(path) in line
