@@ -5,10 +5,10 @@ Heavy submodules (MuJoCo, torch) are imported only when their names are first us
 
 from __future__ import annotations
 
-import importlib
 import os
 import sys
-from typing import Any
+
+from cablefx.lazy import lazy_getattr
 
 # MuJoCo chooses its OpenGL backend once, when it is imported. Its default (GLFW) needs a
 # display, so on a headless Linux machine the camera could not render at all (nor in the
@@ -29,10 +29,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'cablefx' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY)
 
 
 __all__ = ["CableEffectEstimator", "CableSpec", "__version__"]

@@ -11,9 +11,10 @@ scikit-learn only when a model is.
 
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+from cablefx.lazy import lazy_getattr
 
 from . import metrics
 from .registry import available, make, model_class, register_model, unregister_model
@@ -63,10 +64,7 @@ def export_onnx(
     return _export(model, path, sample_X, atol)
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'cablefx.models' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY)
 
 
 __all__ = [

@@ -5,27 +5,23 @@ The OpenCV names load on first use, so that the plain-NumPy marker tracking
 (:mod:`cablefx.perception.tracking`, used by the estimator's feature path) needs no OpenCV.
 """
 
-from importlib import import_module
-from typing import Any
+from cablefx.lazy import lazy_getattr
 
 _LAZY = {
-    "CameraSpec": "camera",
-    "look_at": "camera",
-    "MarkerFrame": "detect",
-    "PointInfo": "detect",
-    "detect_markers": "detect",
-    "marker_poses": "detect",
-    "FACE_FRAMES": "markers",
-    "MarkerCubes": "markers",
-    "marker_image": "markers",
-    "MarkerTracker": "tracking",
-    "TrackerConfig": "tracking",
+    "CameraSpec": "cablefx.perception.camera",
+    "look_at": "cablefx.perception.camera",
+    "MarkerFrame": "cablefx.perception.detect",
+    "PointInfo": "cablefx.perception.detect",
+    "detect_markers": "cablefx.perception.detect",
+    "marker_poses": "cablefx.perception.detect",
+    "FACE_FRAMES": "cablefx.perception.markers",
+    "MarkerCubes": "cablefx.perception.markers",
+    "marker_image": "cablefx.perception.markers",
+    "MarkerTracker": "cablefx.perception.tracking",
+    "TrackerConfig": "cablefx.perception.tracking",
 }
 
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _LAZY:
-        raise AttributeError(f"module 'cablefx.perception' has no attribute {name!r}")
-    return getattr(import_module(f"cablefx.perception.{_LAZY[name]}"), name)
+__getattr__ = lazy_getattr(__name__, _LAZY)

@@ -6,8 +6,7 @@ Names load their module when first used, so that ``python -m cablefx.report.read
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from cablefx.lazy import lazy_getattr
 
 _LAZY = {
     "StageView": "cablefx.report.collect",
@@ -19,10 +18,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'cablefx.report' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY)
 
 
 __all__ = sorted(_LAZY)

@@ -5,8 +5,7 @@ Importing this package does not import MuJoCo; the names below load it when firs
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from cablefx.lazy import lazy_getattr
 
 _LAZY = {
     "static_wrench": "cablefx.sim.static",
@@ -23,10 +22,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'cablefx.sim' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY)
 
 
 __all__ = sorted(_LAZY)
