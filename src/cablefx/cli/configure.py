@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from cablefx.cli.numbers import parse_int, with_range
+from cablefx.cli.numbers import add_number, parse_int
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
@@ -15,22 +15,17 @@ HELP = "Choose m feature points on the cable by Algorithm 1 (PLSR + VIP) on the 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the options of ``cablefx configure``."""
     parser.add_argument("--data", metavar="DIR", help="data set directory")
-    parser.add_argument(
+    add_number(
+        parser,
         "--m",
+        R.FEATURE_POINTS,
+        "feature points (default 10; at most the cable's nodes)",
+        "M",
         default="10",
-        metavar="M",
-        help=with_range("feature points (default 10; at most the cable's nodes)", R.FEATURE_POINTS),
     )
     parser.add_argument("--out", metavar="FILE", help="write the configuration as JSON")
-    parser.add_argument(
-        "--seed", default="0", metavar="S", help=with_range("split seed (default 0)", R.SEED)
-    )
-    parser.add_argument(
-        "--segments",
-        default="10",
-        metavar="K",
-        help=with_range("PLSR segments (default 10)", R.SEGMENTS),
-    )
+    add_number(parser, "--seed", R.SEED, "split seed (default 0)", "S", default="0")
+    add_number(parser, "--segments", R.SEGMENTS, "PLSR segments (default 10)", "K", default="10")
 
 
 def run(args: argparse.Namespace) -> int:

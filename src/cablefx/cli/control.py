@@ -10,7 +10,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from cablefx.cli.numbers import parse_int, with_range
+from cablefx.cli.numbers import add_number, parse_int
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
@@ -28,9 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--no-cable", action="store_true", help="only the scene without cable (default: both)"
     )
     parser.add_argument("--out", metavar="DIR", help="output directory (default RUN/control)")
-    parser.add_argument(
-        "--seed", default="0", metavar="S", help=with_range("measurement noise seed", R.SEED)
-    )
+    add_number(parser, "--seed", R.SEED, "measurement noise seed", "S", default="0")
     parser.add_argument(
         "--source",
         default="model",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from cablefx.cli.numbers import parse_int, with_range
+from cablefx.cli.numbers import add_number, parse_int
 from cablefx.cli.options import add_corruption, corruption
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
@@ -18,15 +18,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", metavar="DIR", help="data set directory")
     add_corruption(parser)
     parser.add_argument("--split", default="val", help="val (default), train or all")
-    parser.add_argument(
-        "--seed", default="0", metavar="S", help=with_range("noise / missing seed", R.SEED)
-    )
-    parser.add_argument(
-        "--latency-calls",
-        default="300",
-        metavar="N",
-        help=with_range("0 skips latency", R.LATENCY_CALLS),
-    )
+    add_number(parser, "--seed", R.SEED, "noise / missing seed", "S", default="0")
+    add_number(parser, "--latency-calls", R.LATENCY_CALLS, "0 skips latency", "N", default="300")
     parser.add_argument("--out", metavar="DIR", help="report directory (default: the run)")
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from cablefx.cli.numbers import parse_float, with_range
+from cablefx.cli.numbers import add_number, parse_float
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
@@ -15,11 +15,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the options of ``cablefx export``."""
     parser.add_argument("--run", metavar="RUN", help="run directory")
     parser.add_argument("--onnx", action="store_true", help="write RUN/model.onnx")
-    parser.add_argument(
-        "--atol",
-        default="1e-5",
-        help=with_range("largest allowed difference, N / N·m", R.ATOL),
-    )
+    add_number(parser, "--atol", R.ATOL, "largest allowed difference, N / N·m", default="1e-5")
 
 
 def run(args: argparse.Namespace) -> int:

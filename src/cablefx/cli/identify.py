@@ -15,7 +15,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from cablefx.cli.numbers import parse_float, parse_int, with_range
+from cablefx.cli.numbers import add_number, parse_float, parse_int
 from cablefx.cli.options import add_cable, cable_arg
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
@@ -42,25 +42,35 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--fixture-offset", action="store_true", help="also fit a translation of the fixture"
     )
-    parser.add_argument(
-        "--sigma-force", default="0.3", metavar="N",
-        help=with_range("force noise σ per component (default 0.3)", R.FORCE_SIGMA),
-    )  # fmt: skip
-    parser.add_argument(
-        "--sigma-torque", default="0.03", metavar="NM",
-        help=with_range("torque noise σ per component (default 0.03)", R.TORQUE_SIGMA),
-    )  # fmt: skip
-    parser.add_argument(
-        "--sigma-marker", default="0.002", metavar="M",
-        help=with_range("marker noise σ per coordinate (default 0.002)", R.MARKER_SIGMA),
-    )  # fmt: skip
+    add_number(
+        parser,
+        "--sigma-force",
+        R.FORCE_SIGMA,
+        "force noise σ per component (default 0.3)",
+        "N",
+        default="0.3",
+    )
+    add_number(
+        parser,
+        "--sigma-torque",
+        R.TORQUE_SIGMA,
+        "torque noise σ per component (default 0.03)",
+        "NM",
+        default="0.03",
+    )
+    add_number(
+        parser,
+        "--sigma-marker",
+        R.MARKER_SIGMA,
+        "marker noise σ per coordinate (default 0.002)",
+        "M",
+        default="0.002",
+    )
     parser.add_argument(
         "--simulate-poses", metavar="FILE",
         help="instead of fitting: write the designed poses with simulated, noisy wrenches",
     )  # fmt: skip
-    parser.add_argument(
-        "--seed", metavar="S", help=with_range("noise seed of --simulate-poses", R.SEED)
-    )
+    add_number(parser, "--seed", R.SEED, "noise seed of --simulate-poses", "S")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from cablefx.cli.numbers import parse_float, parse_float_list, with_range
+from cablefx.cli.numbers import add_number, parse_float, parse_float_list
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
@@ -22,16 +22,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("format", choices=FORMATS, help="what SOURCE is")
     parser.add_argument("source", metavar="SOURCE", help="the bag directory, CSV or .npz file")
     parser.add_argument("--out", metavar="DIR", help="the data set to create (absent or empty)")
-    parser.add_argument(
+    add_number(
+        parser,
         "--arc",
-        metavar="LIST",
-        help=with_range("markers' arc lengths from the clamp, m, e.g. 0.3,0.6,0.9", R.CABLE_LENGTH),
+        R.CABLE_LENGTH,
+        "markers' arc lengths from the clamp, m, e.g. 0.3,0.6,0.9",
+        "LIST",
     )
-    parser.add_argument("--cable-length", metavar="L", help=with_range("m", R.CABLE_LENGTH))
-    parser.add_argument("--cable-mass", metavar="KG", help=with_range("kg", R.CABLE_MASS))
-    parser.add_argument(
-        "--fps", metavar="HZ", help=with_range("nominal rate (default: measured)", R.RECORD_HZ)
-    )
+    add_number(parser, "--cable-length", R.CABLE_LENGTH, "m", "L")
+    add_number(parser, "--cable-mass", R.CABLE_MASS, "kg", "KG")
+    add_number(parser, "--fps", R.RECORD_HZ, "nominal rate (default: measured)", "HZ")
     parser.add_argument("--markers", metavar="LIST", help="csv: marker names, in order")
     parser.add_argument(
         "--payload",
@@ -60,11 +60,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     ros.add_argument("--tcp-topic", metavar="T", help="PoseStamped of the clamp, world frame")
     ros.add_argument("--method", default="linear", choices=("linear", "nearest"))
-    ros.add_argument(
-        "--max-age",
-        default="0.02",
-        metavar="S",
-        help=with_range("largest age of an aligned sample", R.ALIGN_MAX_AGE),
+    add_number(
+        ros, "--max-age", R.ALIGN_MAX_AGE, "largest age of an aligned sample", "S", default="0.02"
     )
     ros.add_argument("--stamps", default="header", choices=("header", "bag"))
     ros.add_argument("--unseen", default="nan", choices=("nan", "zero_quaternion"))

@@ -9,6 +9,7 @@ ones the config dataclasses enforce, and :func:`with_range` puts them into ``--h
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from cablefx.config.errors import ConfigError
 from cablefx.config.ranges import Range
@@ -17,6 +18,30 @@ from cablefx.config.ranges import Range
 def with_range(text: str, rng: Range) -> str:
     """``text`` for ``--help`` with the option's allowed range appended."""
     return f"{text}; range {rng}"
+
+
+def add_number(
+    parser: Any, flag: str, rng: Range, text: str, metavar: str | None = None, **kwargs: Any
+) -> None:
+    """Declare a numeric option whose ``--help`` shows its range; parse it with ``parse_*``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser or argument group
+        Where the option goes.
+    flag : str
+        The option, e.g. ``"--seed"``.
+    rng : Range
+        Its allowed values, appended to ``text`` (:func:`with_range`).
+    text : str
+        The help text.
+    metavar : str, optional
+        The value's name in ``--help``.
+    **kwargs
+        Further ``add_argument`` keywords (``default``, ``nargs``); the value stays text, so
+        that :func:`parse_int` / :func:`parse_float` give the one-line error.
+    """
+    parser.add_argument(flag, metavar=metavar, help=with_range(text, rng), **kwargs)
 
 
 def parse_int(name: str, text: str | int | None, rng: Range) -> int | None:

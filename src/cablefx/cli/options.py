@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from cablefx.cli.numbers import parse_float, parse_int, with_range
+from cablefx.cli.numbers import add_number, parse_float, parse_int
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
@@ -26,11 +26,7 @@ def add_preset(parser: argparse.ArgumentParser) -> None:
 
 def add_workers(parser: argparse.ArgumentParser) -> None:
     """``--workers W``: parallel processes; read it with :func:`workers_arg`."""
-    parser.add_argument(
-        "--workers",
-        metavar="W",
-        help=with_range("parallel processes (default: all cores)", R.WORKERS),
-    )
+    add_number(parser, "--workers", R.WORKERS, "parallel processes (default: all cores)", "W")
 
 
 def workers_arg(text: str | None) -> int | None:
@@ -60,15 +56,8 @@ def ray_arg(text: str | None) -> str | None:
 
 def add_corruption(parser: argparse.ArgumentParser) -> None:
     """``--noise-mm σ`` and ``--missing P`` (both default 0); read them with :func:`corruption`."""
-    parser.add_argument(
-        "--noise-mm", default="0", metavar="σ", help=with_range("measurement noise", R.NOISE_MM)
-    )
-    parser.add_argument(
-        "--missing",
-        default="0",
-        metavar="P",
-        help=with_range("missing-point probability", R.PROBABILITY),
-    )
+    add_number(parser, "--noise-mm", R.NOISE_MM, "measurement noise", "σ", default="0")
+    add_number(parser, "--missing", R.PROBABILITY, "missing-point probability", "P", default="0")
 
 
 def corruption(args: argparse.Namespace) -> dict[str, float]:

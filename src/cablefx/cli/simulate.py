@@ -11,16 +11,8 @@ import dataclasses
 import os
 from typing import Any
 
-from cablefx.cli.numbers import parse_float, parse_int, with_range
-from cablefx.cli.options import (
-    add_cable,
-    add_preset,
-    add_ray,
-    add_workers,
-    cable_arg,
-    ray_arg,
-    workers_arg,
-)
+from cablefx.cli import options
+from cablefx.cli.numbers import add_number, parse_float, parse_int
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
 
@@ -35,40 +27,30 @@ ASSUMED_SECONDS_PER_SIM_SECOND = 0.34
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the options of ``cablefx simulate``."""
-    add_preset(parser)
+    options.add_preset(parser)
     parser.add_argument("--out", metavar="DIR", help="data set directory (created; resumed)")
-    add_cable(parser, "simulate this cable instead of the default (e.g. cablefx identify's "
+    options.add_cable(parser, "simulate this cable instead of the default (e.g. cablefx identify's "
               "cable.json); it is saved in the data set's meta/info.json")  # fmt: skip
-    parser.add_argument(
-        "--episodes",
-        metavar="N",
-        help=with_range("number of episodes (preset's default)", R.N_EPISODES),
-    )
-    parser.add_argument(
+    add_number(parser, "--episodes", R.N_EPISODES, "number of episodes (preset's default)", "N")
+    add_number(
+        parser,
         "--duration",
-        metavar="S",
-        help=with_range(
-            f"seconds recorded per episode (at least {R.MIN_FRAMES} recorded frames)",
-            R.EPISODE_DURATION,
-        ),
+        R.EPISODE_DURATION,
+        f"seconds recorded per episode (at least {R.MIN_FRAMES} recorded frames)",
+        "S",
     )
-    parser.add_argument(
+    add_number(
+        parser,
         "--speed",
+        R.SPEED,
+        "manipulation speed, m/s: one value, or LOW HIGH to draw each episode's speed "
+        "log-uniformly (preset's default: 0.1 1.0)",
+        "V",
         nargs="+",
-        metavar="V",
-        help=with_range(
-            "manipulation speed, m/s: one value, or LOW HIGH to draw each episode's speed "
-            "log-uniformly (preset's default: 0.1 1.0)",
-            R.SPEED,
-        ),
     )
-    add_workers(parser)
-    parser.add_argument(
-        "--seed",
-        metavar="S",
-        help=with_range("base seed; episode i depends on (seed, i)", R.SEED),
-    )
-    add_ray(parser, "run")
+    options.add_workers(parser)
+    add_number(parser, "--seed", R.SEED, "base seed; episode i depends on (seed, i)", "S")
+    options.add_ray(parser, "run")
     parser.add_argument(
         "--camera",
         action="store_true",
@@ -82,17 +64,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="with --camera: put the cubes on this feature_config.json's interior points "
         "(default: the quick configuration's 4 8 12 15 19 23 30 40)",
     )
-    parser.add_argument(
-        "--exposure",
-        metavar="S",
-        help=with_range("with --camera: exposure time, s (default 0.003)", R.EXPOSURE),
+    add_number(
+        parser, "--exposure", R.EXPOSURE, "with --camera: exposure time, s (default 0.003)", "S"
     )
-    parser.add_argument(
+    add_number(
+        parser,
         "--subframes",
-        metavar="N",
-        help=with_range(
-            "with --camera: renders averaged per frame for motion blur (default 3)", R.SUBFRAMES
-        ),
+        R.SUBFRAMES,
+        "with --camera: renders averaged per frame for motion blur (default 3)",
+        "N",
     )
     parser.add_argument(
         "--wait",
@@ -118,7 +98,7 @@ def build_config(args: argparse.Namespace) -> Any:
         changes["episode_duration"] = duration
     if seed is not None:
         changes["seed"] = seed
-    cable = cable_arg(getattr(args, "cable", None))
+    cable = options.cable_arg(getattr(args, "cable", None))
     if cable is not None:
         changes["cable"] = cable
     speed = getattr(args, "speed", None)
@@ -203,8 +183,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--out DIR is required (the data set directory)")
     config = build_config(args)
     camera = build_camera(args)
-    workers = workers_arg(args.workers)
-    ray_arg(args.ray)
+    workers = options.workers_arg(args.workers)
+    options.ray_arg(args.ray)
 
     from cablefx.data import generate as gen  # the module: tests replace gen.generate
 

@@ -6,7 +6,7 @@ import argparse
 import json
 import math
 
-from cablefx.cli.numbers import parse_float, parse_int, parse_int_list, with_range
+from cablefx.cli.numbers import add_number, parse_float, parse_int, parse_int_list
 from cablefx.cli.options import add_corruption, corruption
 from cablefx.config import ranges as R
 from cablefx.config.errors import ConfigError
@@ -20,28 +20,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="RUN", help="run directory to create")
     parser.add_argument("--model", default="rcen", help="rigid, plsr, mlp, cnn, bilstm, rcen")
     parser.add_argument("--repr", default="efm", help="of, rf, rf_seq, fm, efm, efm_seq")
-    parser.add_argument(
-        "--m",
-        default="10",
-        help=with_range("feature points by Algorithm 1, or 'all'", R.FEATURE_POINTS),
+    add_number(
+        parser, "--m", R.FEATURE_POINTS, "feature points by Algorithm 1, or 'all'", default="10"
     )
     parser.add_argument("--nodes", metavar="LIST", help="explicit feature nodes, e.g. 0,5,10,50")
     parser.add_argument("--feature-config", metavar="FILE", help="use this configuration")
-    parser.add_argument(
-        "--history", default="1", help=with_range("frames per efm_seq sample", R.HISTORY)
-    )
+    add_number(parser, "--history", R.HISTORY, "frames per efm_seq sample", default="1")
     add_corruption(parser)
-    parser.add_argument(
-        "--augment", default="0.1", help=with_range("extra noisy samples per sample", R.AUGMENT)
-    )
-    parser.add_argument(
-        "--runs", default="1", metavar="N", help=with_range("restarts, best kept", R.RUNS)
-    )
-    parser.add_argument("--epochs", metavar="E", help=with_range("maximum epochs", R.EPOCHS))
-    parser.add_argument(
-        "--threads", metavar="T", help=with_range("torch threads (default: all cores)", R.WORKERS)
-    )
-    parser.add_argument("--seed", default="0", metavar="S", help=with_range("seed", R.SEED))
+    add_number(parser, "--augment", R.AUGMENT, "extra noisy samples per sample", default="0.1")
+    add_number(parser, "--runs", R.RUNS, "restarts, best kept", "N", default="1")
+    add_number(parser, "--epochs", R.EPOCHS, "maximum epochs", "E")
+    add_number(parser, "--threads", R.WORKERS, "torch threads (default: all cores)", "T")
+    add_number(parser, "--seed", R.SEED, "seed", "S", default="0")
     parser.add_argument(
         "--param", action="append", default=[], metavar="KEY=JSON",
         help="model hyperparameter, e.g. --param channels=32 (repeatable; the model checks "
