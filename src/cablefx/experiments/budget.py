@@ -326,40 +326,30 @@ _QUICK_SWEEP_PARAMS: dict[str, dict[str, Any]] = {
     **{k: v for k, v in _QUICK_RUN_PARAMS.items() if k != "rcen"},
 }
 
+#: The presets side by side, field: (quick, paper); a field not named keeps its default.
+_PRESET_FIELDS: dict[str, tuple[Any, Any]] = {
+    # the simulator's presets (sim.config.PRESETS); quick: 20,000 frames in 80 episodes
+    "n_episodes": (80, 2400),
+    "episode_duration": (12.5, 25.0),
+    "configure_max_samples": (50_000, 200_000),
+    # The cosine schedule spans the cap, so the cap sets the length of the decay; the paper's
+    # headline patience is 20 % of its cap.
+    "headline_max_epochs": (30, 200),
+    "headline_runs": (1, 5),
+    "model_max_epochs": (15, 500),
+    "model_runs": (1, 5),
+    "sweep_max_epochs": (8, 500),
+    "sweep_runs": (1, 5),
+    "run_params": (_QUICK_RUN_PARAMS, {"rcen": {"lr_schedule": "cosine", "patience": 40}}),
+    "sweep_params": (_QUICK_SWEEP_PARAMS, {}),
+    "sweep_max_samples": (10_000, 0),
+    "table1_headline_budget": (True, False),
+    "estimates": (_QUICK_ESTIMATES, {k: v * 60.0 for k, v in _QUICK_ESTIMATES.items()}),
+}
+
 PRESETS: dict[str, ReproduceBudget] = {
-    "quick": ReproduceBudget(
-        preset="quick",
-        # the simulator's quick preset (sim.config.PRESETS): 20,000 frames in 80 episodes
-        n_episodes=80,
-        episode_duration=12.5,
-        headline_runs=1,
-        # The cosine schedule spans the cap, so the cap sets the length of the decay.
-        headline_max_epochs=30,
-        model_max_epochs=15,
-        model_runs=1,
-        sweep_max_epochs=8,
-        sweep_runs=1,
-        run_params=_QUICK_RUN_PARAMS,
-        sweep_params=_QUICK_SWEEP_PARAMS,
-        sweep_max_samples=10_000,
-        table1_headline_budget=True,
-        estimates=_QUICK_ESTIMATES,
-    ),
-    "paper": ReproduceBudget(
-        preset="paper",
-        n_episodes=2400,
-        episode_duration=25.0,
-        configure_max_samples=200_000,
-        # Cosine decay over the cap (as the quick headline); patience = 20 % of the cap.
-        headline_max_epochs=200,
-        headline_runs=5,
-        model_max_epochs=500,
-        model_runs=5,
-        sweep_max_epochs=500,
-        sweep_runs=5,
-        run_params={"rcen": {"lr_schedule": "cosine", "patience": 40}},
-        estimates={k: v * 60.0 for k, v in _QUICK_ESTIMATES.items()},
-    ),
+    name: ReproduceBudget(preset=name, **{k: v[i] for k, v in _PRESET_FIELDS.items()})
+    for i, name in enumerate(("quick", "paper"))
 }
 
 
