@@ -26,6 +26,11 @@ def quintic_reference(t: float) -> dict[str, np.ndarray]:
     return {"q": Q0 + dq * b, "qd": dq * bd, "qdd": dq * bdd}
 
 
+def drive(ctrl: Any, plant: NumpyPlant, reference: Any, duration: float, **kw: Any):
+    """``simulate`` ``ctrl`` on ``plant`` from the plant's current state (``kw``: simulate's)."""
+    return simulate(plant.step, ctrl, reference, duration, initial_state=plant.observe(), **kw)
+
+
 def run(
     name: str,
     wrench: np.ndarray | None = None,
@@ -43,12 +48,6 @@ def run(
 
         if ctrl.wants_wrench == "truth":
             wrench_period = 0.001
-    return simulate(
-        plant.step,
-        ctrl,
-        quintic_reference,
-        T_FINAL,
-        initial_state=plant.observe(),
-        wrench_fn=wrench_fn,
-        wrench_period=wrench_period,
+    return drive(
+        ctrl, plant, quintic_reference, T_FINAL, wrench_fn=wrench_fn, wrench_period=wrench_period
     )

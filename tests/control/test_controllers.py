@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 import pytest
-from control_cases import CABLE_WRENCH, MOVE_S, Q0, Q1, T_FINAL, quintic_reference, run
+from control_cases import CABLE_WRENCH, MOVE_S, Q0, Q1, T_FINAL, drive, quintic_reference, run
 
 from cablefx.config.errors import ConfigError
 from cablefx.control import CONTROLLERS, DRSMC, PID, NumpyPlant, make, simulate
@@ -67,12 +67,11 @@ def test_feedforward_and_observer_share_the_disturbance(runs):
     nomodel = make("drsmc-nomodel")
     for ctrl in (oracle, nomodel):
         plant = NumpyPlant(Q1, external_wrench=CABLE_WRENCH)
-        simulate(
-            plant.step,
+        drive(
             ctrl,
+            plant,
             lambda t: Q1,
             0.5,
-            initial_state=plant.observe(),
             wrench_fn=lambda t, o: o["cable_wrench"],
             wrench_period=0.001,
         )
@@ -113,12 +112,11 @@ def test_known_part_goes_to_the_eso_which_estimates_only_the_residual():
     full = np.linalg.solve(terms.mass, terms.jacobian.T @ CABLE_WRENCH)  # rad/s²
     ctrl = make("drsmc")
     plant = NumpyPlant(Q1, external_wrench=CABLE_WRENCH)
-    simulate(
-        plant.step,
+    drive(
         ctrl,
+        plant,
         lambda t: Q1,
         1.0,
-        initial_state=plant.observe(),
         wrench_fn=lambda t, o: 0.8 * o["cable_wrench"],
         wrench_period=0.1,
     )
@@ -132,14 +130,9 @@ def test_feedforward_follows_while_moving_and_freezes_at_a_hold():
     ctrl = make("drsmc", wrench_filter=0.01, hold_after=0.2)
     ramp = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     plant = NumpyPlant(Q0)
-    res = simulate(
-        plant.step,
-        ctrl,
-        quintic_reference,
-        T_FINAL,
-        initial_state=plant.observe(),
-        wrench_fn=lambda t, o: ramp * t,  # an estimate that keeps changing
-        wrench_period=0.01,
+    # an estimate that keeps changing
+    res = drive(
+        ctrl, plant, quintic_reference, T_FINAL, wrench_fn=lambda t, o: ramp * t, wrench_period=0.01
     )
     assert res.wrench[-1, 0] == pytest.approx(T_FINAL - 0.01, abs=0.011)  # handed over
     # while moving the filtered feedforward is within ~2 filter constants of the estimate
@@ -151,15 +144,7 @@ def test_feedforward_follows_while_moving_and_freezes_at_a_hold():
         seen.append((t, None if ctrl2.wrench_filtered is None else ctrl2.wrench_filtered[0]))
         return ramp * t
 
-    simulate(
-        plant2.step,
-        ctrl2,
-        quintic_reference,
-        T_FINAL,
-        initial_state=plant2.observe(),
-        wrench_fn=record,
-        wrench_period=0.01,
-    )
+    drive(ctrl2, plant2, quintic_reference, T_FINAL, wrench_fn=record, wrench_period=0.01)
     moving = [(t, w) for t, w in seen if 0.1 < t < MOVE_S - 0.05]
     assert all(abs(w - t) < 0.05 for t, w in moving)
     frozen = [w for t, w in seen if t > MOVE_S + 0.3]
@@ -167,12 +152,11 @@ def test_feedforward_follows_while_moving_and_freezes_at_a_hold():
     # a slow hold filter instead of the freeze keeps following, slowly
     slow = make("drsmc", wrench_filter=0.01, wrench_filter_hold=1.0, hold_after=0.2)
     plant3 = NumpyPlant(Q0)
-    simulate(
-        plant3.step,
+    drive(
         slow,
+        plant3,
         quintic_reference,
         T_FINAL,
-        initial_state=plant3.observe(),
         wrench_fn=lambda t, o: ramp * t,
         wrench_period=0.01,
     )
@@ -197,7 +181,7 @@ def test_constant_joint_disturbance_estimated():
     tau_d = np.array([5.0, -8.0, 3.0, 1.0, -0.5, 0.2])
     plant = NumpyPlant(Q1, joint_disturbance=tau_d)
     ctrl = make("drsmc-nomodel")
-    res = simulate(plant.step, ctrl, lambda t: Q1, 1.0, initial_state=plant.observe())
+    res = drive(ctrl, plant, lambda t: Q1, 1.0)
     expected = np.linalg.solve(dynamics_terms(plant.q).mass, tau_d)
     np.testing.assert_allclose(ctrl.eso.disturbance, expected, rtol=0.02, atol=1e-3)
     assert clamp_position_error(res.q[-200:], Q1).mean() * 1e3 < 0.01
@@ -210,14 +194,7 @@ def test_torque_limits_respected(name):
     ctrl = make(name, torque_limit=limit)
     plant = NumpyPlant(Q0, external_wrench=CABLE_WRENCH)
     target = Q0 + np.array([1.0, -0.8, 1.0, 1.2, -1.0, 1.5])
-    res = simulate(
-        plant.step,
-        ctrl,
-        lambda t: target,
-        1.5,
-        initial_state=plant.observe(),
-        wrench_fn=lambda t, o: o["cable_wrench"],
-    )
+    res = drive(ctrl, plant, lambda t: target, 1.5, wrench_fn=lambda t, o: o["cable_wrench"])
     assert np.all(np.abs(res.tau) <= limit + 1e-12)
     assert np.isclose(np.abs(res.tau), limit).any(axis=0).sum() >= 3  # it did saturate
     assert np.isfinite(res.q).all()

@@ -56,6 +56,21 @@ def vec6(x: Any, name: str) -> np.ndarray:
     return x
 
 
+def check_nonnegative(owner: str, **values: float) -> None:
+    """ConfigError naming ``owner`` and the first of ``values`` that is not finite and >= 0.
+
+    Parameters
+    ----------
+    owner : str
+        The controller's name, e.g. ``"pid"``: the message reads ``"pid zeta must be ..."``.
+    **values : float
+        Gain name -> value (units as the controller documents them).
+    """
+    for key, val in values.items():
+        if not (np.isfinite(val) and val >= 0):
+            raise ConfigError(f"{owner} {key} must be a finite number >= 0, got {val}")
+
+
 def _get(obj: Any, key: str) -> Any:
     if isinstance(obj, Mapping):
         return obj.get(key)

@@ -25,7 +25,7 @@ from cablefx.config.errors import ConfigError
 from cablefx.config.robot import UR5E, RobotSpec
 from cablefx.robot.dynamics import dynamics_terms
 
-from .base import Controller, as_reference, as_state
+from .base import Controller, as_reference, as_state, check_nonnegative
 from .observers import ExtendedStateObserver, TrackingDifferentiator
 
 FEEDFORWARD_MODES = ("model", "none", "oracle")
@@ -110,9 +110,7 @@ class DRSMC(Controller):
         torque_limit: np.ndarray | None = None,
     ) -> None:
         super().__init__(robot, dt, torque_limit)
-        for key, val in (("lam", lam), ("eta", eta), ("k_switch", k_switch)):
-            if not (np.isfinite(val) and val >= 0):
-                raise ConfigError(f"drsmc {key} must be a finite number >= 0, got {val}")
+        check_nonnegative("drsmc", lam=lam, eta=eta, k_switch=k_switch)
         if not (np.isfinite(phi) and phi > 0):
             raise ConfigError(f"drsmc phi (boundary layer) must be > 0, got {phi}")
         if feedforward not in FEEDFORWARD_MODES:

@@ -6,11 +6,10 @@ from typing import Any
 
 import numpy as np
 
-from cablefx.config.errors import ConfigError
 from cablefx.config.robot import UR5E, RobotSpec
 from cablefx.robot.dynamics import dynamics_terms, gravity_torque
 
-from .base import Controller, as_reference, as_state
+from .base import Controller, as_reference, as_state, check_nonnegative
 
 #: Pose whose joint-space inertia the gains are tuned on: elbow up, tool down.
 TUNING_POSE = np.array([0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
@@ -83,13 +82,7 @@ class PID(Controller):
         torque_limit: np.ndarray | None = None,
     ) -> None:
         super().__init__(robot, dt, torque_limit)
-        for key, val in (
-            ("bandwidth", bandwidth),
-            ("zeta", zeta),
-            ("integral_pole", integral_pole),
-        ):
-            if not (np.isfinite(val) and val >= 0):
-                raise ConfigError(f"pid {key} must be a finite number >= 0, got {val}")
+        check_nonnegative("pid", bandwidth=bandwidth, zeta=zeta, integral_pole=integral_pole)
         inertia = np.diag(dynamics_terms(tuning_pose, None, robot).mass).copy()
         self.kp, self.ki, self.kd = pid_gains(inertia, bandwidth, zeta, integral_pole)
         self.integral_max = integral_limit * self.torque_limit
