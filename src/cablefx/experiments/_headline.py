@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -48,3 +49,22 @@ def predict_val(run_dir: Path, data_dir: Path, noise_mm: float = 0.0, seed: int 
         "a": getattr(model, "a_", None),
         "config": cfg,
     }
+
+
+def headline_predictions(ctx: Any) -> tuple[str, dict]:
+    """The stage's run (``ctx.config["run"]``, default rcen) and its validation predictions.
+
+    Sets the stage's thread count first (:func:`_common.set_threads`), then
+    :func:`predict_val` on the run's directory with the stage seed, no extra noise.
+
+    Returns
+    -------
+    run_name : str
+    predictions : dict
+        As :func:`predict_val`.
+    """
+    from cablefx.experiments import _common as c
+
+    run_name = ctx.config.get("run", "rcen")
+    c.set_threads(ctx)
+    return run_name, predict_val(ctx.run_dir(run_name), ctx.data_dir, seed=ctx.seed)

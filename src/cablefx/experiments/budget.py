@@ -46,6 +46,17 @@ DEFAULT_RUNS: dict[str, tuple[str, str, int]] = {
     "rcen": ("rcen", "efm", 10),
 }
 
+#: The methods in the paper's order (Table 3, the timing table): simple to learned.
+METHOD_ORDER: tuple[str, ...] = tuple(DEFAULT_RUNS)
+
+
+def in_method_order(names: Any) -> list[str]:
+    """``names`` (run names) with the paper's methods first, in :data:`METHOD_ORDER`, then the
+    others in their given order."""
+    names = list(names)
+    return [n for n in METHOD_ORDER if n in names] + [n for n in names if n not in METHOD_ORDER]
+
+
 TABLE2_NOISE_MM: tuple[float, ...] = (0.0, 0.1, 0.2, 0.333, 0.5, 1.0, 2.0, 5.0, 10.0)
 
 

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from cablefx.experiments import _common as c
+from cablefx.experiments._figures import save_figure
 
 
 def _speed_dir(root: Path, speed: float) -> Path:
@@ -467,6 +468,4 @@ def _figure(ctx: Any, per: list[dict]) -> None:
         a.set_xticks(v, [f"{s:g}" for s in v])
         a.set_xlabel("requested clamp speed (m/s)")
     fig.suptitle("Camera measurement (ArUco cubes, 30 Hz, motion blur) against speed")
-    fig.tight_layout()
-    fig.savefig(Path(ctx.out_dir) / "camera.png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, Path(ctx.out_dir) / "camera.png", 100)

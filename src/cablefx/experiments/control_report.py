@@ -18,6 +18,7 @@ import numpy as np
 from cablefx.config.errors import ConfigError
 from cablefx.config.jsonio import write_json
 from cablefx.control import CONTROLLERS
+from cablefx.experiments._figures import save_figure
 from cablefx.experiments.positioning import Estimator, PositioningBench, PositioningTask, Run
 
 #: Per-controller parameters of the benchmark. The true wrench arrives every tick without noise,
@@ -239,9 +240,7 @@ def plot_errors(result: BenchmarkResult, path: Path) -> Path:
         ax.set_title(name, fontsize=9, loc="left")
         ax.legend(fontsize=7, loc="upper right")
     axes[-1, 0].set_xlabel("time [s]  (solid grey: move starts, dashed: arrives; dotted: 0.01 mm)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, 120)
     return path
 
 
@@ -280,9 +279,7 @@ def plot_plug(result: BenchmarkResult, path: Path) -> Path:
         "pins 1.13 mm (blue) over socket holes 1.18 mm (red): 0.025 mm clearance per side",
         fontsize=8,
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, 120)
     return path
 
 

@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 
 from cablefx.experiments import _common as c
-from cablefx.experiments._headline import predict_val
+from cablefx.experiments._figures import save_figure
+from cablefx.experiments._headline import headline_predictions
 
 
 def run(ctx: Any) -> dict[str, Any]:
@@ -33,10 +34,8 @@ def run(ctx: Any) -> dict[str, Any]:
     from cablefx.models.metrics import summary
 
     cfg = ctx.config
-    run_name = cfg.get("run", "rcen")
     target = float(cfg.get("speed_threshold", 0.25))
-    c.set_threads(ctx)
-    p = predict_val(ctx.run_dir(run_name), ctx.data_dir, seed=ctx.seed)
+    run_name, p = headline_predictions(ctx)
     # build_xy's episode speed: the metadata's mean_speed, else the mean clamp speed.
     ep_of = p["info"]["episode"]
     speeds = np.array(
@@ -118,6 +117,4 @@ def _figure(ctx: Any, t: np.ndarray, y: np.ndarray, pred: np.ndarray, m: dict) -
         f"{m['mean_torque_error']:.3f} N·m, error ratio "
         f"{100 * m['error_ratio_force']:.1f} % / {100 * m['error_ratio_torque']:.1f} %"
     )
-    fig.tight_layout()
-    fig.savefig(ctx.out_dir / "fig8.png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, ctx.out_dir / "fig8.png", 100)

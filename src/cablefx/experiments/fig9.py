@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 
 from cablefx.experiments import _common as c
-from cablefx.experiments._headline import predict_val
+from cablefx.experiments._figures import save_figure
+from cablefx.experiments._headline import headline_predictions
 
 #: Columns of the table: one row per window-speed bin.
 COLUMNS = [
@@ -47,10 +48,8 @@ def run(ctx: Any) -> dict[str, Any]:
     from cablefx.estimator.evaluate import WINDOW_SPEED_BINS
 
     cfg = ctx.config
-    run_name = cfg.get("run", "rcen")
     edges = [float(e) for e in cfg.get("bins", WINDOW_SPEED_BINS)]
-    c.set_threads(ctx)
-    p = predict_val(ctx.run_dir(run_name), ctx.data_dir, seed=ctx.seed)
+    run_name, p = headline_predictions(ctx)
     y, pred = p["y"], p["pred"]
     fe = np.linalg.norm(y[:, :3] - pred[:, :3], axis=1)  # (N,) ‖F err‖, N
     te = np.linalg.norm(y[:, 3:] - pred[:, 3:], axis=1)  # (N,) ‖T err‖, N·m
@@ -160,45 +159,26 @@ def _metrics(p: dict, episodes: list[dict], rows: list[list[Any]]) -> dict[str, 
     }
 
 
+#: The per-episode error fields drawn: ‖F err‖ mean, std (N); ‖T err‖ mean, std (N·m).
+_EPISODE_KEYS = ("f_mean", "f_std", "t_mean", "t_std")
+
+
 def _figure(ctx: Any, episodes: list[dict], rows: list[list[Any]]) -> None:
     plt = c.pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
-    sp = [e["speed"] for e in episodes]
-    axes[0].errorbar(
-        sp,
-        [e["f_mean"] for e in episodes],
-        [e["f_std"] for e in episodes],
-        fmt="o",
-        capsize=3,
-        label="‖F err‖ (N)",
-    )
-    axes[0].errorbar(
-        sp,
-        [10 * e["t_mean"] for e in episodes],
-        [10 * e["t_std"] for e in episodes],
-        fmt="s",
-        capsize=3,
-        label="10·‖T err‖ (N·m)",
-    )
-    axes[0].set_xlabel("episode mean speed (m/s)")
-    axes[0].set_title("per validation episode, mean ± std")
-    axes[0].legend()
-    x = [r[0] for r in rows]
-    axes[1].errorbar(
-        x, [r[3] for r in rows], [r[4] for r in rows], fmt="o-", capsize=3, label="‖F err‖ (N)"
-    )
-    axes[1].errorbar(
-        x,
-        [10 * r[5] for r in rows],
-        [10 * r[6] for r in rows],
-        fmt="s-",
-        capsize=3,
-        label="10·‖T err‖ (N·m)",
-    )
-    axes[1].set_xlabel("clamp speed, ±0.5 s window (m/s)")
-    axes[1].set_title("binned by window speed, mean ± std")
-    axes[1].legend()
+    # The two views draw alike: ‖F err‖ and 10·‖T err‖ as mean ± std against speed.
+    views = (
+        ([e["speed"] for e in episodes], [[e[k] for e in episodes] for k in _EPISODE_KEYS], "",
+         "episode mean speed (m/s)", "per validation episode, mean ± std"),
+        ([r[0] for r in rows], [[r[i] for r in rows] for i in (3, 4, 5, 6)], "-",
+         "clamp speed, ±0.5 s window (m/s)", "binned by window speed, mean ± std"),
+    )  # fmt: skip
+    for ax, (x, (fm, fs, tm, ts), line, xlabel, title) in zip(axes, views, strict=True):
+        ax.errorbar(x, fm, fs, fmt="o" + line, capsize=3, label="‖F err‖ (N)")
+        ax.errorbar(x, [10 * v for v in tm], [10 * v for v in ts], fmt="s" + line, capsize=3,
+                    label="10·‖T err‖ (N·m)")  # fmt: skip
+        ax.set_xlabel(xlabel)
+        ax.set_title(title)
+        ax.legend()
     fig.suptitle("Fig. 9: estimation error vs manipulation speed")
-    fig.tight_layout()
-    fig.savefig(ctx.out_dir / "fig9.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx.out_dir / "fig9.png", 110)

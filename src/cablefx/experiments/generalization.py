@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from cablefx.experiments import _common as c
+from cablefx.experiments._figures import save_figure
 
 HELDOUT_SEED = 1_000_003  # + the stage seed: disjoint from every training seed in use
 #: Clamp speed bins for the speed-matched in-distribution figure, m/s.
@@ -264,6 +265,4 @@ def _figure(ctx: Any, rows: list[list[Any]]) -> None:
         ax.set_title(f"{title} error ratio / in-distribution at matched speed")
     axes[0].set_ylabel("× in-distribution")
     axes[1].legend(fontsize=8, ncol=2)
-    fig.tight_layout()
-    fig.savefig(Path(ctx.out_dir) / "generalization.png", dpi=100)
-    plt.close(fig)
+    save_figure(fig, Path(ctx.out_dir) / "generalization.png", 100)

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from cablefx.experiments import _common as c
+from cablefx.experiments._figures import save_figure
 
 #: Columns of the table: one row per representation row; losses are Eq. 3, MAE in N / N·m.
 COLUMNS = [
@@ -195,6 +196,4 @@ def _figure(ctx: Any, rows: list[list[Any]]) -> None:
     ax.set_yscale("log")
     ax.set_title("Table 1: representation vs loss (RCEN)")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(ctx.out_dir / "table1.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx.out_dir / "table1.png", 110)

@@ -14,6 +14,7 @@ import time
 from typing import Any
 
 from cablefx.experiments import _common as c
+from cablefx.experiments._figures import save_figure
 
 #: Columns of the table: one row per noise level σ (mm); MAE in N / N·m.
 COLUMNS = [
@@ -118,6 +119,4 @@ def _figure(ctx: Any, rows: list[list[Any]]) -> None:
     ax.set_ylabel("loss (Eq. 3)")
     ax.set_title("Table 2: RCEN loss vs measurement noise")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(ctx.out_dir / "table2.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx.out_dir / "table2.png", 110)

@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from cablefx.experiments import _common as c
+from cablefx.experiments._figures import save_figure
+from cablefx.experiments.budget import METHOD_ORDER, in_method_order
 
 LABELS = {
     "rigid": "rigid",
@@ -26,7 +28,7 @@ LABELS = {
     "bilstm": "bi-LSTM",
     "rcen": "RCEN",
 }
-ORDER = ("rigid", "plsr0", "plsr1", "mlp", "cnn", "bilstm", "rcen")
+ORDER = METHOD_ORDER  # the paper's order of the methods (budget.py)
 #: Columns of the table: one row per method and noise level.
 COLUMNS = [
     "method",
@@ -124,7 +126,7 @@ def run(ctx: Any) -> dict[str, Any]:
     specs = cfg["runs"]
     if not isinstance(specs, dict):
         specs = {k: ctx.budget.runs[k] for k in specs}
-    names = [n for n in ORDER if n in specs] + [n for n in specs if n not in ORDER]
+    names = in_method_order(specs)
     sigma = float(cfg["noisy_mm"])
     t0 = time.perf_counter()
     results = _collect(ctx, names, specs, sigma)
@@ -229,6 +231,4 @@ def _figure(ctx: Any, rows: list[list[Any]], sigma: float) -> None:
     axes[0].set_ylabel("loss (Eq. 3)")
     axes[0].legend()
     fig.suptitle("Fig. 6: training and test loss per method")
-    fig.tight_layout()
-    fig.savefig(ctx.out_dir / "fig6.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx.out_dir / "fig6.png", 110)

@@ -12,6 +12,8 @@ from typing import Any
 import numpy as np
 
 from cablefx.experiments import _common as c
+from cablefx.experiments._figures import save_figure
+from cablefx.experiments.budget import METHOD_ORDER, in_method_order
 from cablefx.experiments.latency import bench_run, peak_gflops
 
 PAPER_US = {
@@ -23,7 +25,7 @@ PAPER_US = {
     "bilstm": 18000.0,
     "rcen": 34000.0,
 }
-ORDER = ("rigid", "plsr0", "plsr1", "mlp", "cnn", "bilstm", "rcen")
+ORDER = METHOD_ORDER  # the paper's order of the methods (budget.py)
 #: Columns of the table: one row per timed run; times in µs per batch-1 call.
 COLUMNS = [
     "method",
@@ -61,7 +63,7 @@ def run(ctx: Any) -> dict[str, Any]:
 
     cfg = ctx.config
     calls = int(cfg.get("repeats", 200))
-    names = [n for n in ORDER if n in cfg["runs"]] + [n for n in cfg["runs"] if n not in ORDER]
+    names = in_method_order(cfg["runs"])
     ds = load_dataset(
         ctx.data_dir,
         seed=ctx.seed,
@@ -143,6 +145,4 @@ def _figure(ctx: Any, rows: list[list[Any]]) -> None:
     ax.set_ylabel("µs per call")
     ax.set_title("Batch-1 computing time")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(ctx.out_dir / "timing.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, ctx.out_dir / "timing.png", 110)
