@@ -7,6 +7,7 @@ data set (no shared file system needed on a Ray cluster, one writer for the meta
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import os
 from collections.abc import Callable, Iterable, Iterator
@@ -73,6 +74,24 @@ def mp_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
+def _top_up(
+    queue: Iterator[int], pending: set | list, limit: int, submit: Callable[[int], Any]
+) -> bool:
+    """Submit episode indices from ``queue`` into ``pending`` until ``limit`` are in flight.
+
+    ``submit(index)`` returns the task's handle (a Future, a Ray reference). Returns False once
+    ``queue`` is used up, else True. The pool and the Ray executor share it so that both bound
+    their work in flight the same way.
+    """
+    add = pending.add if isinstance(pending, set) else pending.append
+    while len(pending) < limit:
+        index = next(queue, None)
+        if index is None:
+            return False
+        add(submit(index))
+    return True
+
+
 def run_process_pool(
     episode_fn: EpisodeFn, config: Any, todo: Iterable[int], workers: int
 ) -> Iterator[dict]:
@@ -80,15 +99,12 @@ def run_process_pool(
     pending: set[Future] = set()
     queue = iter(todo)
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp_context())
+    submit = functools.partial(pool.submit, simulate_one, episode_fn, config)
     try:
-        exhausted = False
+        more = True
         while True:
-            while not exhausted and len(pending) < _in_flight(workers):
-                index = next(queue, None)
-                if index is None:
-                    exhausted = True
-                    break
-                pending.add(pool.submit(simulate_one, episode_fn, config, index))
+            if more:
+                more = _top_up(queue, pending, _in_flight(workers), submit)
             if not pending:
                 break
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -150,15 +166,12 @@ def run_ray(
         n_cpus = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         task = ray.remote(num_cpus=1)(simulate_one)
         fn_ref, cfg_ref = ray.put(episode_fn), ray.put(config)
+        submit = functools.partial(task.remote, fn_ref, cfg_ref)
         queue, pending = iter(todo), []
-        exhausted = False
+        more = True
         while True:
-            while not exhausted and len(pending) < _in_flight(n_cpus):
-                index = next(queue, None)
-                if index is None:
-                    exhausted = True
-                    break
-                pending.append(task.remote(fn_ref, cfg_ref, index))
+            if more:
+                more = _top_up(queue, pending, _in_flight(n_cpus), submit)
             if not pending:
                 break
             done, pending = ray.wait(pending, num_returns=1)
