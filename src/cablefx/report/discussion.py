@@ -6,9 +6,10 @@ check says "not checked" and why, instead of guessing.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from cablefx.report.collect import StageView, Table
@@ -49,84 +50,105 @@ def _value(table: Table, label: str, col: int) -> float | None:
     return None
 
 
+class _NotChecked(Exception):
+    """Why a claim cannot be checked; :func:`_claim` turns it into the bullet."""
+
+
+def _claim(check: Callable[..., str]) -> Callable[..., str]:
+    """A claim check ``check(view, ..., what)`` whose :class:`_NotChecked` becomes the bullet
+    "- what: not checked (why)."."""
+
+    @functools.wraps(check)
+    def checked(*args: Any) -> str:
+        try:
+            return check(*args)
+        except _NotChecked as why:
+            return f"- {args[-1]}: not checked ({why})."
+
+    return checked
+
+
+def _verdict(what: str, holds: bool, detail: str) -> str:
+    """The bullet for a checked claim: holds / does not hold, with our figures."""
+    return f"- {what}: **{'holds' if holds else 'does not hold'}** ({detail})."
+
+
+def _first_table(view: StageView | None) -> Table:
+    """The stage's first table; :class:`_NotChecked` (its status, 'missing') without one."""
+    if view is None or not view.ok or not view.tables:
+        raise _NotChecked(view.status if view else "missing")
+    return view.tables[0]
+
+
+@_claim
 def _ordered(
     view: StageView | None, labels: Sequence[str], col_names: Sequence[str], what: str
 ) -> str:
     """'holds' / 'does not hold' for ``labels`` being non-decreasing in the named column."""
-    if view is None or not view.ok or not view.tables:
-        return f"- {what}: not checked ({view.status if view else 'missing'})."
-    t = view.tables[0]
+    t = _first_table(view)
     c = _col(t, *col_names)
     if c is None:
-        return f"- {what}: not checked (no column {col_names[0]!r} in our table)."
+        raise _NotChecked(f"no column {col_names[0]!r} in our table")
     vals = [_value(t, lab, c) for lab in labels]
     if any(v is None for v in vals):
         miss = [lab for lab, v in zip(labels, vals, strict=True) if v is None]
-        return f"- {what}: not checked (rows {miss} not found)."
+        raise _NotChecked(f"rows {miss} not found")
     holds = all(a <= b for a, b in zip(vals, vals[1:], strict=False))
     shown = " ≤ ".join(f"{lab} {_f(v)}" for lab, v in zip(labels, vals, strict=True))
-    return f"- {what}: **{'holds' if holds else 'does not hold'}** (ours: {shown})."
+    return _verdict(what, holds, f"ours: {shown}")
 
 
+@_claim
 def _monotone(
     view: StageView | None, x_names: Sequence[str], y_names: Sequence[str], what: str
 ) -> str:
-    if view is None or not view.ok or not view.tables:
-        return f"- {what}: not checked ({view.status if view else 'missing'})."
-    t = view.tables[0]
+    t = _first_table(view)
     cx, cy = _col(t, *x_names), _col(t, *y_names)
     if cx is None or cy is None:
-        return f"- {what}: not checked (columns {x_names[0]!r}/{y_names[0]!r} not found)."
+        raise _NotChecked(f"columns {x_names[0]!r}/{y_names[0]!r} not found")
     pts = sorted(
         (x, y)
         for x, y in ((_num(r[cx]), _num(r[cy])) for r in t.rows)
         if x is not None and y is not None
     )
     if len(pts) < 2:
-        return f"- {what}: not checked (fewer than two numeric rows)."
+        raise _NotChecked("fewer than two numeric rows")
     rises = sum(b[1] > a[1] for a, b in zip(pts, pts[1:], strict=False))
     holds = pts[-1][1] > pts[0][1]
-    return (
-        f"- {what}: **{'holds' if holds else 'does not hold'}** "
-        f"({_f(pts[0][1])} at {pts[0][0]:g} → {_f(pts[-1][1])} at {pts[-1][0]:g}; "
-        f"{rises} of {len(pts) - 1} steps rise)."
-    )
+    span = f"{_f(pts[0][1])} at {pts[0][0]:g} → {_f(pts[-1][1])} at {pts[-1][0]:g}"
+    return _verdict(what, holds, f"{span}; {rises} of {len(pts) - 1} steps rise")
 
 
+@_claim
 def _best(view: StageView | None, label: str, col_names: Sequence[str], what: str) -> str:
-    if view is None or not view.ok or not view.tables:
-        return f"- {what}: not checked ({view.status if view else 'missing'})."
-    t = view.tables[0]
+    t = _first_table(view)
     c = _col(t, *col_names)
     if c is None:
-        return f"- {what}: not checked (no column {col_names[0]!r})."
+        raise _NotChecked(f"no column {col_names[0]!r}")
     vals = [(str(r[0]), _num(r[c])) for r in t.rows if r and _num(r[c]) is not None]
     if not vals:
-        return f"- {what}: not checked (no numeric rows)."
+        raise _NotChecked("no numeric rows")
     name, v = min(vals, key=lambda kv: kv[1])
     holds = _norm(name).startswith(_norm(label))
-    return f"- {what}: **{'holds' if holds else 'does not hold'}** (lowest: {name} {_f(v)})."
+    return _verdict(what, holds, f"lowest: {name} {_f(v)}")
 
 
+@_claim
 def _beats(
     view: StageView | None, worse: str, better: Sequence[str], col_names: Sequence[str], what: str
 ) -> str:
-    if view is None or not view.ok or not view.tables:
-        return f"- {what}: not checked ({view.status if view else 'missing'})."
-    t = view.tables[0]
+    t = _first_table(view)
     c = _col(t, *col_names)
     ref = _value(t, worse, c) if c is not None else None
     if ref is None:
-        return f"- {what}: not checked (no {worse!r} row or column {col_names[0]!r})."
+        raise _NotChecked(f"no {worse!r} row or column {col_names[0]!r}")
     found = [(b, _value(t, b, c)) for b in better]
     found = [(b, v) for b, v in found if v is not None]
     if not found:
-        return f"- {what}: not checked (no learned-model rows)."
+        raise _NotChecked("no learned-model rows")
     ok = [b for b, v in found if v < ref]
-    return (
-        f"- {what}: **{'holds' if len(ok) == len(found) else 'does not hold'}** "
-        f"({len(ok)} of {len(found)} learned models below {worse} {_f(ref)})."
-    )
+    detail = f"{len(ok)} of {len(found)} learned models below {worse} {_f(ref)}"
+    return _verdict(what, len(ok) == len(found), detail)
 
 
 def generated_discussion(views: list[StageView]) -> str:
