@@ -26,12 +26,13 @@ over the rounds of each round's p50 / p99.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
+import runpy
 import sys
 import tempfile
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -39,11 +40,9 @@ TARGET_P99_MS = 1.0  # issue 14: p99 per tick <= 1 ms on one core with ONNX Runt
 EXAMPLE = Path(__file__).parents[1] / "examples" / "robot_loop.py"
 
 
-def _example():
-    spec = importlib.util.spec_from_file_location("robot_loop_example", EXAMPLE)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def _example() -> SimpleNamespace:
+    """examples/robot_loop.py's names, run as a module (not __main__), by attribute."""
+    return SimpleNamespace(**runpy.run_path(str(EXAMPLE), run_name="robot_loop_example"))
 
 
 def _scratch_run(out: Path, channels: int) -> Path:

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-import importlib.util
 import re
+import runpy
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -18,11 +19,9 @@ TINY_RCEN = dict(channels=4, fc=16, max_epochs=2, patience=1, batch_size=64, dev
 EXAMPLE = Path(__file__).parents[2] / "examples" / "robot_loop.py"
 
 
-def load_example():
-    spec = importlib.util.spec_from_file_location("robot_loop_example", EXAMPLE)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def load_example() -> SimpleNamespace:
+    """examples/robot_loop.py's names, run as a module (not __main__), by attribute."""
+    return SimpleNamespace(**runpy.run_path(str(EXAMPLE), run_name="robot_loop_example"))
 
 
 @pytest.fixture(scope="module")
