@@ -7,17 +7,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from cablefx.config.errors import ConfigError, DataError
-from cablefx.representation import (
-    extended_feature_map,
-    feature_map,
-    helix_cells,
-    helix_layout,
-    map_shape,
-    original_features,
-    relative_features,
-    relative_sequence,
-    sequential_feature_map,
-)
+from cablefx.representation import features as F
 
 finite = st.floats(-2.0, 2.0, allow_nan=False, width=64)
 
@@ -40,38 +30,38 @@ def distinct_state(m, lead=(), seed=0):
 def test_of_and_rf_values_follow_eqs_1_and_2():
     p = np.arange(9.0).reshape(3, 3)
     v = -np.arange(9.0).reshape(3, 3)
-    np.testing.assert_array_equal(original_features(p, v), np.concatenate([p, v], 1).ravel())
-    rf = relative_features(p, v)
+    np.testing.assert_array_equal(F.original_features(p, v), np.concatenate([p, v], 1).ravel())
+    rf = F.relative_features(p, v)
     np.testing.assert_array_equal(rf[:6], [3, 3, 3, -3, -3, -3])
-    assert relative_sequence(p, v).shape == (2, 6)
-    np.testing.assert_array_equal(rf, relative_sequence(p, v).ravel())
+    assert F.relative_sequence(p, v).shape == (2, 6)
+    np.testing.assert_array_equal(rf, F.relative_sequence(p, v).ravel())
 
 
 @given(cable_states(), arrays(float, 3, elements=finite), arrays(float, 3, elements=finite))
 def test_rf_invariant_to_translating_the_whole_cable(state, dp, dv):
     p, v = state
-    base = relative_features(p, v)
+    base = F.relative_features(p, v)
     # Translation changes positions only; a uniform velocity offset (moving frame) cancels too.
-    np.testing.assert_allclose(relative_features(p + dp, v), base, atol=1e-12)
-    np.testing.assert_allclose(relative_features(p + dp, v + dv), base, atol=1e-12)
-    np.testing.assert_allclose(feature_map(p + dp, v + dv), feature_map(p, v), atol=1e-12)
+    np.testing.assert_allclose(F.relative_features(p + dp, v), base, atol=1e-12)
+    np.testing.assert_allclose(F.relative_features(p + dp, v + dv), base, atol=1e-12)
+    np.testing.assert_allclose(F.feature_map(p + dp, v + dv), F.feature_map(p, v), atol=1e-12)
 
 
 @pytest.mark.parametrize("m", range(6, 52))
 @pytest.mark.parametrize("pad_at", ["outer", "centre"])
 def test_fm_holds_every_rf_value_exactly_once(m, pad_at):
     p, v = distinct_state(m, seed=m)
-    seq = relative_sequence(p, v)
-    fm = feature_map(p, v, pad_at=pad_at)
+    seq = F.relative_sequence(p, v)
+    fm = F.feature_map(p, v, pad_at=pad_at)
     h, w = fm.shape[1:]
-    assert fm.shape == map_shape(m) == (6, h, w)
-    assert h * w == helix_cells(m - 1) >= m - 1 and h <= w <= h + 1
+    assert fm.shape == F.map_shape(m) == (6, h, w)
+    assert h * w == F.helix_cells(m - 1) >= m - 1 and h <= w <= h + 1
     cells = fm.reshape(6, -1).T
     used = np.any(cells != 0, axis=1)
     assert used.sum() == m - 1
     np.testing.assert_array_equal(np.sort(cells[used], axis=0), np.sort(seq, axis=0))
     assert len(np.unique(cells[used].ravel())) == seq.size  # every value once, no repeats
-    _, _, rows, cols = helix_layout(m - 1, pad_at)
+    _, _, rows, cols = F.helix_layout(m - 1, pad_at)
     np.testing.assert_array_equal(fm[:, rows, cols].T, seq)
 
 
@@ -79,9 +69,9 @@ def test_fm_holds_every_rf_value_exactly_once(m, pad_at):
 @settings(max_examples=30)
 def test_fm_cells_match_rf_rows_for_random_states(state):
     p, v = state
-    seq = relative_sequence(p, v)
-    fm = feature_map(p, v)
-    _, _, rows, cols = helix_layout(seq.shape[-2])
+    seq = F.relative_sequence(p, v)
+    fm = F.feature_map(p, v)
+    _, _, rows, cols = F.helix_layout(seq.shape[-2])
     np.testing.assert_array_equal(np.moveaxis(fm[..., rows, cols], -2, -1), seq)
     pad = np.ones(fm.shape[-2:], bool)
     pad[rows, cols] = False
@@ -89,19 +79,19 @@ def test_fm_cells_match_rf_rows_for_random_states(state):
 
 
 def test_helix_puts_the_gripper_segment_at_the_centre_and_spirals_out():
-    h, w, rows, cols = helix_layout(9)
+    h, w, rows, cols = F.helix_layout(9)
     grid = np.full((h, w), -1)
     grid[rows, cols] = np.arange(9)
     np.testing.assert_array_equal(grid, [[6, 7, 8], [5, 0, 1], [4, 3, 2]])
-    h, w, rows, cols = helix_layout(10)  # m = 11: 3 x 4 grid, two outer cells padded
+    h, w, rows, cols = F.helix_layout(10)  # m = 11: 3 x 4 grid, two outer cells padded
     grid = np.full((h, w), -1)
     grid[rows, cols] = np.arange(10)
     np.testing.assert_array_equal(grid, [[6, 7, 8, 9], [5, 0, 1, -1], [4, 3, 2, -1]])
-    _, _, rows_c, cols_c = helix_layout(10, "centre")
+    _, _, rows_c, cols_c = F.helix_layout(10, "centre")
     assert (rows_c[0], cols_c[0]) == (2, 2)  # two zeros first: feature 0 in spiral cell 2
     # Successive features are grid neighbours: the spiral never jumps.
     for n in (5, 20, 50):
-        _, _, r, c = helix_layout(n)
+        _, _, r, c = F.helix_layout(n)
         assert np.all(np.abs(np.diff(r)) + np.abs(np.diff(c)) == 1)
 
 
@@ -109,9 +99,9 @@ def test_helix_puts_the_gripper_segment_at_the_centre_and_spirals_out():
 @pytest.mark.parametrize("tiles", [1, 3, 5])
 def test_efm_repeat_is_the_fm_tiled_with_the_original_in_the_centre(m, tiles):
     p, v = distinct_state(m, lead=(2,))
-    fm = feature_map(p, v)
-    efm = extended_feature_map(p, v, tiles=tiles)
-    _, h, w = map_shape(m)
+    fm = F.feature_map(p, v)
+    efm = F.extended_feature_map(p, v, tiles=tiles)
+    _, h, w = F.map_shape(m)
     assert efm.shape == (2, 6, tiles * h, tiles * w)
     c = tiles // 2
     np.testing.assert_array_equal(efm[..., c * h : (c + 1) * h, c * w : (c + 1) * w], fm)
@@ -124,10 +114,10 @@ def test_efm_repeat_is_the_fm_tiled_with_the_original_in_the_centre(m, tiles):
 @pytest.mark.parametrize("history", [1, 2, 4, 9, 10])
 def test_efm_sequence_holds_each_frame_once_newest_at_centre(m, history):
     p, v = distinct_state(m, lead=(3, history), seed=history)
-    fm = feature_map(p, v)  # (3, T, 6, H, W)
-    _, h, w = map_shape(m)
-    efm = sequential_feature_map(p, v)
-    ht, wt, rows, cols = helix_layout(history)
+    fm = F.feature_map(p, v)  # (3, T, 6, H, W)
+    _, h, w = F.map_shape(m)
+    efm = F.sequential_feature_map(p, v)
+    ht, wt, rows, cols = F.helix_layout(history)
     assert efm.shape == (3, 6, ht * h, wt * w)
     for k in range(history):  # k-th newest frame sits on tile k of the helix
         r, c = rows[k], cols[k]
@@ -135,7 +125,7 @@ def test_efm_sequence_holds_each_frame_once_newest_at_centre(m, history):
         np.testing.assert_array_equal(tile, fm[:, history - 1 - k])
     nonzero = efm[efm != 0]
     assert nonzero.size == fm[fm != 0].size == 3 * history * (m - 1) * 6
-    stacked = sequential_feature_map(p, v, stacking="channels")
+    stacked = F.sequential_feature_map(p, v, stacking="channels")
     assert stacked.shape == (3, 6 * history, h, w)
     np.testing.assert_array_equal(
         stacked[:, 6:12] if history > 1 else stacked, fm[:, 1] if history > 1 else fm[:, 0]
@@ -145,23 +135,23 @@ def test_efm_sequence_holds_each_frame_once_newest_at_centre(m, history):
 def test_wrong_shapes_and_nan_are_rejected_with_a_message():
     p, v = distinct_state(10)
     with pytest.raises(DataError, match=r"\(\.\.\., m, 3\)"):
-        feature_map(p[:, :2], v[:, :2])
+        F.feature_map(p[:, :2], v[:, :2])
     with pytest.raises(DataError, match="same shape"):
-        relative_features(p, v[:-1])
+        F.relative_features(p, v[:-1])
     with pytest.raises(DataError, match="at least 2 feature points"):
-        relative_features(p[:1], v[:1])
+        F.relative_features(p[:1], v[:1])
     bad = p.copy()
     bad[4, 1] = np.nan
     with pytest.raises(DataError, match=r"NaN.*index \(4, 1\).*missing"):
-        feature_map(bad, v)
+        F.feature_map(bad, v)
     with pytest.raises(ConfigError, match="odd"):
-        extended_feature_map(p, v, tiles=2)
+        F.extended_feature_map(p, v, tiles=2)
     with pytest.raises(ConfigError, match="history axis"):
-        sequential_feature_map(p, v)
+        F.sequential_feature_map(p, v)
     with pytest.raises(ConfigError, match="stacking"):
-        sequential_feature_map(p[None], v[None], stacking="diagonal")
+        F.sequential_feature_map(p[None], v[None], stacking="diagonal")
     with pytest.raises(ConfigError, match="pad_at"):
-        feature_map(p, v, pad_at="middle")
+        F.feature_map(p, v, pad_at="middle")
 
 
 @pytest.mark.parametrize(
