@@ -10,6 +10,7 @@ from cablefx.perception import CameraSpec, MarkerCubes, detect_markers, look_at
 from cablefx.sim.camera import SceneCamera, mujoco_camera_rotation
 from cablefx.sim.config import SimSettings
 from cablefx.sim.scene import Scene
+from cablefx.sim.static import damped_step
 
 CUBES = MarkerCubes(nodes=(5, 9, 14, 18, 23, 29, 36, 43))
 CAMERA = CameraSpec.from_fovy(1280, 960, 45.0, look_at([0.2, -0.75, 0.1], [0.2, 0.0, 0.0]))
@@ -28,14 +29,9 @@ def _settled_scene(twist_stride: int):
     scene.set_clamp_pose(clamp_pose([0.0, 0.0, 0.3], [0, 0, -1]))
     scene.set_fixture_pose(clamp_pose([0.4, 0.0, 0.3], [0, 0, -1]))
     scene.shape_cable()
-    ke_prev = 0.0
+    ke = 0.0
     for _ in range(600):
-        mujoco.mj_step(m, d)
-        ke = float(d.qvel @ d.qvel)
-        if ke < ke_prev:
-            d.qvel[:] = 0.0
-            ke = 0.0
-        ke_prev = ke
+        ke = damped_step(m, d, ke)
     mujoco.mj_forward(m, d)
     assert np.max(np.abs(d.qvel)) < 1e-3
     return scene, SceneCamera(scene), scene.node_positions()[list(CUBES.nodes)]

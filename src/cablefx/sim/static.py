@@ -206,6 +206,33 @@ def static_wrench(
     return sol
 
 
+def damped_step(model: mujoco.MjModel, data: mujoco.MjData, ke_prev: float) -> float:
+    """One physics step with kinetic damping, the dynamic relaxation of :func:`static_wrench`.
+
+    Where the kinetic energy falls (the cable passed an energy minimum along its swing) every
+    velocity is zeroed, so the cable settles in tens of swings instead of ringing.
+
+    Parameters
+    ----------
+    model, data : mujoco.MjModel, mujoco.MjData
+        The scene; ``data`` is stepped in place.
+    ke_prev : float
+        The previous step's return value (0.0 at the start).
+
+    Returns
+    -------
+    float
+        This step's ``qvel · qvel`` (each joint's velocity unit, squared), 0.0 where it was
+        zeroed.
+    """
+    mujoco.mj_step(model, data)
+    ke = float(data.qvel @ data.qvel)
+    if ke < ke_prev:
+        data.qvel[:] = 0.0
+        ke = 0.0
+    return ke
+
+
 def _relax(
     scene: Scene,
     fixture_pose: np.ndarray,
@@ -235,12 +262,7 @@ def _relax(
     converged = False
     step = 0
     for step in range(1, max_steps + 1):
-        mujoco.mj_step(m, d)
-        ke = float(d.qvel @ d.qvel)
-        if ke < ke_prev:
-            d.qvel[:] = 0.0
-            ke = 0.0
-        ke_prev = ke
+        ke_prev = damped_step(m, d, ke_prev)
         if step % 20 == 0:
             scene.check_stable()
             w = scene.cable_wrench()
