@@ -24,6 +24,13 @@ from cablefx.estimator.feature_path import (
 from cablefx.estimator.features import RIGID
 from cablefx.estimator.inference import ModelRunner
 from cablefx.estimator.run_config import read_run, read_run_config
+from cablefx.estimator.tool_axis import (
+    ORIENTATION_HOWTO,
+    axis_point,
+    axis_velocity,
+    check_orientation,
+    insert,
+)
 from cablefx.estimator.validation import (
     TOO_FAST,
     EstimatorInputError,
@@ -71,6 +78,9 @@ class CableEffectEstimator:
     gripper_velocity : {"difference", "twist", "legacy"}
         How the run obtains node 0's velocity (config.json; "legacy" for runs saved before it
         was recorded): see ``twist=`` of :meth:`predict` and :meth:`step`.
+    tool_axis : bool
+        Whether the run has the tool-axis point (config.json; False for runs saved before it
+        was recorded): then ``orientation=`` is required (:meth:`predict`, :meth:`step`).
     last_valid : bool
         Whether the last ``predict`` / ``step`` that returned gave a finite wrench for every
         frame (a call that raised leaves it unchanged).
@@ -126,12 +136,16 @@ class CableEffectEstimator:
             n_nodes=config.get("n_nodes"),
             tracker=config.get("tracker"),
             arc=config.get("arc_lengths"),
+            tool_axis=bool(config.get("tool_axis", False)),
+            tool_length=config.get("tool_axis_length_m"),
         )
         # Eq. 4 of predict's given velocities fills on the same arc as the path.
         self._arc = self.path.arc
         self.gripper_velocity = self.path.gripper_velocity
+        self.tool_axis = self.path.tool_axis
         self._warned = False
-        state = (self.history, self.n_points, 3) if self._rep.needs_history else (self.n_points, 3)
+        k = self.path.n_inputs  # the model's points: m, plus the tool-axis point
+        state = (self.history, k, 3) if self._rep.needs_history else (k, 3)
         #: The model behind one call (estimator/inference.py), with the batch-1 buffers.
         self.runner = ModelRunner(model, self._rep, state, onnx_session)
         self._frame_shape = (self.n_points, 3)
@@ -242,6 +256,16 @@ class CableEffectEstimator:
             self._warned = missing_twist(self.path, self._warned)
         return None
 
+    def _axis_for(self, orientation: Any, n: int | None) -> np.ndarray | None:
+        """The validated clamp axis (3,) or (n, 3); None for a run without the tool axis
+        (validated and ignored); a tool-axis run without one raises, naming the argument."""
+        if orientation is None:
+            if self.tool_axis:
+                raise DataError(f"this run was trained with the tool axis: {ORIENTATION_HOWTO}")
+            return None
+        axis = check_orientation(orientation, n)
+        return axis if self.tool_axis else None
+
     # Core ------------------------------------------------------------------------------------
     def _wrench(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Filled states (B, m, 3) or (B, T, m, 3) → wrench (B, 6), length scaling included."""
@@ -260,6 +284,7 @@ class CableEffectEstimator:
         *,
         times: Any = None,
         twist: Any = None,
+        orientation: Any = None,
     ) -> np.ndarray:
         """Cable wrench for feature-point measurements.
 
@@ -280,6 +305,11 @@ class CableEffectEstimator:
         twist : array_like, shape (B, 6) or (6,), optional
             Gripper twist ``[v; ω]`` per frame, m/s and rad/s, world frame. Required by runs
             trained with ``gripper_velocity="twist"``; validated and ignored by "difference" runs.
+        orientation : array_like, shape (B, 4) / (B, 3, 3), or (4,) / (3, 3), optional
+            Gripper clamp (TCP) orientation per frame, world frame: a unit quaternion w x y z or
+            a rotation matrix. Required by runs with the tool axis (``tool_axis``); validated
+            and ignored by the others. With ``velocities`` given, a tool-axis run also needs
+            ``twist`` (the axis point's velocity is v₀ + ω × d·x̂).
 
         Returns
         -------
@@ -301,10 +331,17 @@ class CableEffectEstimator:
         seq = velocities is None and len(p) > 1
         tw = self._twist_for(twist, None if single else len(p), derive=seq)
         tw = None if tw is None else (tw[None] if single else tw)
+        ax = self._axis_for(orientation, None if single else len(p))
+        ax = None if ax is None else (ax[None] if single else ax)
         pm = ~np.isnan(p).any(axis=-1)
         if seq:
-            w = self._predict_sequence(p, pm, times, tw)
+            w = self._predict_sequence(p, pm, times, tw, ax)
             return w[0] if single else w
+        if ax is not None and velocities is not None and tw is None:
+            raise DataError(
+                "this run has the tool axis: with velocities given, pass twist=[v; ω] too (the "
+                "axis point moves with v₀ + ω × d·x̂)"
+            )
         if velocities is None:
             v = np.zeros_like(p)
         else:
@@ -319,6 +356,10 @@ class CableEffectEstimator:
         pf, vf = fill_frames(p, pm, self._arc)[usable], fill_frames(v, vm, self._arc)[usable]
         if tw is not None and self.path.gripper_velocity != "difference":
             vf[:, 0] = tw[usable, :3]
+        if ax is not None:  # the axis point moves with v₀ + ω × d·x̂ (no twist: at rest)
+            d, om = self.path.tool_length, None if tw is None else tw[usable, 3:]
+            a = axis_point(pf[:, 0], ax[usable], d)
+            pf, vf = insert(pf, vf, a, axis_velocity(vf[:, 0], ax[usable], d, om))
         if (np.abs(vf) > SPEED_LIMIT).any():
             raise EstimatorInputError(f"predict: velocities given: {TOO_FAST}")
         if self.history > 1:
@@ -328,7 +369,12 @@ class CableEffectEstimator:
         return out[0] if single else out
 
     def _predict_sequence(
-        self, p: np.ndarray, pm: np.ndarray, times: Any, tw: np.ndarray | None
+        self,
+        p: np.ndarray,
+        pm: np.ndarray,
+        times: Any,
+        tw: np.ndarray | None,
+        ax: np.ndarray | None = None,
     ) -> np.ndarray:
         if times is None:
             t = np.arange(len(p)) * self.dt
@@ -337,7 +383,7 @@ class CableEffectEstimator:
             if t.shape != (len(p),) or not np.isfinite(t).all() or not (np.diff(t) > 0).all():
                 raise DataError(f"times must be finite and increasing, shape ({len(p)},) s")
         usable = self._screen(p, pm, "predict")
-        pf, vf = self.path.states(p, t, tw, keep=usable)
+        pf, vf = self.path.states(p, t, tw, keep=usable, axis=ax)
         fast = (np.abs(vf) > SPEED_LIMIT).any(axis=(-1, -2))
         if fast.any():
             if self.on_insufficient == "raise":
@@ -362,6 +408,7 @@ class CableEffectEstimator:
         *,
         twist: Any = None,
         frame_time: float | None = None,
+        orientation: Any = None,
     ) -> np.ndarray:
         """Streaming estimate, one call per control tick (docs/estimator.md, "Streaming").
 
@@ -379,6 +426,10 @@ class CableEffectEstimator:
         frame_time : float, optional
             Capture time of ``positions``, s, same clock as ``t`` (default ``t``). Equal to the
             last frame's: the same frame again, the cached estimate is returned.
+        orientation : array_like, shape (4,) or (3, 3), optional
+            Gripper clamp (TCP) orientation at the frame, world frame: unit quaternion w x y z
+            or rotation matrix; read with a new frame only. Required by runs with the tool
+            axis; validated and ignored by the others.
 
         Returns
         -------
@@ -419,17 +470,19 @@ class CableEffectEstimator:
         ):
             # The usual frame: complete and plausible, found in one fused pass.
             tw = self._twist1(twist)
+            ax = self._axis_for(orientation, None)
             complete = True
         else:
             p = self._points("positions", positions, (2,))  # precise dtype/shape/±inf errors
             complete = bool(np.isfinite(p).all())
             tw = self._twist1(twist)
+            ax = self._axis_for(orientation, None)
             usable = self._screen(p[None], ~np.isnan(p).any(axis=-1)[None], f"step at t={t} s")
             if not usable[0]:
                 self._record(usable)
                 return np.full(6, np.nan)
         stream = self._stream
-        hp, hv = stream.push(p, ft, complete, tw)
+        hp, hv = stream.push(p, ft, complete, tw, ax)
         try:
             w = self._estimate(hp, hv, t)
         except BaseException:
@@ -476,6 +529,7 @@ class CableEffectEstimator:
         *,
         times: Any = None,
         twist: Any = None,
+        orientation: Any = None,
     ) -> np.ndarray:
         """Manipulation wrench = measured − cable effect.
 
@@ -484,7 +538,7 @@ class CableEffectEstimator:
         measured_wrench : array_like, shape (B, 6) or (6,)
             Wrench measured at the gripper clamp, same frame and reference point as the
             estimate (world frame, torque about the clamp origin), N and N·m; real and finite.
-        positions, velocities, times, twist
+        positions, velocities, times, twist, orientation
             As for :meth:`predict`.
 
         Returns
@@ -497,7 +551,9 @@ class CableEffectEstimator:
         want = (6,) if np.ndim(positions) == 2 else (np.shape(positions)[0], 6)
         if w.shape != want:
             raise DataError(f"measured_wrench {w.shape} must match the estimate {want}")
-        return w - self.predict(positions, velocities, times=times, twist=twist)
+        return w - self.predict(
+            positions, velocities, times=times, twist=twist, orientation=orientation
+        )
 
 
 _ONE_TRUE = np.ones(1, dtype=bool)

@@ -99,21 +99,23 @@ def latency(
             est = CableEffectEstimator.load(run_dir, onnx=use_onnx, threads=None)
             res: dict[str, Any] = {}
             vel = np.zeros_like(sample_positions[0])
+            # A twist run needs the twist, a tool-axis run the orientation (and the twist with
+            # velocities given); their values do not change the cost.
+            tw = None if est.gripper_velocity == "difference" and not est.tool_axis else np.zeros(6)
+            ori = np.array([1.0, 0.0, 0.0, 0.0]) if est.tool_axis else None
             times = []
             for i in range(calls + 20):
                 p = sample_positions[i % len(sample_positions)]
                 t0 = time.perf_counter()
-                est.predict(p, vel)
+                est.predict(p, vel, twist=tw, orientation=ori)
                 if i >= 20:
                     times.append(time.perf_counter() - t0)
             res["predict"] = _percentiles(times)
-            # A twist run's step needs the gripper twist; its value does not change the cost.
-            tw = None if est.gripper_velocity == "difference" else np.zeros(6)
             times = []
             for i in range(calls + 20):
                 p = sample_positions[i % len(sample_positions)]
                 t0 = time.perf_counter()
-                est.step(i * est.dt, p, twist=tw)
+                est.step(i * est.dt, p, twist=tw, orientation=ori)
                 if i >= 20:
                     times.append(time.perf_counter() - t0)
             res["step"] = _percentiles(times)

@@ -15,9 +15,12 @@ knows it from its encoders). The path
    ``point_filter="kalman"``, runs every point through the marker tracker first
    (:class:`~cablefx.perception.tracking.MarkerTracker`: Kalman filter, gating, the cable's
    geometry, short gaps predicted) and takes positions and velocities from its filter,
-4. stacks the ``efm_seq`` history (offline: the first ``history − 1`` frames are dropped for
+4. with the tool axis (``tool_axis=True``), inserts the virtual point ``p₀ + d·x̂`` on the
+   clamp axis after the gripper point (:mod:`cablefx.estimator.tool_axis`; the clamp
+   orientation is then required with every frame),
+5. stacks the ``efm_seq`` history (offline: the first ``history − 1`` frames are dropped for
    training, or padded with the first frame as a stream would), and
-5. encodes with the run's representation.
+6. encodes with the run's representation.
 
 :meth:`FeaturePath.states` (whole episode) equals running :meth:`FeaturePath.stream` frame by
 frame, by construction: both fill every frame with the same filler, and the offline mode only
@@ -33,6 +36,7 @@ from typing import Any, Literal
 import numpy as np
 
 from cablefx.config.errors import ConfigError, DataError
+from cablefx.estimator import tool_axis as ta
 from cablefx.perception.tracking import MarkerTracker, TrackerConfig
 from cablefx.representation import MissingPointFiller, get
 
@@ -77,6 +81,9 @@ POINT_FILTERS = ("difference", "kalman")
 #: The default: what the presets train on (docs/perception.md, "Marker tracking": the tracker
 #: is chosen per run, e.g. for camera inputs, not for the simulator's exact points).
 DEFAULT_POINT_FILTER = "difference"
+#: Whether new runs get the tool-axis point (docs/estimator.md, "The tool axis": chosen by
+#: measurement); runs saved before it was recorded have none (config.json without the key).
+DEFAULT_TOOL_AXIS = False
 
 Gripper = Literal["difference", "twist", "legacy"]
 
@@ -118,6 +125,12 @@ class FeaturePath:
         length on a simulated cable; a recording passes its markers' arc lengths, m
         (``Dataset.point_arc``), and the run records them (config.json ``arc_lengths``); given,
         they are also the tracker's arc lengths, m.
+    tool_axis : bool
+        Insert the virtual clamp-axis point after the gripper point (needs node 0 as feature
+        point 0, and the clamp orientation with every frame).
+    tool_length : float, optional
+        Its distance from the gripper on the trained cable, m; default the arc length to
+        feature point 1 (:func:`~cablefx.estimator.tool_axis.tool_length`).
     """
 
     def __init__(
@@ -135,6 +148,8 @@ class FeaturePath:
         n_nodes: int | None = None,
         tracker: TrackerConfig | dict | None = None,
         arc: Sequence[float] | None = None,
+        tool_axis: bool = False,
+        tool_length: float | None = None,
     ) -> None:
         self.rep = get(representation)
         self.node_indices = tuple(int(i) for i in node_indices)
@@ -167,7 +182,30 @@ class FeaturePath:
                 f"feature point), got {np.asarray(arc).tolist()!r:.200}"
             )
         self._tracking(point_filter, n_nodes, tracker)
+        self._tool_axis(tool_axis, tool_length)
         self.set_length(self.cable_length)
+
+    def _tool_axis(self, tool_axis: Any, length: float | None) -> None:
+        """Validate and keep the tool-axis settings (ConfigError naming the problem)."""
+        if not isinstance(tool_axis, (bool, np.bool_)):
+            raise ConfigError(f"tool_axis must be True or False, got {tool_axis!r}")
+        self.tool_axis = bool(tool_axis)
+        #: Points the model sees: the m feature points, plus the tool-axis point.
+        self.n_inputs = self.m + self.tool_axis
+        self.tool_length0 = None
+        if not self.tool_axis:
+            return
+        if self.node_indices[0] != 0:
+            raise ConfigError(
+                "tool_axis needs node 0 (the gripper) as feature point 0; add node 0 or train "
+                "without the tool axis (--no-tool-axis)"
+            )
+        if length is None:
+            arc = self.arc if self._arc_given else None
+            length = ta.tool_length(self.node_indices, self.n_nodes, self.cable_length, arc)
+        if not (isinstance(length, (int, float)) and math.isfinite(length) and length > 0):
+            raise ConfigError(f"tool_length must be a positive length in m, got {length!r}")
+        self.tool_length0 = float(length)
 
     def _tracking(self, point_filter: str, n_nodes: int | None, tracker: Any) -> None:
         """Validate and keep the point-filter settings (ConfigError naming the problem)."""
@@ -210,6 +248,8 @@ class FeaturePath:
         self._coord_lim = COORD_LIMIT_LENGTHS * float(length)
         self._span_hi = SPAN_LIMIT_LENGTHS * float(length)
         self._span_lo = COLLAPSE_LENGTHS * float(length)
+        if self.tool_axis:  # the virtual point scales with the cable (Eq. 5's similarity)
+            self.tool_length = self.tool_length0 * float(length) / self.cable_length
 
     # Checks -----------------------------------------------------------------------------------
     def usable(self, measured: np.ndarray) -> np.ndarray:
@@ -264,6 +304,7 @@ class FeaturePath:
         times: np.ndarray,
         twist: np.ndarray | None = None,
         keep: np.ndarray | None = None,
+        axis: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Filled positions and velocities of one episode, exactly as a fresh stream gives them.
 
@@ -277,11 +318,13 @@ class FeaturePath:
             Gripper twist per frame (used in twist mode).
         keep : ndarray of bool, shape (T,), optional
             Frames the stream would accept; the others are skipped, as a refused ``step`` is.
+        axis : ndarray, shape (T, 3), optional
+            Unit clamp +x axis per frame, world frame (required with ``tool_axis``).
 
         Returns
         -------
-        p, v : ndarray, shape (K, m, 3)
-            For the K kept frames: m and m/s.
+        p, v : ndarray, shape (K, n_inputs, 3)
+            For the K kept frames: m and m/s (the tool-axis point at index 1 when on).
         """
         rows = np.arange(len(positions)) if keep is None else np.flatnonzero(keep)
         p = positions[rows]
@@ -305,9 +348,21 @@ class FeaturePath:
             out = [filler.update(p[i], t=float(t[i])) for i in range(len(t))]
             pf = np.array([o[0] for o in out]).reshape(-1, self.m, 3)
             vf = np.array([o[1] for o in out]).reshape(-1, self.m, 3)
-        if twist is not None and self.gripper_velocity != "difference":
+        use_twist = twist is not None and self.gripper_velocity != "difference"
+        if use_twist:
             vf[:, 0] = twist[rows, :3]
-        return pf, vf
+        if not self.tool_axis:
+            return pf, vf
+        if axis is None:
+            raise DataError(f"this run was trained with the tool axis: {ta.ORIENTATION_HOWTO}")
+        a = ta.axis_point(pf[:, 0], axis[rows], self.tool_length)
+        if use_twist:
+            va = ta.axis_velocity(vf[:, 0], axis[rows], self.tool_length, twist[rows, 3:])
+        else:  # differenced like node 0 (as the stream does: zero on the first frame)
+            va = np.zeros_like(a)
+            if len(t) > 1:
+                va[1:] = np.diff(a, axis=0) / np.diff(t)[:, None]
+        return ta.insert(pf, vf, a, va)
 
     def windows(self, p: np.ndarray, v: np.ndarray, pad: bool) -> tuple[np.ndarray, np.ndarray]:
         """(K, m, 3) states → (K', history, m, 3) histories (``efm_seq``), else unchanged.
@@ -371,16 +426,27 @@ class FeatureStream:
         self._before: Any = None
         self._tracker_before: Any = None
         self._pending: Any = None
+        #: The last committed tool-axis point and its frame time (differenced in
+        #: "difference" runs), or None.
+        self.axis_last: tuple[np.ndarray, float] | None = None
 
     def push(
-        self, p: np.ndarray, t: float, complete: bool, twist: np.ndarray | None
+        self,
+        p: np.ndarray,
+        t: float,
+        complete: bool,
+        twist: np.ndarray | None,
+        axis: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """States (1, m, 3) or (1, history, m, 3) of a new frame at ``t`` s.
+        """States (1, n_inputs, 3) or (1, history, n_inputs, 3) of a new frame at ``t`` s.
 
         ``p`` is float64 (m, 3) with NaN only for missing points, already found usable and
-        plausible; ``complete`` says nothing is missing. Follow with :meth:`commit` or
+        plausible; ``complete`` says nothing is missing; ``axis`` (3,) the validated unit
+        clamp axis (required with the tool axis). Follow with :meth:`commit` or
         :meth:`rollback`.
         """
+        if self.path.tool_axis and axis is None:
+            raise DataError(f"this run was trained with the tool axis: {ta.ORIENTATION_HOWTO}")
         filler, tracker = self.filler, self.tracker
         self._before = before = filler.snapshot()
         self._tracker_before = None if tracker is None else tracker.snapshot()
@@ -396,23 +462,44 @@ class FeatureStream:
             if tracker is not None:
                 tracker.restore(self._tracker_before)
             raise
-        if twist is not None and self.path.gripper_velocity != "difference":
+        use_twist = twist is not None and self.path.gripper_velocity != "difference"
+        if use_twist:
             vf[0] = twist[:3]  # vf is a fresh array (the filler keeps positions, not it)
+        axis_now = None
+        if self.path.tool_axis:
+            pf, vf, axis_now = self._with_axis(pf, vf, t, twist if use_twist else None, axis)
         h = self.path.history
         if h == 1:
-            self._pending = (((pf, vf),), t)
+            self._pending = (((pf, vf),), t, axis_now)
             return pf[None], vf[None]
         hist = (*self.hist, (pf, vf))[-h:]
-        self._pending = (hist, t)
+        self._pending = (hist, t, axis_now)
         frames = [hist[0]] * (h - len(hist)) + list(hist)
         return (
             np.stack([f[0] for f in frames])[None],
             np.stack([f[1] for f in frames])[None],
         )
 
+    def _with_axis(
+        self, pf: np.ndarray, vf: np.ndarray, t: float, twist: np.ndarray | None, axis: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, float]]:
+        """(m, 3) states → (m + 1, 3) with the tool-axis point, and that point's record."""
+        d = self.path.tool_length
+        a = ta.axis_point(pf[0], axis, d)
+        if twist is not None:
+            va = ta.axis_velocity(vf[0], axis, d, twist[3:])
+        elif self.axis_last is None:
+            va = np.zeros(3)
+        else:  # the same operations as the offline np.diff, so both agree to the bit
+            va = (a - self.axis_last[0]) / (t - self.axis_last[1])
+        p2, v2 = ta.insert(pf[None], vf[None], a[None], va[None])
+        return p2[0], v2[0], (a, t)
+
     def commit(self) -> None:
         """Keep the state of the last :meth:`push`."""
-        self.hist, self.frame_time = self._pending
+        self.hist, self.frame_time, axis_now = self._pending
+        if axis_now is not None:
+            self.axis_last = axis_now
         self._pending = self._before = None
 
     def rollback(self) -> None:

@@ -22,6 +22,7 @@ from cablefx.estimator.feature_path import (
     LEGACY_GRIPPER_VELOCITY,
     FeaturePath,
 )
+from cablefx.estimator.tool_axis import axis_of_quat
 from cablefx.representation import get
 
 #: Pseudo-representation of the rigid-payload baseline: X is the clamp rotation (N, 3, 3).
@@ -153,6 +154,20 @@ def _episode_twist(path: FeaturePath, ep: dict, keep: np.ndarray) -> np.ndarray 
     return twist
 
 
+def _episode_axis(path: FeaturePath, ep: dict, keep: np.ndarray) -> np.ndarray | None:
+    """The episode's (T, 3) clamp axis from ``clamp_quat`` when the path has the tool axis."""
+    if not path.tool_axis:
+        return None
+    hint = "train with --no-tool-axis for a data set without it"
+    quat = np.asarray(ep.get("clamp_quat", np.empty((0, 4))), dtype=np.float64)
+    if quat.shape != (len(keep), 4) or not np.isfinite(quat[keep]).all():
+        raise DataError(
+            f"tool_axis needs a finite (T, 4) clamp_quat (the gripper clamp's orientation) in "
+            f"every episode; {hint}"
+        )
+    return axis_of_quat(np.where(np.isfinite(quat), quat, [1.0, 0.0, 0.0, 0.0]))
+
+
 def _episode_inputs(
     path: FeaturePath, ep: dict, nodes: list[int], first: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -169,7 +184,8 @@ def _episode_inputs(
     twist = _episode_twist(path, ep, keep)
     ft = np.asarray(ep.get("frame_time", ep["time"]), dtype=np.float64)
     fresh = keep & _fresh(ft)
-    pf, vf = path.states(p, ft, twist, keep=fresh)
+    axis = _episode_axis(path, ep, keep)
+    pf, vf = path.states(p, ft, twist, keep=fresh, axis=axis)
     pf, vf = path.windows(pf, vf, pad=False)
     x = path.encode(pf, vf)
     sources = np.flatnonzero(fresh)[first:]
@@ -192,6 +208,8 @@ def build_xy(
     point_filter: str = DEFAULT_POINT_FILTER,
     tracker: dict[str, Any] | None = None,
     cable_length: float = 1.0,
+    tool_axis: bool = False,
+    tool_length: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """Turn episodes into model inputs and targets, through the one :class:`FeaturePath`.
 
@@ -227,7 +245,13 @@ def build_xy(
     tracker : dict, optional
         ``TrackerConfig`` fields for ``"kalman"``.
     cable_length : float
-        The cable's length, m: the plausibility bounds and the tracker's arc lengths.
+        The cable's length, m: the plausibility bounds, the tracker's arc lengths and the
+        tool-axis point's distance.
+    tool_axis : bool
+        Insert the virtual clamp-axis point after the gripper point (the episodes'
+        ``clamp_quat`` gives the orientation; :mod:`cablefx.estimator.tool_axis`).
+    tool_length : float, optional
+        Its distance from the gripper, m (default the arc length to feature point 1).
 
     Returns
     -------
@@ -241,7 +265,8 @@ def build_xy(
     """
     nodes, path, first = _checked_path(
         episodes, node_indices, representation, history, dt, episode_meta, arc, gripper_velocity,
-        {"point_filter": point_filter, "tracker": tracker, "cable_length": cable_length},
+        {"point_filter": point_filter, "tracker": tracker, "cable_length": cable_length,
+         "tool_axis": tool_axis, "tool_length": tool_length},
     )  # fmt: skip
     xs, ys, infos = [], [], []
     for k, ep in enumerate(episodes):
@@ -363,7 +388,7 @@ def build_run_xy(
     config : dict
         A run's config (``read_run_config``); a run saved before ``gripper_velocity`` was
         recorded is served as ``"legacy"`` (the twist for node 0, as it was trained); one saved
-        without ``point_filter`` as ``"difference"``.
+        without ``point_filter`` as ``"difference"``, one without ``tool_axis`` without it.
     episodes, episode_meta
         As for :func:`build_xy`.
     """
@@ -379,4 +404,6 @@ def build_run_xy(
         tracker=config.get("tracker"),
         cable_length=float(config.get("cable_length", 1.0)),
         arc=config.get("arc_lengths"),
+        tool_axis=bool(config.get("tool_axis", False)),
+        tool_length=config.get("tool_axis_length_m"),
     )

@@ -140,6 +140,14 @@ def _check_keys(cfg: Any, path: Path) -> None:
         or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 1 for s in shape)
     ):
         raise ConfigError(f"{path}: 'input_shape' must be 1 to 4 positive ints, got {shape!r}")
+    # The tool axis (absent: a run saved before it existed, which has none).
+    if not isinstance(cfg.get("tool_axis", False), bool):
+        raise ConfigError(f"{path}: 'tool_axis' must be true or false, got {cfg['tool_axis']!r}")
+    d = cfg.get("tool_axis_length_m")
+    if cfg.get("tool_axis", False) and not (
+        isinstance(d, (int, float)) and not isinstance(d, bool) and math.isfinite(d) and 0 < d
+    ):
+        raise ConfigError(f"{path}: 'tool_axis_length_m' must be a positive length, got {d!r}")
 
 
 def _check_semantics(cfg: dict[str, Any], path: Path) -> None:
@@ -161,7 +169,7 @@ def _check_semantics(cfg: dict[str, Any], path: Path) -> None:
     if math.prod(shape) != math.prod(want):
         raise ConfigError(
             f"{path}: input_shape {shape} does not fit representation {rep!r} with "
-            f"{len(cfg['node_indices'])} points (it gives {list(want)}): config.json and "
+            f"{_n_points(cfg)} points (it gives {list(want)}): config.json and "
             "the model disagree"
         )
     fps = cfg.get("data", {}).get("fps") if isinstance(cfg.get("data"), dict) else None
@@ -182,7 +190,12 @@ def _representation_shape(cfg: dict[str, Any]) -> tuple[int, ...]:
         return (3, 3)  # the clamp rotation matrix
     rep = get(cfg["representation"])
     kw = {"history": cfg["history"]} if rep.needs_history else {}
-    return tuple(rep.output_shape(len(cfg["node_indices"]), **kw))
+    return tuple(rep.output_shape(_n_points(cfg), **kw))
+
+
+def _n_points(cfg: dict[str, Any]) -> int:
+    """Points the run's model sees: its feature points, plus the tool-axis point."""
+    return len(cfg["node_indices"]) + bool(cfg.get("tool_axis", False))
 
 
 def _check_feature_config(run: Path, cfg: dict[str, Any]) -> None:

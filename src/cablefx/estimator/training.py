@@ -22,6 +22,7 @@ from cablefx.config.errors import CablefxError, ConfigError, DataError
 from cablefx.estimator.feature_path import (
     DEFAULT_GRIPPER_VELOCITY,
     DEFAULT_POINT_FILTER,
+    DEFAULT_TOOL_AXIS,
     EPISODE_FEATURES,
     FILL_TAU,
     GRIPPER_VELOCITIES,
@@ -218,6 +219,7 @@ def train(
     gripper_velocity: str = DEFAULT_GRIPPER_VELOCITY,
     point_filter: str = DEFAULT_POINT_FILTER,
     camera_model: Any = None,
+    tool_axis: bool = DEFAULT_TOOL_AXIS,
     **model_params: Any,
 ) -> Path:
     """Train a cable effect model on a data set and write a run directory.
@@ -279,6 +281,10 @@ def train(
         Train for what that camera delivers: applied at load time to the training and
         validation episodes (``load_dataset(camera_model=)``); the augmentation re-encodes
         the clean positions. Recorded in config.json.
+    tool_axis : bool
+        Give the model the clamp axis as one more point (the episodes' ``clamp_quat``;
+        ``predict``/``step`` then need ``orientation=``): docs/estimator.md, "The tool axis".
+        Recorded in config.json (``tool_axis``, ``tool_axis_length_m``).
     **model_params
         Hyperparameters of the model (``channels=32``, ``patience=10``, ...).
 
@@ -300,8 +306,11 @@ def train(
     representation = _checked_representation(model, representation, gripper_velocity, augment)
     if point_filter not in POINT_FILTERS:
         raise ConfigError(f"point_filter must be one of {POINT_FILTERS}, got {point_filter!r}")
+    if not isinstance(tool_axis, bool):
+        raise ConfigError(f"tool_axis must be True or False, got {tool_axis!r}")
     s = _Settings(data_dir, representation, noise_mm, missing, augment, seed, history,
-                  val_fraction, gripper_velocity, point_filter, camera_model)  # fmt: skip
+                  val_fraction, gripper_velocity, point_filter, camera_model,
+                  tool_axis and representation != RIGID)  # fmt: skip
 
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     import torch
@@ -355,6 +364,7 @@ class _Settings:
     gripper_velocity: str
     point_filter: str = DEFAULT_POINT_FILTER
     camera_model: Any = None
+    tool_axis: bool = False
 
 
 @dataclass(frozen=True)
@@ -435,7 +445,7 @@ def _samples(s: _Settings, ds: Any, fc: Any) -> _Samples:
         return build_xy(
             eps, fc.node_indices, s.representation, s.history, dt, meta,
             arc=arc, gripper_velocity=s.gripper_velocity, point_filter=s.point_filter,
-            cable_length=float(ds.cable_length),
+            cable_length=float(ds.cable_length), tool_axis=s.tool_axis,
         )  # fmt: skip
 
     X, y, _ = build(ds.train, ds.train_index)
@@ -520,9 +530,20 @@ def _run_record(
         "gripper_velocity": s.gripper_velocity,
         "point_filter": s.point_filter,
         **({"tracker": TrackerConfig().to_dict()} if s.point_filter == "kalman" else {}),
+        "tool_axis": s.tool_axis,
+        **({"tool_axis_length_m": _tool_length(ds, fc)} if s.tool_axis else {}),
         "fill_tau_s": FILL_TAU,
         "timing": timing,
     }
+
+
+def _tool_length(ds: Any, fc: Any) -> float:
+    """The tool-axis point's distance from the gripper, m, as the feature path drew it."""
+    from cablefx.estimator.tool_axis import tool_length
+
+    arc = run_arc(ds, fc.node_indices)
+    nodes = fc.node_indices
+    return tool_length(nodes, ds.n_nodes, ds.cable_length, None if arc is None else arc)
 
 
 def _recording_record(ds: Any, fc: Any) -> dict[str, Any]:

@@ -1,0 +1,147 @@
+"""The tool (clamp) axis as one more feature point (docs/estimator.md, "The tool axis").
+
+The robot knows the gripper clamp's orientation exactly (forward kinematics), while the feature
+points carry it poorly: the chord from the gripper point to the first feature point is ~13° off
+the clamp axis in the training data (docs/trajectories.md, section 12). A run trained with
+``tool_axis=True`` therefore gets one *virtual* point on the clamp's +x axis (the cable's way
+out of the clamp), right after the gripper point:
+
+    a = p₀ + d · x̂,    v_a = v₀ + ω × (d · x̂)    (twist runs; ω from the twist),
+
+with ``d`` the arc length from the gripper to the first real feature point. A run that
+differences node 0 (``gripper_velocity="difference"``) differences ``a`` too, so it needs no
+twist. Every representation takes the m + 1 points as it takes m, so the ONNX export and the
+model layouts need no change.
+
+Plain NumPy; the orientation a caller passes is validated here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from cablefx.config.errors import ConfigError, DataError
+
+#: Largest accepted deviation of a quaternion's norm from 1 (float32 round-off is ~1e-7; a
+#: quaternion far from unit is a wrong convention or units, not a rotation).
+QUAT_TOL = 1e-3
+#: Largest accepted entry of ``RᵀR − I`` of a rotation matrix.
+ROT_TOL = 1e-3
+#: How a caller gets the orientation a tool-axis run needs (named in every refusal).
+ORIENTATION_HOWTO = (
+    "pass orientation= with every frame: the gripper clamp's (TCP's) orientation in the world "
+    "frame, a unit quaternion [w, x, y, z] or a 3×3 rotation matrix (RobotState.tcp_pose[:3, "
+    ":3], or cablefx.robot.clamp_pose(q)[:3, :3] from the joint angles; data sets: "
+    "clamp_quat); "
+    "or train the run without the tool axis (--no-tool-axis, train(..., tool_axis=False))"
+)
+
+
+def axis_of_quat(quat: np.ndarray) -> np.ndarray:
+    """The clamp's +x axis of unit quaternions.
+
+    Parameters
+    ----------
+    quat : ndarray, shape (..., 4)
+        w, x, y, z (normalised here).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        First column of the rotation matrix, world frame, unit length.
+    """
+    q = np.asarray(quat, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], -1)
+
+
+def check_orientation(orientation: Any, n: int | None) -> np.ndarray:
+    """Validated clamp orientation(s) → the clamp's +x axis.
+
+    Parameters
+    ----------
+    orientation : array_like
+        One frame (``n`` None): shape (4,) quaternion w x y z or (3, 3) rotation matrix; a
+        batch: (n, 4) or (n, 3, 3). World frame.
+    n : int or None
+
+    Returns
+    -------
+    ndarray, shape (3,) or (n, 3)
+        Unit clamp axes.
+
+    Raises
+    ------
+    DataError
+        Not real, wrong shape, not finite, a quaternion off unit norm by more than
+        ``QUAT_TOL`` or a matrix that is not a proper rotation (``ROT_TOL``).
+    """
+    from cablefx.estimator.validation import real_array
+
+    a = real_array("orientation", orientation)
+    lead = () if n is None else (n,)
+    if a.shape not in ((*lead, 4), (*lead, 3, 3)):
+        raise DataError(
+            f"orientation must be shaped {(*lead, 4)} (quaternion w x y z) or {(*lead, 3, 3)} "
+            f"(rotation matrix), got {a.shape}"
+        )
+    if not np.isfinite(a).all():
+        raise DataError("orientation must be finite (the robot's kinematics always know it)")
+    if a.shape[-1] == 4:
+        dev = np.abs(np.linalg.norm(a, axis=-1) - 1.0).max(initial=0.0)
+        if dev > QUAT_TOL:
+            raise DataError(
+                f"orientation quaternion is {dev:.3g} off unit norm: not a rotation (w x y z?)"
+            )
+        return axis_of_quat(a)
+    eye = np.swapaxes(a, -1, -2) @ a - np.eye(3)
+    if np.abs(eye).max(initial=0.0) > ROT_TOL or (np.linalg.det(a) <= 0).any():
+        raise DataError("orientation matrix is not a rotation (RᵀR ≠ I or det ≤ 0)")
+    return a[..., :, 0].copy()
+
+
+def tool_length(
+    node_indices: Sequence[int],
+    n_nodes: int | None,
+    cable_length: float,
+    arc: np.ndarray | None,
+) -> float:
+    """The virtual point's distance from the gripper, m: the arc length to feature point 1.
+
+    ``arc`` (a recording's markers' arc lengths, m) when given, else the simulated cable's
+    node spacing ``L / (n_nodes − 1)`` times the node gap.
+    """
+    if arc is not None:
+        d = float(arc[1] - arc[0])
+    elif n_nodes is not None and n_nodes >= 2:
+        d = (node_indices[1] - node_indices[0]) * float(cable_length) / (int(n_nodes) - 1)
+    else:
+        raise ConfigError("tool_axis needs the cable's n_nodes or the points' arc lengths")
+    if not (np.isfinite(d) and d > 0):
+        raise ConfigError(f"tool_axis length must be a positive length in m, got {d!r}")
+    return d
+
+
+def axis_point(p0: np.ndarray, axis: np.ndarray, d: float) -> np.ndarray:
+    """(…, 3) gripper points and unit clamp axes → the virtual points ``p₀ + d·x̂``, m."""
+    return p0 + d * axis
+
+
+def axis_velocity(
+    v0: np.ndarray, axis: np.ndarray, d: float, omega: np.ndarray | None
+) -> np.ndarray:
+    """``v₀ + ω × (d·x̂)``, m/s, (…, 3); ``omega`` None is a pure translation (ω = 0)."""
+    if omega is None:
+        return v0.copy()
+    return v0 + d * np.cross(omega, axis)
+
+
+def insert(p: np.ndarray, v: np.ndarray, a: np.ndarray, va: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(K, m, 3) states and (K, 3) virtual points → (K, m + 1, 3), the point at index 1."""
+    pa = np.concatenate([p[:, :1], a[:, None], p[:, 1:]], axis=1)
+    vb = np.concatenate([v[:, :1], va[:, None], v[:, 1:]], axis=1)
+    return pa, vb
