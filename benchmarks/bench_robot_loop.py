@@ -64,6 +64,10 @@ def _scratch_run(out: Path, channels: int) -> Path:
     return run
 
 
+#: A clamp orientation for a tool-axis run (its value does not change the cost).
+_UPRIGHT = np.eye(3)
+
+
 def _step_only(est, frames: np.ndarray, twists: np.ndarray, period: float) -> np.ndarray:
     """Seconds per ``estimator.step`` with a new frame each call (the baseline)."""
     est.reset()
@@ -71,7 +75,7 @@ def _step_only(est, frames: np.ndarray, twists: np.ndarray, period: float) -> np
     for i, (p, tw) in enumerate(zip(frames, twists, strict=True)):
         t = (i + 1) * period
         c0 = time.perf_counter()
-        est.step(t, p, twist=tw, frame_time=t)
+        est.step(t, p, twist=tw, frame_time=t, orientation=_UPRIGHT)
         out[i] = time.perf_counter() - c0
     return out
 

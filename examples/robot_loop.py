@@ -11,7 +11,8 @@ source, a callable like :class:`SimMarkers`). See docs/robot_loop.md.
 Each tick (``robot.period``):
 
 1. ``robot.read()``: joints, TCP pose and twist, wrist F/T in the sensor frame;
-2. when a camera frame arrived: ``estimator.step(t, markers, twist=..., frame_time=...)``
+2. when a camera frame arrived: ``estimator.step(t, markers, twist=..., frame_time=...,
+   orientation=...)`` (the TCP rotation; a tool-axis run needs it)
    (between frames ``step(t)`` returns the cached estimate);
 3. decoupling: the wrist minus the payload, at the clamp in world axes
    (``cable_wrench_from_wrist``), minus the estimated cable wrench = the wrench from
@@ -92,7 +93,8 @@ def run_loop(robot, estimator, payload: PayloadParams, markers, seconds: float,
         if frame is None:
             w_est = estimator.step(s.t)
         else:
-            w_est = estimator.step(s.t, frame[0], twist=s.tcp_twist, frame_time=frame[1])
+            w_est = estimator.step(s.t, frame[0], twist=s.tcp_twist, frame_time=frame[1],
+                                   orientation=s.tcp_pose[:3, :3])  # fmt: skip
         w_clamp = cable_wrench_from_wrist(s.wrist_wrench, s.sensor_pose, s.tcp_pose[:3, 3],
                                           payload)  # fmt: skip
         if command == "hold":

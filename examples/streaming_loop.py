@@ -19,7 +19,7 @@ from cablefx.estimator import CableEffectEstimator
 def run_loop(run_dir: str, data_dir: str, seconds: float = 1.0) -> np.ndarray:
     """The loop over the first validation episode; returns the (ticks, 6) estimates, N, N·m."""
     est = CableEffectEstimator.load(run_dir, on_insufficient="nan")
-    ds = load_dataset(data_dir, features=["node_pos", "clamp_twist"])
+    ds = load_dataset(data_dir, features=["node_pos", "clamp_twist", "clamp_quat"])
     ep = ds.val[0]
     frames, stamps = ep["node_pos"][:, est.node_indices], ep["time"]
     tick, out, k = 1e-3, [], 0  # control period 1 ms; k: next camera frame to deliver
@@ -28,8 +28,10 @@ def run_loop(run_dir: str, data_dir: str, seconds: float = 1.0) -> np.ndarray:
         if k < len(stamps) and stamps[k] <= t:
             # A new frame arrived: pass it with its capture time and the gripper twist at that
             # time (a "twist" run, the default, needs it; a "difference" run ignores it). On a
-            # robot: its reported TCP speed, or cablefx.robot.jacobian(q) @ qd.
-            w = est.step(t, frames[k], twist=ep["clamp_twist"][k], frame_time=float(stamps[k]))
+            # robot: its reported TCP speed, or cablefx.robot.jacobian(q) @ qd. And the clamp's
+            # orientation (a tool-axis run needs it): on a robot its TCP pose's rotation.
+            w = est.step(t, frames[k], twist=ep["clamp_twist"][k], frame_time=float(stamps[k]),
+                         orientation=ep["clamp_quat"][k])  # fmt: skip
             k += 1
         else:
             w = est.step(t)  # no new frame: the cached estimate, no inference

@@ -52,11 +52,15 @@ class Frame:
         When the points were seen (mid-exposure), s, benchmark clock.
     twist : ndarray, shape (6,)
         Clamp twist ``[v; ω]`` at the capture (the robot's encoders), m/s and rad/s, world.
+    orientation : ndarray, shape (3, 3), optional
+        Clamp rotation at the capture (the robot's kinematics), world frame: what a tool-axis
+        estimator's ``orientation=`` takes.
     """
 
     positions: np.ndarray
     capture_time: float
     twist: np.ndarray
+    orientation: np.ndarray | None = None
 
 
 class CameraModel(Protocol):
@@ -255,7 +259,7 @@ class WhiteNoiseSource(_Source):
         d = self.scene.data
         pts = d.xpos[self._bodies] + self.rng.normal(0.0, self.noise, (self.idx.size, 3))
         pts[self.droppable & (self.rng.random(self.idx.size) < self.drop)] = np.nan
-        return Frame(pts, t, self.scene.clamp_twist())
+        return Frame(pts, t, self.scene.clamp_twist(), self.scene.clamp_pose()[:3, :3])
 
     def describe(self) -> dict[str, Any]:
         """JSON-ready settings."""
@@ -312,7 +316,8 @@ class ModelledCamera(_Source):
                     f"got shape {pts.shape}, capture time {tc}"
                 )
             true[meas] = pts
-            self._queue.append((float(tc) + self.latency, Frame(true, float(tc), s.clamp_twist())))
+            frame = Frame(true, float(tc), s.clamp_twist(), s.clamp_pose()[:3, :3])
+            self._queue.append((float(tc) + self.latency, frame))
         ready = [f for due, f in self._queue if due <= t + 1e-9]
         if not ready:
             return None
@@ -449,7 +454,8 @@ class RenderedCamera(_Source):
         self.frames += 1
         pts = self.scene.data.xpos[self._bodies].copy()  # the ends: from the kinematics
         pts[~self.ends] = np.asarray(frame.positions, float)[self._rows]
-        return Frame(pts, float(t_sum / n), twist_sum / n)
+        # The rotation at the end of the exposure (a few ms: the clamp turns < 1° in it).
+        return Frame(pts, float(t_sum / n), twist_sum / n, self.scene.clamp_pose()[:3, :3])
 
     def close(self) -> None:
         """Free the renderer."""

@@ -53,7 +53,7 @@ HELDOUT_BASE: dict[str, Any] = {
     "tilt_edge": 0.0,
 }
 HELDOUT_FIXTURE: dict[str, Any] = {"center": (0.4, 0.0, -0.3), "half_size": (0.12, 0.15, 0.0)}
-FEATURES = ["time", "node_pos", "wrench", "clamp_twist"]
+FEATURES = ["time", "node_pos", "wrench", "clamp_twist", "clamp_quat"]
 
 
 def heldout_config(train_config: Any, family: str, episodes: int, seconds: float, seed: int):
@@ -98,13 +98,19 @@ def simulate_families(ctx: Any, families: list[str]) -> dict[str, Path]:
 def _predict(estimator: Any, episodes: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(y, prediction, clamp speed) over episodes, each predicted as one time sequence.
 
-    The frame times and the gripper twist go with the positions, as a controller passes them
-    (a twist-trained run needs the twist; a "difference" run validates and ignores it)."""
+    The frame times, the gripper twist and the clamp orientation go with the positions, as a
+    controller passes them (a twist-trained run needs the twist, a tool-axis run the
+    orientation; the other runs validate and ignore them)."""
     ys, ps, vs = [], [], []
     nodes = list(estimator.node_indices)
     for ep in episodes:
         estimator.reset()
-        w = estimator.predict(ep["node_pos"][:, nodes], times=ep["time"], twist=ep["clamp_twist"])
+        w = estimator.predict(
+            ep["node_pos"][:, nodes],
+            times=ep["time"],
+            twist=ep["clamp_twist"],
+            orientation=ep["clamp_quat"],
+        )
         ps.append(np.asarray(w, dtype=float))
         ys.append(np.asarray(ep["wrench"], dtype=float))
         vs.append(np.linalg.norm(np.asarray(ep["clamp_twist"])[:, :3], axis=1))

@@ -189,14 +189,18 @@ def bench_run(
                 vel = np.zeros_like(frames[0])
                 k = len(frames)
                 d = out[name]
+                # A twist run's step needs the twist, a tool-axis run the orientation (and,
+                # with velocities given, the twist); their values do not change the cost.
+                ax = est.tool_axis
+                tw = None if est.gripper_velocity == "difference" and not ax else np.zeros(6)
+                o = np.array([1.0, 0.0, 0.0, 0.0]) if ax else None
+                kw = {"twist": tw, "orientation": o}
                 d["predict"] = time_calls(
-                    lambda i, e=est, v=vel, n=k: e.predict(frames[i % n], v), calls
+                    lambda i, e=est, v=vel, n=k, kw=kw: e.predict(frames[i % n], v, **kw), calls
                 )
                 est.reset()
-                # A twist run's step needs the twist; its value does not change the cost.
-                tw = None if est.gripper_velocity == "difference" else np.zeros(6)
                 d["step"] = time_calls(
-                    lambda i, e=est, n=k, w=tw: e.step(i * e.dt, frames[i % n], twist=w), calls
+                    lambda i, e=est, n=k, kw=kw: e.step(i * e.dt, frames[i % n], **kw), calls
                 )
                 if "net" in d:
                     d["overhead_us"] = {q: d["step"][q] - d["net"][q] for q in ("p50_us", "p99_us")}

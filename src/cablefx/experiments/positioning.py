@@ -48,7 +48,8 @@ class Estimator(Protocol):
         ``t`` is the tick the frame arrived at, ``frame_time`` its capture time (s; earlier by
         the camera's latency). An estimator whose ``gripper_velocity`` attribute is not
         ``"difference"`` (a ``CableEffectEstimator`` trained on the twist) is also given
-        ``twist=`` (6,), the clamp twist at the capture, m/s and rad/s, world frame.
+        ``twist=`` (6,), the clamp twist at the capture, m/s and rad/s, world frame; one
+        whose ``tool_axis`` attribute is true ``orientation=`` (3, 3), the clamp's rotation.
         """
 
 
@@ -199,6 +200,8 @@ def _estimate(estimator: Estimator, t: float, frame: Frame, twist_of: bool) -> n
     kw: dict[str, Any] = {"frame_time": frame.capture_time}
     if twist_of:
         kw["twist"] = frame.twist
+    if getattr(estimator, "tool_axis", False):  # a tool-axis run: the clamp's orientation too
+        kw["orientation"] = frame.orientation
     try:
         w = np.asarray(estimator.step(t, frame.positions, **kw), float)
     except DataError:

@@ -44,7 +44,8 @@ class RobotState:
     q, qd : ndarray, shape (6,)
         Joint positions (rad) and velocities (rad/s).
     tcp_pose : ndarray, shape (4, 4)
-        World pose of the TCP; the TCP is the gripper's cable clamp.
+        World pose of the TCP; the TCP is the gripper's cable clamp (its rotation
+        ``tcp_pose[:3, :3]`` is the estimator's ``orientation=``).
     tcp_twist : ndarray, shape (6,)
         TCP twist ``[v (m/s); ω (rad/s)]``, world axes (the estimator's ``twist=``).
     wrist_wrench : ndarray, shape (6,)
