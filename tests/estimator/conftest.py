@@ -76,3 +76,16 @@ def kalman_seq_run(data_dir, tmp_path_factory):
     """A history run (efm_seq) through the marker tracker."""
     return _train(data_dir, tmp_path_factory, "kalman_seq", gripper_velocity="difference",
                   point_filter="kalman", **SEQ)  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def axis_run(data_dir, tmp_path_factory):
+    """A twist RCEN with the tool axis as a model input (``tool_axis=True``)."""
+    return _train(data_dir, tmp_path_factory, "axis", tool_axis=True, **RCEN)
+
+
+@pytest.fixture(scope="session")
+def axis_diff_run(data_dir, tmp_path_factory):
+    """A "difference" PLSR with the tool axis: the axis point is differenced, no twist."""
+    return _train(data_dir, tmp_path_factory, "axis_diff", tool_axis=True,
+                  gripper_velocity="difference", **PLSR)  # fmt: skip

@@ -52,6 +52,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="node 0's velocity: the gripper twist (default; predict/step then need twist=) "
         "or the backward difference of its positions (serving needs no twist)",
     )  # fmt: skip
+    parser.add_argument(
+        "--tool-axis", action=argparse.BooleanOptionalAction, default=None,
+        help="give the model the clamp axis as one more point (predict/step then need "
+        "orientation=); default: cablefx.estimator.feature_path.DEFAULT_TOOL_AXIS "
+        "(docs/estimator.md, 'The tool axis')",
+    )  # fmt: skip
     parser.add_argument("--force", action="store_true", help="retrain a finished run")
     parser.add_argument("--no-progress", action="store_true")
 
@@ -88,7 +94,11 @@ def run(args: argparse.Namespace) -> int:
     epochs = parse_int("--epochs", args.epochs, R.EPOCHS)
     threads = parse_int("--threads", args.threads, R.WORKERS)
     params = _params(args.param)
-    from cablefx.estimator.feature_path import DEFAULT_GRIPPER_VELOCITY, GRIPPER_VELOCITIES
+    from cablefx.estimator.feature_path import (
+        DEFAULT_GRIPPER_VELOCITY,
+        DEFAULT_TOOL_AXIS,
+        GRIPPER_VELOCITIES,
+    )
 
     gripper = args.gripper_velocity or DEFAULT_GRIPPER_VELOCITY
     if gripper not in GRIPPER_VELOCITIES:
@@ -117,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
         nodes=nodes,
         history=parse_int("--history", args.history, R.HISTORY),
         gripper_velocity=gripper,
+        tool_axis=DEFAULT_TOOL_AXIS if args.tool_axis is None else args.tool_axis,
         **params,
     )
     if existed and not args.force:
@@ -125,7 +136,8 @@ def run(args: argparse.Namespace) -> int:
     cfg = json.loads((out / "config.json").read_text())
     print(
         f"{out}: {cfg['model']} / {cfg['representation']}, nodes {cfg['node_indices']}, "
-        f"gripper velocity {cfg.get('gripper_velocity', 'legacy')}; "
+        f"gripper velocity {cfg.get('gripper_velocity', 'legacy')}, tool axis "
+        f"{'on' if cfg.get('tool_axis') else 'off'}; "
         f"val mean |F err| {val['force_mae_N']:.3f} N, |T err| {val['torque_mae_Nm']:.4f} N·m, "
         f"error ratio F {100 * val['force_error_ratio']:.1f} % T "
         f"{100 * val['torque_error_ratio']:.1f} %; {cfg['timing']['wall_s']:.1f} s wall"
