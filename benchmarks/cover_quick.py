@@ -94,12 +94,19 @@ ACC_BINS = (0.0, 1.0, 3.0, 6.0, np.inf)
 def error_bins(run: Path, data: Path) -> list[str]:
     """Lines of RCEN's validation error by clamp speed and acceleration (real-time path)."""
     from cablefx.estimator import CableEffectEstimator
-    from cablefx.experiments.generalization import _predict, _validation
     from cablefx.models.metrics import error_ratio
 
     est = CableEffectEstimator.load(run)
-    eps = _validation(run, data)
-    y, p, v = _predict(est, eps)
+    cfg = est.config
+    ds = load_dataset(data, val_fraction=cfg["data"].get("val_fraction", 0.2), features=g.FEATURES)
+    eps = [ds.episode(int(i)) for i in cfg["data"]["val_index"]]
+    nodes = list(est.node_indices)
+    p = np.concatenate(
+        [est.predict(e["node_pos"][:, nodes], times=e["time"], twist=e["clamp_twist"],
+                     orientation=e["clamp_quat"]) for e in eps]
+    )  # fmt: skip
+    y = np.concatenate([e["wrench"] for e in eps])
+    v = np.concatenate([np.linalg.norm(e["clamp_twist"][:, :3], axis=1) for e in eps])
     acc = np.concatenate(
         [np.linalg.norm(np.gradient(e["clamp_twist"][:, :3], e["time"], axis=0), axis=1)
          for e in eps]
