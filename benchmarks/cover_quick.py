@@ -24,7 +24,7 @@ in the same run. Then it prints, for every run pair,
 
     python benchmarks/cover_quick.py OUT [EPISODES] [DURATION] [WORKERS]
         [--data DIR] [--feature-config FILE] [--tool-axis] [--baseline TRAIN] [--threads N]
-        [--no-generalization]
+        [--epochs E] [--no-generalization]
 """
 
 from __future__ import annotations
@@ -139,6 +139,12 @@ def _args() -> argparse.Namespace:
     ap.add_argument("--tool-axis", action="store_true", help="train with the tool axis")
     ap.add_argument("--baseline", type=Path, help="a train stage whose plsr1/rcen to compare")
     ap.add_argument("--threads", type=int, default=None, help="torch threads (default workers)")
+    ap.add_argument(
+        "--epochs",
+        type=int,
+        default=None,
+        help="the headline RCEN's epochs (default: the quick budget's, 30)",
+    )
     ap.add_argument("--no-generalization", action="store_true")
     return ap.parse_args()
 
@@ -181,7 +187,8 @@ def _train_runs(a: argparse.Namespace, root: Path, fc: Path, wall: dict) -> list
               representation=rep, m=M, noise_mm=0.0, seed=0, feature_config=fc,
               threads=a.threads or a.workers,
               n_runs=budget.headline_runs if head else budget.model_runs,
-              max_epochs=budget.headline_max_epochs if head else budget.model_max_epochs,
+              max_epochs=(a.epochs or budget.headline_max_epochs) if head
+              else budget.model_max_epochs,
               gripper_velocity=budget.gripper_velocity, progress=False, tool_axis=a.tool_axis,
               **budget.run_params.get(name, {}))  # fmt: skip
         wall[f"train {name}{suffix}"] = time.time() - t0
