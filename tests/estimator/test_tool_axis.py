@@ -15,7 +15,7 @@ from cablefx.data.load import load_dataset
 from cablefx.estimator import CableEffectEstimator
 from cablefx.estimator.feature_path import EPISODE_FEATURES, FeaturePath
 from cablefx.estimator.features import build_run_xy, quat_to_matrix
-from cablefx.estimator.tool_axis import axis_of_quat, check_orientation
+from cablefx.estimator.tool_axis import axis_of_quat, check_orientation, fast_axis
 
 CASES = [(0.0, 0.0), (2.0, 0.0), (0.0, 0.15)]  # clean, noise σ = 2 mm, 15 % missing
 
@@ -156,6 +156,11 @@ def test_orientation_validation():
     for msg, value in bad.items():
         with pytest.raises(DataError, match=msg):
             check_orientation(value, None)
+    for value in (quat, quat_to_matrix(quat)):  # step's scalar fast path: the same axis
+        np.testing.assert_allclose(fast_axis(value), check_orientation(value, None), atol=1e-15)
+    for msg, value in bad.items():  # and the same refusals
+        with pytest.raises(DataError, match=msg):
+            fast_axis(value)
     with pytest.raises(DataError, match=r"\(5, 4\)"):
         check_orientation(np.tile(quat, (4, 1)), 5)
     with pytest.raises(DataError, match="real"):

@@ -29,6 +29,7 @@ from cablefx.estimator.tool_axis import (
     axis_point,
     axis_velocity,
     check_orientation,
+    fast_axis,
     insert,
 )
 from cablefx.estimator.validation import (
@@ -263,7 +264,7 @@ class CableEffectEstimator:
             if self.tool_axis:
                 raise DataError(f"this run was trained with the tool axis: {ORIENTATION_HOWTO}")
             return None
-        axis = check_orientation(orientation, n)
+        axis = fast_axis(orientation) if n is None else check_orientation(orientation, n)
         return axis if self.tool_axis else None
 
     # Core ------------------------------------------------------------------------------------

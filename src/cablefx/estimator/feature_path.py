@@ -485,15 +485,20 @@ class FeatureStream:
     ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, float]]:
         """(m, 3) states → (m + 1, 3) with the tool-axis point, and that point's record."""
         d = self.path.tool_length
-        a = ta.axis_point(pf[0], axis, d)
-        if twist is not None:
-            va = ta.axis_velocity(vf[0], axis, d, twist[3:])
+        a = pf[0] + d * axis
+        if twist is not None:  # ω × x̂ in plain floats: np.cross costs ~10 µs per call
+            wx, wy, wz = twist[3:].tolist()
+            ax, ay, az = axis.tolist()
+            va = vf[0] + d * np.array([wy * az - wz * ay, wz * ax - wx * az, wx * ay - wy * ax])
         elif self.axis_last is None:
             va = np.zeros(3)
         else:  # the same operations as the offline np.diff, so both agree to the bit
             va = (a - self.axis_last[0]) / (t - self.axis_last[1])
-        p2, v2 = ta.insert(pf[None], vf[None], a[None], va[None])
-        return p2[0], v2[0], (a, t)
+        p2 = np.empty((self.path.n_inputs, 3))
+        v2 = np.empty_like(p2)
+        p2[0], p2[1], p2[2:] = pf[0], a, pf[1:]
+        v2[0], v2[1], v2[2:] = vf[0], va, vf[1:]
+        return p2, v2, (a, t)
 
     def commit(self) -> None:
         """Keep the state of the last :meth:`push`."""

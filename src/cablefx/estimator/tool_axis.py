@@ -104,6 +104,46 @@ def check_orientation(orientation: Any, n: int | None) -> np.ndarray:
     return a[..., :, 0].copy()
 
 
+#: Squared-norm bounds of an accepted quaternion (``QUAT_TOL`` on the norm itself).
+_N2_LO, _N2_HI = (1.0 - QUAT_TOL) ** 2, (1.0 + QUAT_TOL) ** 2
+
+
+def fast_axis(orientation: Any) -> np.ndarray:
+    """:func:`check_orientation` of one frame, with a scalar fast path for float64 arrays.
+
+    The real-time ``step`` calls this every frame: a (4,) quaternion or a (3, 3) rotation in
+    float64 is checked and turned into the axis in plain floats (a few µs instead of ~50 µs of
+    small NumPy calls). NaN or ±inf fails every comparison here, so such an input takes the
+    precise path, which raises the error naming it.
+    """
+    if type(orientation) is np.ndarray and orientation.dtype == np.float64:
+        if orientation.shape == (4,):
+            w, x, y, z = orientation.tolist()
+            n2 = w * w + x * x + y * y + z * z
+            if _N2_LO <= n2 <= _N2_HI:
+                s = 2.0 / n2  # the rotation of the normalised quaternion
+                return np.array(
+                    [1.0 - s * (y * y + z * z), s * (x * y + w * z), s * (x * z - w * y)]
+                )
+        elif orientation.shape == (3, 3):
+            r = orientation.tolist()
+            a, b, c = r[0], r[1], r[2]
+            cols = [[a[j], b[j], c[j]] for j in range(3)]
+            gram_ok = all(
+                abs(sum(u * v for u, v in zip(cols[i], cols[j], strict=True)) - (i == j)) <= ROT_TOL
+                for i in range(3)
+                for j in range(i, 3)
+            )
+            det = (
+                a[0] * (b[1] * c[2] - b[2] * c[1])
+                - a[1] * (b[0] * c[2] - b[2] * c[0])
+                + a[2] * (b[0] * c[1] - b[1] * c[0])
+            )
+            if gram_ok and det > 0:
+                return np.array(cols[0])
+    return check_orientation(orientation, None)
+
+
 def tool_length(
     node_indices: Sequence[int],
     n_nodes: int | None,
