@@ -187,25 +187,12 @@ class FeaturePath:
 
     def _tool_axis(self, tool_axis: Any, length: float | None) -> None:
         """Validate and keep the tool-axis settings (ConfigError naming the problem)."""
-        if not isinstance(tool_axis, (bool, np.bool_)):
-            raise ConfigError(f"tool_axis must be True or False, got {tool_axis!r}")
-        self.tool_axis = bool(tool_axis)
+        arc = self.arc if self._arc_given else None
+        self.tool_axis, self.tool_length0 = ta.settings(
+            tool_axis, length, self.node_indices, self.n_nodes, self.cable_length, arc
+        )
         #: Points the model sees: the m feature points, plus the tool-axis point.
         self.n_inputs = self.m + self.tool_axis
-        self.tool_length0 = None
-        if not self.tool_axis:
-            return
-        if self.node_indices[0] != 0:
-            raise ConfigError(
-                "tool_axis needs node 0 (the gripper) as feature point 0; add node 0 or train "
-                "without the tool axis (--no-tool-axis)"
-            )
-        if length is None:
-            arc = self.arc if self._arc_given else None
-            length = ta.tool_length(self.node_indices, self.n_nodes, self.cable_length, arc)
-        if not (isinstance(length, (int, float)) and math.isfinite(length) and length > 0):
-            raise ConfigError(f"tool_length must be a positive length in m, got {length!r}")
-        self.tool_length0 = float(length)
 
     def _tracking(self, point_filter: str, n_nodes: int | None, tracker: Any) -> None:
         """Validate and keep the point-filter settings (ConfigError naming the problem)."""
@@ -484,21 +471,7 @@ class FeatureStream:
         self, pf: np.ndarray, vf: np.ndarray, t: float, twist: np.ndarray | None, axis: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, float]]:
         """(m, 3) states → (m + 1, 3) with the tool-axis point, and that point's record."""
-        d = self.path.tool_length
-        a = pf[0] + d * axis
-        if twist is not None:  # ω × x̂ in plain floats: np.cross costs ~10 µs per call
-            wx, wy, wz = twist[3:].tolist()
-            ax, ay, az = axis.tolist()
-            va = vf[0] + d * np.array([wy * az - wz * ay, wz * ax - wx * az, wx * ay - wy * ax])
-        elif self.axis_last is None:
-            va = np.zeros(3)
-        else:  # the same operations as the offline np.diff, so both agree to the bit
-            va = (a - self.axis_last[0]) / (t - self.axis_last[1])
-        p2 = np.empty((self.path.n_inputs, 3))
-        v2 = np.empty_like(p2)
-        p2[0], p2[1], p2[2:] = pf[0], a, pf[1:]
-        v2[0], v2[1], v2[2:] = vf[0], va, vf[1:]
-        return p2, v2, (a, t)
+        return ta.stream_point(pf, vf, t, twist, axis, self.path.tool_length, self.axis_last)
 
     def commit(self) -> None:
         """Keep the state of the last :meth:`push`."""

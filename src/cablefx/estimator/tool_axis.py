@@ -166,6 +166,70 @@ def tool_length(
     return d
 
 
+def settings(
+    tool_axis: Any,
+    length: float | None,
+    node_indices: Sequence[int],
+    n_nodes: int | None,
+    cable_length: float,
+    arc: np.ndarray | None,
+) -> tuple[bool, float | None]:
+    """A feature path's validated tool-axis settings: (on, distance on the trained cable, m).
+
+    Raises
+    ------
+    ConfigError
+        ``tool_axis`` not a bool, the gripper (node 0) not feature point 0, or no positive
+        distance to be had.
+    """
+    if not isinstance(tool_axis, (bool, np.bool_)):
+        raise ConfigError(f"tool_axis must be True or False, got {tool_axis!r}")
+    if not tool_axis:
+        return False, None
+    if node_indices[0] != 0:
+        raise ConfigError(
+            "tool_axis needs node 0 (the gripper) as feature point 0; add node 0 or train "
+            "without the tool axis (--no-tool-axis)"
+        )
+    if length is None:
+        length = tool_length(node_indices, n_nodes, cable_length, arc)
+    if not (isinstance(length, (int, float)) and np.isfinite(length) and length > 0):
+        raise ConfigError(f"tool_length must be a positive length in m, got {length!r}")
+    return True, float(length)
+
+
+def stream_point(
+    pf: np.ndarray,
+    vf: np.ndarray,
+    t: float,
+    twist: np.ndarray | None,
+    axis: np.ndarray,
+    d: float,
+    last: tuple[np.ndarray, float] | None,
+) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, float]]:
+    """One stream frame's (m, 3) states → (m + 1, 3) with the axis point, and its record.
+
+    ``twist`` (6,) when node 0's velocity is the twist (ω from it), else None: the point is
+    differenced against ``last`` (its previous position and frame time; zero on the first
+    frame), with the same operations as the offline ``np.diff``, so both agree to the bit.
+    Plain floats where NumPy's small calls would dominate (``np.cross`` costs ~10 µs).
+    """
+    a = pf[0] + d * axis
+    if twist is not None:
+        wx, wy, wz = twist[3:].tolist()
+        ax, ay, az = axis.tolist()
+        va = vf[0] + d * np.array([wy * az - wz * ay, wz * ax - wx * az, wx * ay - wy * ax])
+    elif last is None:
+        va = np.zeros(3)
+    else:
+        va = (a - last[0]) / (t - last[1])
+    p2 = np.empty((len(pf) + 1, 3))
+    v2 = np.empty_like(p2)
+    p2[0], p2[1], p2[2:] = pf[0], a, pf[1:]
+    v2[0], v2[1], v2[2:] = vf[0], va, vf[1:]
+    return p2, v2, (a, t)
+
+
 def axis_point(p0: np.ndarray, axis: np.ndarray, d: float) -> np.ndarray:
     """(…, 3) gripper points and unit clamp axes → the virtual points ``p₀ + d·x̂``, m."""
     return p0 + d * axis
