@@ -149,3 +149,27 @@ def test_twist_run_gets_the_clamp_twist_with_every_frame(cable_bench):
     v = (run.pos[ticks + 1] - run.pos[ticks - 1]) / 0.002
     assert np.abs(v).max() > 0.1  # the move is in there
     np.testing.assert_allclose(tw[1:-1, :3], v, atol=0.02)
+
+
+class _AxisEstimator(ConstantEstimator):
+    """A stand-in trained with the tool axis: ``step`` requires ``orientation=``, records it."""
+
+    tool_axis = True
+
+    def step(self, t, positions, *, orientation, frame_time):
+        self.rotations.append(np.asarray(orientation, float).copy())
+        return super().step(t, positions, frame_time=frame_time)
+
+
+def test_tool_axis_run_gets_the_clamp_rotation_with_every_frame(cable_bench):
+    from cablefx.sim.trajectory import DOWN
+
+    est = _AxisEstimator([0.0] * 6, node_indices=(0, 12, 25, 38, 50))
+    est.rotations = []
+    cable_bench.run("drsmc", estimator=est, seed=3)
+    r = np.array(est.rotations)
+    assert r.shape == (len(est.calls), 3, 3)
+    np.testing.assert_allclose(r @ np.swapaxes(r, 1, 2), np.broadcast_to(np.eye(3), r.shape),
+                               atol=1e-9)  # fmt: skip
+    # The move holds the tool down (the reference's orientation): the clamp's +x axis.
+    np.testing.assert_allclose(r[:, :, 0], np.broadcast_to(DOWN[:, 0], (len(r), 3)), atol=0.05)
