@@ -57,6 +57,18 @@ def test_train_gripper_velocity_difference_is_recorded(data, tmp_path, capsys):
     assert json.loads((run / "config.json").read_text())["gripper_velocity"] == "difference"
 
 
+def test_train_tool_axis_is_recorded(data, tmp_path, capsys):
+    base = ["train", "--data", str(data), "--model", "plsr", "--repr", "rf", "--m", "4",
+            "--param", "n_components=3"]  # fmt: skip
+    assert main([*base, "--out", str(tmp_path / "axis"), "--tool-axis"]) == 0
+    assert "tool axis on" in capsys.readouterr().out
+    on = json.loads((tmp_path / "axis" / "config.json").read_text())
+    assert main([*base, "--out", str(tmp_path / "plain")]) == 0  # the default: off
+    off = json.loads((tmp_path / "plain" / "config.json").read_text())
+    assert on["tool_axis"] is True and on["tool_axis_length_m"] > 0 and off["tool_axis"] is False
+    assert on["input_shape"] == [off["input_shape"][0] + 6]  # RF: one point more
+
+
 @pytest.mark.parametrize(
     "extra, needle",
     [
