@@ -89,3 +89,10 @@ def axis_diff_run(data_dir, tmp_path_factory):
     """A "difference" PLSR with the tool axis: the axis point is differenced, no twist."""
     return _train(data_dir, tmp_path_factory, "axis_diff", tool_axis=True,
                   gripper_velocity="difference", **PLSR)  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def axis_seq_run(data_dir, tmp_path_factory):
+    """A history run (efm_seq, twist) through the marker tracker, with the tool axis."""
+    return _train(data_dir, tmp_path_factory, "axis_seq", tool_axis=True, point_filter="kalman",
+                  **SEQ)  # fmt: skip

@@ -77,10 +77,11 @@ def test_axis_point_geometry(episode):
         path.states(p, t, tw)
 
 
-@pytest.mark.parametrize("run_name", ["axis_run", "axis_diff_run"])
+@pytest.mark.parametrize("run_name", ["axis_run", "axis_diff_run", "axis_seq_run"])
 @pytest.mark.parametrize(("noise", "missing"), CASES)
 def test_step_reproduces_evaluate_with_the_axis(request, data_dir, run_name, noise, missing):
-    """Streaming step() with orientation= gives evaluate's per-frame predictions (float32)."""
+    """Streaming step() with orientation= gives evaluate's per-frame predictions (float32):
+    twist and difference runs, and an efm_seq run through the marker tracker."""
     run = request.getfixturevalue(run_name)
     cfg = json.loads((run / "config.json").read_text())
     ds = load_dataset(data_dir, noise_mm=noise, missing=missing, features=EPISODE_FEATURES)
@@ -98,7 +99,8 @@ def test_step_reproduces_evaluate_with_the_axis(request, data_dir, run_name, noi
             [est.step(float(t[k]), f, twist=tw[k], orientation=q[k]) for k, f in enumerate(p)]
         )
         ok = np.isfinite(streamed).all(axis=1)
-        assert ok[info["frame"]].all() and ok.sum() == len(X)
+        # efm_seq: the stream answers the first history − 1 frames that training drops.
+        assert ok[info["frame"]].all() and (ok.sum() - len(X)) in (0, cfg["history"] - 1)
         np.testing.assert_allclose(streamed[info["frame"]], offline, rtol=1e-4, atol=1e-4)
         seq = est.predict(p, times=t, twist=tw, orientation=quat_to_matrix(q))
         np.testing.assert_allclose(seq[info["frame"]], offline, rtol=1e-4, atol=1e-4)
