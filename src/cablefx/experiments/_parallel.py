@@ -102,6 +102,45 @@ class Child:
         self.conn.close()
 
 
+#: Imported once by the forkserver, so that every stage process forked from it starts with
+#: them: torch (~2 s on a quiet core), ``torch._dynamo``, which every ``torch.optim``
+#: optimizer imports on its first use (``Optimizer.add_param_group`` and ``step`` are wrapped
+#: by ``torch._disable_dynamo``, whatever ``foreach``/``fused``/``capturable`` say: ~2 s
+#: more, up to a minute on a loaded host), and the training path every torch stage imports
+#: (benchmarks/bench_stage_start.py). ``__main__`` is the forkserver's default preload.
+PRELOAD = (
+    "__main__",
+    "torch",
+    "torch._dynamo",
+    "cablefx.models",
+    "cablefx.estimator.training",
+    "cablefx.experiments._common",
+)
+
+
+def preload_torch() -> bool:
+    """Have the forkserver import :data:`PRELOAD` before it forks its first process.
+
+    Python's documented ``multiprocessing`` option (``set_forkserver_preload``); it takes
+    effect only if the forkserver has not started yet in this process (else nothing changes:
+    the children import torch themselves, as before). Safe to fork after these imports: they
+    run no torch operation, so no OpenMP thread pool exists yet, and each child sets its own
+    thread count. Nothing numerical changes: the same modules, imported earlier.
+
+    Returns
+    -------
+    bool
+        True when the start method is forkserver (the preload was requested).
+    """
+    from cablefx.data.executors import mp_context  # the one start method (never fork)
+
+    ctx = mp_context()
+    if ctx.get_start_method() != "forkserver":
+        return False
+    ctx.set_forkserver_preload(list(PRELOAD))
+    return True
+
+
 def start_child(ctx_mp: Any, stage: Any, fields: dict[str, Any]) -> tuple[Any, Connection]:
     """Start :func:`child_main` for ``stage``; (process, the parent's end of its pipe)."""
     parent, child = ctx_mp.Pipe(duplex=False)

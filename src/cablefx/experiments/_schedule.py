@@ -13,7 +13,9 @@ time").
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Collection, Mapping, Sequence
+from dataclasses import dataclass
 
 
 def pick_next(
@@ -98,6 +100,15 @@ def makespan(
     return t
 
 
+def available_cores() -> int:
+    """Cores this process may run on: its CPU affinity (``taskset``, a container's cpuset)
+    where the OS tells it, else ``os.cpu_count()``."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
 def stage_slots(workers: int | None) -> int:
     """Stages that run side by side: two when the run has two cores or more, else one.
 
@@ -105,5 +116,87 @@ def stage_slots(workers: int | None) -> int:
     so when another process competes for the cores (docs/experiments.md, "Wall time"); with
     ``--workers 1`` the stages run one after the other, as they always did.
     """
-    cores = workers or os.cpu_count() or 1
+    cores = workers or available_cores()
     return 2 if cores >= 2 else 1
+
+
+@dataclass(frozen=True)
+class HostLoad:
+    """How busy the machine is with *other* work when a reproduce starts.
+
+    Attributes
+    ----------
+    cores : int
+        Cores this process may use (:func:`available_cores`).
+    busy : float
+        Cores kept busy by other processes, 0..cores.
+    """
+
+    cores: int
+    busy: float = 0.0
+
+    @classmethod
+    def measure(cls, window: float = 0.5) -> HostLoad:
+        """Sample the machine now, before any stage of ours runs.
+
+        The busy cores are read from ``/proc/stat`` over ``window`` seconds (Linux: what runs
+        *now*, so a process started a moment ago counts fully), else the 1-minute load
+        average (``os.getloadavg``, which needs about a minute to see a new process), else 0.
+        """
+        cores = available_cores()
+        busy = _busy_cores(window)
+        if busy is None:
+            try:
+                busy = os.getloadavg()[0]
+            except (AttributeError, OSError):
+                busy = 0.0
+        return cls(cores, min(max(float(busy), 0.0), float(cores)))
+
+    def threads(self, share: int, slots: int) -> int:
+        """Torch threads for a stage: its ``share`` (every core for a lone stage, cores //
+        slots beside others) cut to its part of the cores the other processes leave, at
+        least 1. A core counts as taken when it is >= 75 % busy. More threads than free
+        cores make every torch operation wait at its barrier for a thread that has no core:
+        a 2-thread training beside one more busy thread ran 2.7x slower (docs/experiments.md,
+        "Wall time").
+
+        Parameters
+        ----------
+        share : int
+            Threads the stage gets on an idle machine, >= 1.
+        slots : int
+            Stages that share the free cores (1 for a lone stage).
+
+        Returns
+        -------
+        int
+            Threads, 1..share.
+        """
+        free = self.cores - int(self.busy + 0.25)
+        return max(1, min(int(share), free // max(int(slots), 1)))
+
+    def slowdown(self) -> float:
+        """Expected wall-time factor against a quiet machine: our stages keep every core
+        busy, the other processes ``busy`` more, and the OS shares the cores fairly, so ours
+        get cores / (cores + busy) of them."""
+        return 1.0 + self.busy / self.cores
+
+
+def _busy_cores(window: float) -> float | None:
+    """Cores busy over ``window`` seconds from ``/proc/stat`` (all CPUs), None without it."""
+
+    def sample() -> tuple[float, float]:
+        with open("/proc/stat") as fh:
+            f = [float(x) for x in fh.readline().split()[1:]]
+        idle = f[3] + (f[4] if len(f) > 4 else 0.0)  # idle + iowait
+        return sum(f[:8]) - idle, sum(f[:8])
+
+    try:
+        b0, t0 = sample()
+        time.sleep(window)
+        b1, t1 = sample()
+    except (OSError, ValueError, IndexError):
+        return None
+    if t1 <= t0:
+        return None
+    return (b1 - b0) / (t1 - t0) * (os.cpu_count() or 1)

@@ -90,6 +90,10 @@ class Stage:
     alone : bool
         Run with no other stage beside it: it times itself (latency) or uses every core
         itself (simulation and rendering process pools). Other stages may run two at a time.
+    pool : bool
+        Its ``ctx.workers`` are the processes of a pool, not torch threads: independent
+        processes lose nothing beside another program, so the load guard
+        (``experiments._schedule.HostLoad``) leaves their number alone.
     """
 
     name: str
@@ -99,3 +103,4 @@ class Stage:
     requires: tuple[str, ...] = ()
     resumable: bool = False
     alone: bool = False
+    pool: bool = False

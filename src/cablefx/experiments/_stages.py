@@ -420,6 +420,7 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             ("cablefx.data.generate",),
             resumable=True,
             alone=True,
+            pool=True,
         ),
         Stage(
             "configure",
@@ -444,7 +445,8 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             run_train,
             (TRAINING,),
             # alone, with every core as before: torch's sums depend on the thread count, so
-            # the headline models, and every stage that reads them, keep their numbers
+            # the headline models, and every stage that reads them, keep their numbers (1
+            # thread beside table2 would cost it ~1.5x: docs/experiments.md, "Wall time")
             alone=True,
         ),
     ]

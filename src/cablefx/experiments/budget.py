@@ -271,33 +271,27 @@ class ReproduceBudget:
         return out
 
 
-#: Side-by-side slow-down of a stage on 2 cores (1 torch thread, sharing the cores with another
-#: stage) against the same stage alone with 2 threads: ~1.2 in the benchmark's quietest rounds
-#: (benchmarks/bench_stage_parallel.py, docs/experiments.md "Wall time").
-_SHARED = 1.2
-
 _QUICK_ESTIMATES = {
-    # Wall seconds on 2 cores as the stages run now (up to two side by side, 1 thread each;
-    # simulate, train and timing alone): session 4's quiet quick reproduce, one stage at a time with
-    # 2 threads (results' stage.json), times _SHARED for a stage that shares the cores. Table 1
-    # reuses the headline RCEN (its 111 s fit) and predicts with it instead (~5 s). Camera and
-    # generalization run their process pools with 1 worker beside another stage: ~2x. The
-    # display replaces these by the measured times after one run, and its time left is the
-    # schedule's length (experiments._schedule.makespan), not their sum.
-    "simulate": 60.0,
+    # Wall seconds on a quiet 2-core machine as the stages run now (up to two side by side,
+    # 1 thread each; simulate and timing alone): session 5's fresh quick reproduce
+    # (43d3679, results' stage.json), which ran every stage but simulate, train and timing
+    # beside another, as now. The display replaces these by the measured times after one
+    # run, scales them by the host's load (experiments._schedule.HostLoad.slowdown), and its
+    # time left is the schedule's length (experiments._schedule.makespan), not their sum.
+    "simulate": 65.0,
     "configure": 2.0,
-    "train": 227.0,  # alone, 2 threads, as before
-    "table1": (302.0 - 111.0 + 5.0) * _SHARED,
-    "table2": 188.0 * _SHARED,
-    "table3": 189.0 * _SHARED,
+    "train": 193.0,  # alone, 2 threads
+    "table1": 233.0,
+    "table2": 258.0,
+    "table3": 296.0,
     # tiny stages: mostly the start of their own process (imports, ~3-5 s)
     "fig8": 5.0,
     "fig9": 5.0,
-    "timing": 8.0,
-    "control": 130.0 * _SHARED,
-    "camera": 57.0 * 2.0,
-    "generalization": 11.0 * 2.0,
-    "report": 2.0,
+    "timing": 12.0,
+    "control": 223.0,
+    "camera": 56.0,
+    "generalization": 20.0,
+    "report": 1.0,
 }
 
 #: Quick-preset hyperparameters, sized so the whole quick reproduce fits ~25 min on 2 cores:

@@ -25,9 +25,9 @@ from typing import Any
 
 from cablefx import __version__
 from cablefx.config.errors import ConfigError
-from cablefx.experiments._parallel import Child, can_send, start_child
+from cablefx.experiments._parallel import Child, can_send, preload_torch, start_child
 from cablefx.experiments._progress import StatusLine
-from cablefx.experiments._schedule import pick_next, stage_slots
+from cablefx.experiments._schedule import HostLoad, available_cores, pick_next, stage_slots
 from cablefx.experiments._stage import Stage, StageContext
 from cablefx.experiments._store import (
     STAGE_FILE,
@@ -67,6 +67,10 @@ class Pipeline:
         Stages run side by side (default :func:`stage_slots` of ``workers``); each of them gets
         ``cores // slots`` as its ``ctx.workers`` (torch threads, processes), a stage that runs
         alone gets ``workers``.
+    load : HostLoad, optional
+        The other processes' load on the machine (default: measured when :meth:`run` starts).
+        With ``workers=None`` it caps the shared stages' threads (:meth:`HostLoad.threads`);
+        always, it scales the time-left estimates (:meth:`HostLoad.slowdown`).
     """
 
     def __init__(
@@ -78,6 +82,7 @@ class Pipeline:
         ray_address: str | None = None,
         stream: Any = sys.stderr,
         slots: int | None = None,
+        load: HostLoad | None = None,
     ) -> None:
         self.stages = {s.name: s for s in stages}
         seen: set[str] = set()
@@ -96,6 +101,7 @@ class Pipeline:
             raise ConfigError(f"slots must be >= 1, got {slots!r}")
         self.records: dict[str, dict[str, Any]] = {}
         self._alone: set[str] | None = None
+        self.load = load
 
     # -- graph ------------------------------------------------------------------------------
     def descendants(self, names: Iterable[str]) -> set[str]:
@@ -214,9 +220,14 @@ class Pipeline:
                     f"--only {order}: upstream stage(s) {sorted(set(not_done))} are not done; "
                     "run them first (drop --only)"
                 )
+        if self.load is None:
+            self.load = HostLoad.measure()
+        slow = self.load.slowdown()
+        if self.slots > 1:
+            preload_torch()  # before the first child process: each then skips torch's import
         status = StatusLine(
             self.stream,
-            [(n, self._estimate(n, n in forced)) for n in order],
+            [(n, self._estimate(n, n in forced) * slow) for n in order],
             deps={n: self.stages[n].deps for n in order},
             alone=self.alone(),
             slots=self.slots,
@@ -280,10 +291,26 @@ class Pipeline:
     def stage_workers(self, stage: Stage) -> int | None:
         """``ctx.workers`` of ``stage``: every worker for a lone stage, else its share
         (cores // slots), also when it happens to run by itself, so that its torch thread
-        count, and with it the last bits of its numbers, never depends on the schedule."""
-        if stage.name in self.alone():
-            return self.workers
-        return max(1, (self.workers or os.cpu_count() or 1) // self.slots)
+        count, and with it the last bits of its numbers, never depends on the schedule.
+
+        Without ``--workers``, a stage whose workers are torch threads gets them cut to what
+        the other processes left free when the run started (:meth:`HostLoad.threads`): on a
+        quiet machine nothing changes; on a 2-core machine with one other busy process the
+        lone ``train`` stage gets 1 thread instead of 2 (its last digits then move, ~1e-7
+        relative: docs/experiments.md, "Wall time"), the shared stages keep their 1. The
+        record's ``workers`` says what a stage got. A process-pool stage (``Stage.pool``,
+        simulate) keeps every worker: independent processes lose nothing beside another one.
+        """
+        alone = stage.name in self.alone()
+        if self.workers is not None:
+            return self.workers if alone else max(1, self.workers // self.slots)
+        cores = available_cores()
+        if alone and stage.pool:
+            return None  # the pool's own default: every core
+        share = cores if alone else max(1, cores // self.slots)
+        if self.load is None:
+            return share
+        return self.load.threads(share, 1 if alone else self.slots)
 
     def _schedule(self, order: list[str], forced: set[str], status: StatusLine) -> None:
         """Run ``order``: :func:`pick_next` decides what starts; up to ``slots`` side by side."""
@@ -461,8 +488,16 @@ class Pipeline:
             shutil.rmtree(p, ignore_errors=True)
 
     def _write_log(self, order: list[str], started: float, interrupted: bool = False) -> None:
+        load = self.load or HostLoad(available_cores())
         log = {
             "preset": self.budget.preset,
+            # the machine's other load when the run started, and what it did to the plan
+            "host": {
+                "cores": load.cores,
+                "busy_cores": round(load.busy, 2),
+                "slots": self.slots,
+                "slowdown": round(load.slowdown(), 3),
+            },  # fmt: skip
             "started_at": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
             "wall_seconds": round(time.time() - started, 3),
             "interrupted": interrupted,
