@@ -8,7 +8,9 @@ EFM of ``--frames`` training frames, ``--epochs`` epochs):
 
 - ``seq2``: one after the other, 2 threads each (today: train alone, then table2 alone);
 - ``mix21``: side by side, 2 threads + 1 thread (train keeps 2 threads beside table2);
-- ``par11``: side by side, 1 thread each (train gets its share).
+- ``par11``: side by side, 1 thread each (train gets its share);
+- ``mix21n``: as ``mix21`` with the 1-thread job at ``nice 19``: it gets the cores only when
+  the 2-thread job leaves one idle.
 
 Printed: wall seconds per round and, round by round, ``mix21/seq2`` and ``par11/seq2`` and the
 2-thread job's own fit seconds in ``mix21`` against ``seq2`` (its slow-down beside the other).
@@ -20,6 +22,7 @@ Printed: wall seconds per round and, round by round, ``mix21/seq2`` and ``par11/
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -27,7 +30,7 @@ import time
 from pathlib import Path
 
 JOB = str(Path(__file__).with_name("bench_stage_parallel.py"))
-PLANS = {"seq2": [[2], [2]], "mix21": [[2, 1]], "par11": [[1, 1]]}
+PLANS = {"seq2": [[2], [2]], "mix21": [[2, 1]], "par11": [[1, 1]], "mix21n": [[2, -1]]}
 
 
 def _run(args: argparse.Namespace, plan: list[list[int]]) -> tuple[float, list[float]]:
@@ -35,10 +38,12 @@ def _run(args: argparse.Namespace, plan: list[list[int]]) -> tuple[float, list[f
     t0, fits = time.perf_counter(), []
     for group in plan:
         procs = []
-        for t in group:
-            cmd = [sys.executable, JOB, "--job", str(t), args.data, args.fc]
+        for t in group:  # t < 0: |t| threads at nice 19
+            cmd = [sys.executable, JOB, "--job", str(abs(t)), args.data, args.fc]
             cmd += ["--frames", str(args.frames), "--epochs", str(args.epochs)]
-            procs.append(subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True))
+            nice = (lambda: os.nice(19)) if t < 0 else None
+            procs.append(subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True,
+                                          preexec_fn=nice))  # fmt: skip
         for p in procs:
             out, _ = p.communicate()
             if p.returncode:
@@ -70,11 +75,12 @@ def main() -> None:
         if hog is not None:
             hog.kill()
     print(f"\n{args.frames} frames x {args.epochs} epochs per job, load={args.load}")
-    for a in ("mix21", "par11"):
+    for a in ("mix21", "par11", "mix21n"):
         ratios = [x / y for x, y in zip(walls[a], walls["seq2"], strict=True)]
         print(f"{a}/seq2 (wall): median {statistics.median(ratios):.3f} per round {ratios}")
-    r2 = [x / y for x, y in zip(fit2["mix21"], fit2["seq2"], strict=True)]
-    print(f"2-thread job beside a 1-thread one / alone (fit): median {statistics.median(r2):.3f}")
+    for a in ("mix21", "mix21n"):
+        r2 = [x / y for x, y in zip(fit2[a], fit2["seq2"], strict=True)]
+        print(f"{a}: 2-thread job's fit / alone: median {statistics.median(r2):.3f} {r2}")
 
 
 if __name__ == "__main__":
