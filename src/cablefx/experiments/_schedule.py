@@ -8,6 +8,10 @@ beside it. On an idle machine the first stage in declaration order whose upstrea
 finished starts (so the training, which most stages wait for, starts as soon as it can); beside
 a running stage, the first such stage that can share the machine (docs/experiments.md, "Wall
 time").
+
+The load guard (:class:`HostLoad`) is measured once when a run starts: it cuts the torch
+threads of a stage to the cores other processes leave free, and scales every estimate by the
+expected slow-down, so that the time left still comes from this one rule.
 """
 
 from __future__ import annotations
@@ -118,6 +122,45 @@ def stage_slots(workers: int | None) -> int:
     """
     cores = workers or available_cores()
     return 2 if cores >= 2 else 1
+
+
+def stage_workers(
+    workers: int | None, alone: bool, pool: bool, slots: int, load: HostLoad | None
+) -> int | None:
+    """``ctx.workers`` of a stage: every worker for a lone stage, else its share (cores //
+    slots), also when it happens to run by itself, so that its torch thread count, and with it
+    the last bits of its numbers, never depends on the schedule.
+
+    Without ``--workers`` (``workers`` None), a stage whose workers are torch threads gets them
+    cut to what the other processes left free when the run started (:meth:`HostLoad.threads`):
+    on a quiet machine nothing changes; on 2 cores with one other busy process the lone
+    ``train`` stage gets 1 thread instead of 2 (its last digits then move, <= 5e-6 relative:
+    docs/experiments.md, "Wall time"), the shared stages keep their 1. A process-pool stage
+    (``pool``: simulate) keeps every worker (None: the pool's default, every core):
+    independent processes lose nothing beside another program.
+
+    Parameters
+    ----------
+    workers : int or None
+        ``--workers`` (None: every core, with the guard).
+    alone, pool : bool
+        The stage runs alone; its workers are pool processes.
+    slots : int
+        Stages side by side.
+    load : HostLoad or None
+        The measured load (None: not measured, no cut).
+
+    Returns
+    -------
+    int or None
+    """
+    if workers is not None:
+        return workers if alone else max(1, workers // slots)
+    if alone and pool:
+        return None
+    cores = available_cores()
+    share = cores if alone else max(1, cores // slots)
+    return share if load is None else load.threads(share, 1 if alone else slots)
 
 
 @dataclass(frozen=True)

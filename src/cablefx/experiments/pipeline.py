@@ -27,7 +27,13 @@ from cablefx import __version__
 from cablefx.config.errors import ConfigError
 from cablefx.experiments._parallel import Child, can_send, preload_torch, start_child
 from cablefx.experiments._progress import StatusLine
-from cablefx.experiments._schedule import HostLoad, available_cores, pick_next, stage_slots
+from cablefx.experiments._schedule import (
+    HostLoad,
+    available_cores,
+    pick_next,
+    stage_slots,
+    stage_workers,
+)
 from cablefx.experiments._stage import Stage, StageContext
 from cablefx.experiments._store import (
     STAGE_FILE,
@@ -69,8 +75,9 @@ class Pipeline:
         alone gets ``workers``.
     load : HostLoad, optional
         The other processes' load on the machine (default: measured when :meth:`run` starts).
-        With ``workers=None`` it caps the shared stages' threads (:meth:`HostLoad.threads`);
-        always, it scales the time-left estimates (:meth:`HostLoad.slowdown`).
+        With ``workers=None`` it caps the torch stages' threads (:meth:`stage_workers`,
+        :meth:`HostLoad.threads`); always, it scales the time-left estimates
+        (:meth:`HostLoad.slowdown`).
     """
 
     def __init__(
@@ -289,28 +296,10 @@ class Pipeline:
         return self._alone
 
     def stage_workers(self, stage: Stage) -> int | None:
-        """``ctx.workers`` of ``stage``: every worker for a lone stage, else its share
-        (cores // slots), also when it happens to run by itself, so that its torch thread
-        count, and with it the last bits of its numbers, never depends on the schedule.
-
-        Without ``--workers``, a stage whose workers are torch threads gets them cut to what
-        the other processes left free when the run started (:meth:`HostLoad.threads`): on a
-        quiet machine nothing changes; on a 2-core machine with one other busy process the
-        lone ``train`` stage gets 1 thread instead of 2 (its last digits then move, ~1e-7
-        relative: docs/experiments.md, "Wall time"), the shared stages keep their 1. The
-        record's ``workers`` says what a stage got. A process-pool stage (``Stage.pool``,
-        simulate) keeps every worker: independent processes lose nothing beside another one.
-        """
+        """``ctx.workers`` of ``stage``: :func:`~cablefx.experiments._schedule.stage_workers`
+        of this run's workers, slots and load."""
         alone = stage.name in self.alone()
-        if self.workers is not None:
-            return self.workers if alone else max(1, self.workers // self.slots)
-        cores = available_cores()
-        if alone and stage.pool:
-            return None  # the pool's own default: every core
-        share = cores if alone else max(1, cores // self.slots)
-        if self.load is None:
-            return share
-        return self.load.threads(share, 1 if alone else self.slots)
+        return stage_workers(self.workers, alone, stage.pool, self.slots, self.load)
 
     def _schedule(self, order: list[str], forced: set[str], status: StatusLine) -> None:
         """Run ``order``: :func:`pick_next` decides what starts; up to ``slots`` side by side."""
@@ -497,7 +486,7 @@ class Pipeline:
                 "busy_cores": round(load.busy, 2),
                 "slots": self.slots,
                 "slowdown": round(load.slowdown(), 3),
-            },  # fmt: skip
+            },
             "started_at": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
             "wall_seconds": round(time.time() - started, 3),
             "interrupted": interrupted,
