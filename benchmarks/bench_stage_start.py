@@ -4,7 +4,7 @@ Each stage that runs beside another is a process forked by multiprocessing's for
 imports torch, the training path and, on its first ``torch.optim`` optimizer, ``torch._dynamo``
 (``Optimizer.add_param_group`` is wrapped by ``torch._disable_dynamo``, which imports it on
 the first call, whatever ``foreach``/``fused``/``capturable`` say). The pipeline now asks the
-forkserver to import these once (``experiments._parallel.PRELOAD``). Each round runs, in turn,
+forkserver to import these once (``experiments.pipeline.PRELOAD``). Each round runs, in turn,
 a fresh Python that starts ``--children`` stage-like processes one after the other from a
 forkserver with the default preload (``plain``) and from one with ``PRELOAD`` (``preload``);
 a child imports what a training stage imports and makes one Adam step. Printed per round and
@@ -29,7 +29,6 @@ def child(conn) -> None:  # noqa: ANN001 - a multiprocessing Connection
     import torch
 
     import cablefx.estimator.training  # noqa: F401 - the training path, as a stage imports it
-    import cablefx.experiments._common  # noqa: F401
     import cablefx.models  # noqa: F401
 
     torch.set_num_threads(1)
@@ -45,7 +44,7 @@ def one_round(preload: bool, children: int) -> list[float]:
     """Seconds from ``Process.start`` to the child's report, per child (fresh forkserver)."""
     import multiprocessing
 
-    from cablefx.experiments._parallel import PRELOAD
+    from cablefx.experiments.pipeline import PRELOAD
 
     ctx = multiprocessing.get_context("forkserver")
     if preload:

@@ -25,7 +25,7 @@ from typing import Any
 
 from cablefx import __version__
 from cablefx.config.errors import ConfigError
-from cablefx.experiments._parallel import Child, can_send, preload_torch, start_child
+from cablefx.experiments._parallel import PRELOAD, Child, can_send, preload_torch, start_child
 from cablefx.experiments._progress import StatusLine
 from cablefx.experiments._schedule import (
     HostLoad,
@@ -532,6 +532,7 @@ def reproduce(
 
 
 __all__ = [
+    "PRELOAD",
     "STAGE_ORDER",
     "Pipeline",
     "ReproduceBudget",
