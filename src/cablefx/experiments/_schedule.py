@@ -226,20 +226,37 @@ class HostLoad:
 
 
 def _busy_cores(window: float) -> float | None:
-    """Cores busy over ``window`` seconds from ``/proc/stat`` (all CPUs), None without it."""
+    """Cores busy over ``window`` seconds from ``/proc/stat``, counting only the CPUs this
+    process may run on (a container's cpuset is not charged for the rest of the machine);
+    None without it."""
+    try:
+        mine = {f"cpu{i}" for i in os.sched_getaffinity(0)}
+    except (AttributeError, OSError):
+        mine = None
 
-    def sample() -> tuple[float, float]:
+    def sample() -> dict[str, tuple[float, float]]:
+        out = {}
         with open("/proc/stat") as fh:
-            f = [float(x) for x in fh.readline().split()[1:]]
-        idle = f[3] + (f[4] if len(f) > 4 else 0.0)  # idle + iowait
-        return sum(f[:8]) - idle, sum(f[:8])
+            for line in fh:
+                name, *vals = line.split()
+                if not name.startswith("cpu") or name == "cpu":
+                    continue
+                if mine is not None and name not in mine:
+                    continue
+                f = [float(x) for x in vals[:8]]
+                idle = f[3] + (f[4] if len(f) > 4 else 0.0)  # idle + iowait
+                out[name] = (sum(f) - idle, sum(f))
+        return out
 
     try:
-        b0, t0 = sample()
+        s0 = sample()
         time.sleep(window)
-        b1, t1 = sample()
+        s1 = sample()
     except (OSError, ValueError, IndexError):
         return None
-    if t1 <= t0:
-        return None
-    return (b1 - b0) / (t1 - t0) * (os.cpu_count() or 1)
+    busy = 0.0
+    for name, (b1, t1) in s1.items():
+        b0, t0 = s0.get(name, (b1, t1))
+        if t1 > t0:
+            busy += (b1 - b0) / (t1 - t0)
+    return busy if s1 else None
