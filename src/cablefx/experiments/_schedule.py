@@ -8,12 +8,18 @@ beside it. On an idle machine the first stage in declaration order whose upstrea
 finished starts (so the training, which most stages wait for, starts as soon as it can); beside
 a running stage, the first such stage that can share the machine (docs/experiments.md, "Wall
 time").
+
+The load guard (:class:`HostLoad`) is measured once when a run starts: it cuts the torch
+threads of a stage to the cores other processes leave free, and scales every estimate by the
+expected slow-down, so that the time left still comes from this one rule.
 """
 
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Collection, Mapping, Sequence
+from dataclasses import dataclass
 
 
 def pick_next(
@@ -98,6 +104,15 @@ def makespan(
     return t
 
 
+def available_cores() -> int:
+    """Cores this process may run on: its CPU affinity (``taskset``, a container's cpuset)
+    where the OS tells it, else ``os.cpu_count()``."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
 def stage_slots(workers: int | None) -> int:
     """Stages that run side by side: two when the run has two cores or more, else one.
 
@@ -105,5 +120,143 @@ def stage_slots(workers: int | None) -> int:
     so when another process competes for the cores (docs/experiments.md, "Wall time"); with
     ``--workers 1`` the stages run one after the other, as they always did.
     """
-    cores = workers or os.cpu_count() or 1
+    cores = workers or available_cores()
     return 2 if cores >= 2 else 1
+
+
+def stage_workers(
+    workers: int | None, alone: bool, pool: bool, slots: int, load: HostLoad | None
+) -> int | None:
+    """``ctx.workers`` of a stage: every worker for a lone stage, else its share (cores //
+    slots), also when it happens to run by itself, so that its torch thread count, and with it
+    the last bits of its numbers, never depends on the schedule.
+
+    Without ``--workers`` (``workers`` None), a stage whose workers are torch threads gets them
+    cut to what the other processes left free when the run started (:meth:`HostLoad.threads`):
+    on a quiet machine nothing changes; on 2 cores with one other busy process the lone
+    ``train`` stage gets 1 thread instead of 2 (its last digits then move, <= 5e-6 relative:
+    docs/experiments.md, "Wall time"), the shared stages keep their 1. A process-pool stage
+    (``pool``: simulate) keeps every worker (None: the pool's default, every core):
+    independent processes lose nothing beside another program.
+
+    Parameters
+    ----------
+    workers : int or None
+        ``--workers`` (None: every core, with the guard).
+    alone, pool : bool
+        The stage runs alone; its workers are pool processes.
+    slots : int
+        Stages side by side.
+    load : HostLoad or None
+        The measured load (None: not measured, no cut).
+
+    Returns
+    -------
+    int or None
+    """
+    if workers is not None:
+        return workers if alone else max(1, workers // slots)
+    if alone and pool:
+        return None
+    cores = available_cores()
+    share = cores if alone else max(1, cores // slots)
+    return share if load is None else load.threads(share, 1 if alone else slots)
+
+
+@dataclass(frozen=True)
+class HostLoad:
+    """How busy the machine is with *other* work when a reproduce starts.
+
+    Attributes
+    ----------
+    cores : int
+        Cores this process may use (:func:`available_cores`).
+    busy : float
+        Cores kept busy by other processes, 0..cores.
+    """
+
+    cores: int
+    busy: float = 0.0
+
+    @classmethod
+    def measure(cls, window: float = 0.5) -> HostLoad:
+        """Sample the machine now, before any stage of ours runs.
+
+        The busy cores are read from ``/proc/stat`` over ``window`` seconds (Linux: what runs
+        *now*, so a process started a moment ago counts fully), else the 1-minute load
+        average (``os.getloadavg``, which needs about a minute to see a new process), else 0.
+        """
+        cores = available_cores()
+        busy = _busy_cores(window)
+        if busy is None:
+            try:
+                busy = os.getloadavg()[0]
+            except (AttributeError, OSError):
+                busy = 0.0
+        return cls(cores, min(max(float(busy), 0.0), float(cores)))
+
+    def threads(self, share: int, slots: int) -> int:
+        """Torch threads for a stage: its ``share`` (every core for a lone stage, cores //
+        slots beside others) cut to its part of the cores the other processes leave, at
+        least 1. A core counts as taken when it is >= 75 % busy. More threads than free
+        cores make every torch operation wait at its barrier for a thread that has no core:
+        a 2-thread training beside one more busy thread ran 2.7x slower (docs/experiments.md,
+        "Wall time").
+
+        Parameters
+        ----------
+        share : int
+            Threads the stage gets on an idle machine, >= 1.
+        slots : int
+            Stages that share the free cores (1 for a lone stage).
+
+        Returns
+        -------
+        int
+            Threads, 1..share.
+        """
+        free = self.cores - int(self.busy + 0.25)
+        return max(1, min(int(share), free // max(int(slots), 1)))
+
+    def slowdown(self) -> float:
+        """Expected wall-time factor against a quiet machine: our stages keep every core
+        busy, the other processes ``busy`` more, and the OS shares the cores fairly, so ours
+        get cores / (cores + busy) of them."""
+        return 1.0 + self.busy / self.cores
+
+
+def _busy_cores(window: float) -> float | None:
+    """Cores busy over ``window`` seconds from ``/proc/stat``, counting only the CPUs this
+    process may run on (a container's cpuset is not charged for the rest of the machine);
+    None without it."""
+    try:
+        mine = {f"cpu{i}" for i in os.sched_getaffinity(0)}
+    except (AttributeError, OSError):
+        mine = None
+
+    def sample() -> dict[str, tuple[float, float]]:
+        out = {}
+        with open("/proc/stat") as fh:
+            for line in fh:
+                name, *vals = line.split()
+                if not name.startswith("cpu") or name == "cpu":
+                    continue
+                if mine is not None and name not in mine:
+                    continue
+                f = [float(x) for x in vals[:8]]
+                idle = f[3] + (f[4] if len(f) > 4 else 0.0)  # idle + iowait
+                out[name] = (sum(f) - idle, sum(f))
+        return out
+
+    try:
+        s0 = sample()
+        time.sleep(window)
+        s1 = sample()
+    except (OSError, ValueError, IndexError):
+        return None
+    busy = 0.0
+    for name, (b1, t1) in s1.items():
+        b0, t0 = s0.get(name, (b1, t1))
+        if t1 > t0:
+            busy += (b1 - b0) / (t1 - t0)
+    return busy if s1 else None
