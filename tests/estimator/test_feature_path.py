@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tests.estimator.equivalence import CASES, stream_matches_evaluate
 
 import cablefx.models as M
 from cablefx.config.errors import DataError
@@ -25,35 +26,13 @@ def episode(data_dir):
     return load_dataset(data_dir).episodes[1]
 
 
-CASES = [(0.0, 0.0), (2.0, 0.0), (0.0, 0.15)]  # clean, noise σ = 2 mm, 15 % missing
-
-
 @pytest.mark.parametrize(
     "run_name", ["twist_run", "rcen_run", "seq_run", "kalman_run", "kalman_seq_run"]
 )
 @pytest.mark.parametrize(("noise", "missing"), CASES)
 def test_step_reproduces_evaluate_per_frame(request, data_dir, run_name, noise, missing):
     run = request.getfixturevalue(run_name)
-    cfg = json.loads((run / "config.json").read_text())
-    ds = load_dataset(data_dir, noise_mm=noise, missing=missing, features=EPISODE_FEATURES)
-    model = M.load(run / "model")
-    est = CableEffectEstimator.load(run, on_insufficient="nan")
-    compared = 0
-    for i in cfg["data"]["val_index"]:
-        ep = ds.episode(i)
-        X, _, info = build_run_xy(cfg, [ep])  # what evaluate feeds the model
-        offline = model.predict(X)
-        est.reset()
-        p = ep["node_pos"][:, list(est.node_indices)]
-        tw = ep["clamp_twist"]  # the twist run needs it; the difference runs ignore it
-        t = ep["time"]
-        streamed = np.array([est.step(float(t[k]), f, twist=tw[k]) for k, f in enumerate(p)])
-        # Frames the stream refused are NaN there and absent offline; the rest must agree.
-        ok = np.isfinite(streamed).all(axis=1)
-        assert ok[info["frame"]].all() and (ok.sum() - len(X)) in (0, cfg["history"] - 1)
-        np.testing.assert_allclose(streamed[info["frame"]], offline, rtol=1e-4, atol=1e-4)
-        compared += len(X)
-    assert compared >= 30
+    assert stream_matches_evaluate(run, data_dir, noise, missing) >= 30
 
 
 def test_offline_fill_equals_streaming_filler(episode, plsr_run):

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tests.estimator.equivalence import CASES, stream_matches_evaluate
 
 import cablefx.models as M
 from cablefx.config.errors import ConfigError, DataError
@@ -16,8 +17,6 @@ from cablefx.estimator import CableEffectEstimator
 from cablefx.estimator.feature_path import EPISODE_FEATURES, FeaturePath
 from cablefx.estimator.features import build_run_xy, quat_to_matrix
 from cablefx.estimator.tool_axis import axis_of_quat, check_orientation, fast_axis
-
-CASES = [(0.0, 0.0), (2.0, 0.0), (0.0, 0.15)]  # clean, noise σ = 2 mm, 15 % missing
 
 
 def _turning(ep: dict) -> dict:
@@ -83,28 +82,7 @@ def test_step_reproduces_evaluate_with_the_axis(request, data_dir, run_name, noi
     """Streaming step() with orientation= gives evaluate's per-frame predictions (float32):
     twist and difference runs, and an efm_seq run through the marker tracker."""
     run = request.getfixturevalue(run_name)
-    cfg = json.loads((run / "config.json").read_text())
-    ds = load_dataset(data_dir, noise_mm=noise, missing=missing, features=EPISODE_FEATURES)
-    model = M.load(run / "model")
-    est = CableEffectEstimator.load(run, on_insufficient="nan")
-    compared = 0
-    for i in cfg["data"]["val_index"]:
-        ep = _turning(ds.episode(i))
-        X, _, info = build_run_xy(cfg, [ep])
-        offline = model.predict(X)
-        est.reset()
-        p = ep["node_pos"][:, list(est.node_indices)]
-        tw, q, t = ep["clamp_twist"], ep["clamp_quat"], ep["time"]
-        streamed = np.array(
-            [est.step(float(t[k]), f, twist=tw[k], orientation=q[k]) for k, f in enumerate(p)]
-        )
-        ok = np.isfinite(streamed).all(axis=1)
-        # efm_seq: the stream answers the first history − 1 frames that training drops.
-        assert ok[info["frame"]].all() and (ok.sum() - len(X)) in (0, cfg["history"] - 1)
-        np.testing.assert_allclose(streamed[info["frame"]], offline, rtol=1e-4, atol=1e-4)
-        seq = est.predict(p, times=t, twist=tw, orientation=quat_to_matrix(q))
-        np.testing.assert_allclose(seq[info["frame"]], offline, rtol=1e-4, atol=1e-4)
-        compared += len(X)
+    compared = stream_matches_evaluate(run, data_dir, noise, missing, _turning, orientation=True)
     assert compared >= 30
 
 
