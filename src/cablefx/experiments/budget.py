@@ -284,24 +284,26 @@ class ReproduceBudget:
 
 _QUICK_ESTIMATES = {
     # Wall seconds on a quiet 2-core machine as the stages run now (up to two side by side,
-    # 1 thread each; simulate and timing alone): session 5's fresh quick reproduce
-    # (43d3679, results' stage.json), which ran every stage but simulate, train and timing
-    # beside another, as now. The display replaces these by the measured times after one
-    # run, scales them by the host's load (experiments._schedule.HostLoad.slowdown), and its
-    # time left is the schedule's length (experiments._schedule.makespan), not their sum.
-    "simulate": 65.0,
-    "configure": 2.0,
-    "train": 193.0,  # alone, 2 threads
-    "table1": 233.0,
-    "table2": 258.0,
-    "table3": 296.0,
-    # tiny stages: mostly the start of their own process (imports, ~3-5 s)
-    "fig8": 5.0,
-    "fig9": 5.0,
-    "timing": 12.0,
-    "control": 223.0,
-    "camera": 56.0,
-    "generalization": 20.0,
+    # 1 thread each; simulate, train and timing alone): the midpoint of the two fresh quick
+    # reproduces measured on the project's 2-core host, session 5 (43d3679: 822 s) and
+    # session 6 (e6c542b: 651 s, the host ~1.3x faster that day), so that a run at either
+    # speed sees its first estimate within 25 %. The display replaces these by the measured
+    # times after one run, scales them by the host's load (experiments._schedule.HostLoad.
+    # slowdown), and its time left is the schedule's length (experiments._schedule.makespan),
+    # not their sum.
+    "simulate": 61.0,
+    "configure": 1.0,
+    "train": 167.0,  # alone, 2 threads
+    "table1": 216.0,
+    "table2": 241.0,
+    "table3": 261.0,
+    # tiny stages: mostly the start of their own process (imports, ~2-5 s)
+    "fig8": 4.0,
+    "fig9": 3.0,
+    "timing": 9.0,
+    "control": 199.0,
+    "camera": 47.0,
+    "generalization": 18.0,
     "report": 1.0,
 }
 
