@@ -128,21 +128,25 @@ def test_cable_scene_sags_pid_but_not_drsmc_oracle(cable_bench):
     assert oracle.metrics[0]["steady_error_mm"] < 0.01
 
 
-class _TwistEstimator(ConstantEstimator):
-    """A stand-in trained on the twist: ``step`` requires ``twist=`` and records it."""
+class _Recorder(ConstantEstimator):
+    """A stand-in trained on the twist or with the tool axis: ``step`` requires that one
+    keyword (``twist=`` or ``orientation=``) and records what it was given."""
 
-    gripper_velocity = "twist"
+    def __init__(self, needs: str) -> None:
+        super().__init__([0.0] * 6, node_indices=(0, 12, 25, 38, 50))
+        self.gripper_velocity = "twist" if needs == "twist" else "difference"
+        self.tool_axis = needs == "orientation"
+        self.needs, self.seen = needs, []
 
-    def step(self, t, positions, *, twist, frame_time):
-        self.twists.append(np.asarray(twist, float).copy())
+    def step(self, t, positions, *, frame_time, **given):
+        self.seen.append(np.asarray(given[self.needs], float).copy())
         return super().step(t, positions, frame_time=frame_time)
 
 
 def test_twist_run_gets_the_clamp_twist_with_every_frame(cable_bench):
-    est = _TwistEstimator([0.0] * 6, node_indices=(0, 12, 25, 38, 50))
-    est.twists = []
+    est = _Recorder("twist")
     run = cable_bench.run("drsmc", estimator=est, seed=3)
-    tw = np.array(est.twists)
+    tw = np.array(est.seen)
     assert tw.shape == (len(est.calls), 6) and np.isfinite(tw).all()
     # The linear part is the clamp's velocity: compare with the logged clamp path.
     ticks = np.round(np.array([c[0] for c in est.calls]) / 0.001).astype(int)[1:-1]
@@ -151,23 +155,12 @@ def test_twist_run_gets_the_clamp_twist_with_every_frame(cable_bench):
     np.testing.assert_allclose(tw[1:-1, :3], v, atol=0.02)
 
 
-class _AxisEstimator(ConstantEstimator):
-    """A stand-in trained with the tool axis: ``step`` requires ``orientation=``, records it."""
-
-    tool_axis = True
-
-    def step(self, t, positions, *, orientation, frame_time):
-        self.rotations.append(np.asarray(orientation, float).copy())
-        return super().step(t, positions, frame_time=frame_time)
-
-
 def test_tool_axis_run_gets_the_clamp_rotation_with_every_frame(cable_bench):
     from cablefx.sim.trajectory import DOWN
 
-    est = _AxisEstimator([0.0] * 6, node_indices=(0, 12, 25, 38, 50))
-    est.rotations = []
+    est = _Recorder("orientation")
     cable_bench.run("drsmc", estimator=est, seed=3)
-    r = np.array(est.rotations)
+    r = np.array(est.seen)
     assert r.shape == (len(est.calls), 3, 3)
     np.testing.assert_allclose(r @ np.swapaxes(r, 1, 2), np.broadcast_to(np.eye(3), r.shape),
                                atol=1e-9)  # fmt: skip
