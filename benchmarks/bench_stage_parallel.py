@@ -23,6 +23,7 @@ FEATURE_CONFIG its ``results/configure/feature_config.json``.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -60,13 +61,16 @@ def job(data: str, fc: str, threads: int, frames: int, epochs: int) -> None:
 
 
 def _spawn(args: argparse.Namespace, threads: int) -> subprocess.Popen:
-    cmd = [sys.executable, __file__, "--job", str(threads), args.data, args.fc]
+    """One job in a child process; ``threads`` < 0: |threads| threads at nice 19."""
+    cmd = [sys.executable, __file__, "--job", str(abs(threads)), args.data, args.fc]
     cmd += ["--frames", str(args.frames), "--epochs", str(args.epochs)]
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True)
+    nice = (lambda: os.nice(19)) if threads < 0 else None
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, preexec_fn=nice)
 
 
-def _wall(args: argparse.Namespace, plan: list[list[int]]) -> tuple[float, list[str]]:
-    """Wall seconds of ``plan``: groups run in turn, the jobs of a group side by side."""
+def run_plan(args: argparse.Namespace, plan: list[list[int]]) -> tuple[float, list[str]]:
+    """Wall seconds of ``plan`` (groups in turn, the jobs of a group side by side; a job is its
+    thread count, negative at nice 19) and each job's printed line, in plan order."""
     t0, outs = time.perf_counter(), []
     for group in plan:
         procs = [_spawn(args, t) for t in group]
@@ -78,17 +82,22 @@ def _wall(args: argparse.Namespace, plan: list[list[int]]) -> tuple[float, list[
     return time.perf_counter() - t0, outs
 
 
+def job_arguments(ap: argparse.ArgumentParser, rounds: int, frames: int, epochs: int) -> None:
+    """The arguments every job benchmark takes (data set, Algorithm 1's result, sizes, load)."""
+    ap.add_argument("data")
+    ap.add_argument("fc")
+    ap.add_argument("--rounds", type=int, default=rounds)
+    ap.add_argument("--frames", type=int, default=frames)
+    ap.add_argument("--epochs", type=int, default=epochs)
+    ap.add_argument("--load", action="store_true", help="a CPU-bound process runs beside")
+
+
 PLANS = {"seq2": [[2], [2]], "par1": [[1, 1]], "one2": [[2]], "one1": [[1]]}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("data")
-    ap.add_argument("fc")
-    ap.add_argument("--rounds", type=int, default=3)
-    ap.add_argument("--frames", type=int, default=4000)
-    ap.add_argument("--epochs", type=int, default=3)
-    ap.add_argument("--load", action="store_true")
+    job_arguments(ap, rounds=3, frames=4000, epochs=3)
     ap.add_argument("--job", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.job:
@@ -101,7 +110,7 @@ def main() -> None:
     try:
         for r in range(args.rounds):
             for name, plan in PLANS.items():
-                w, outs = _wall(args, plan)
+                w, outs = run_plan(args, plan)
                 walls[name].append(w)
                 print(f"round {r + 1} {name}: {w:.2f} s  [{'; '.join(outs)}]", flush=True)
     finally:

@@ -22,44 +22,18 @@ Printed: wall seconds per round and, round by round, ``mix21/seq2`` and ``par11/
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import subprocess
 import sys
-import time
-from pathlib import Path
 
-JOB = str(Path(__file__).with_name("bench_stage_parallel.py"))
+from bench_stage_parallel import job_arguments, run_plan  # the job and its runner
+
 PLANS = {"seq2": [[2], [2]], "mix21": [[2, 1]], "par11": [[1, 1]], "mix21n": [[2, -1]]}
-
-
-def _run(args: argparse.Namespace, plan: list[list[int]]) -> tuple[float, list[float]]:
-    """Wall seconds of ``plan`` and each job's fit seconds (in plan order)."""
-    t0, fits = time.perf_counter(), []
-    for group in plan:
-        procs = []
-        for t in group:  # t < 0: |t| threads at nice 19
-            cmd = [sys.executable, JOB, "--job", str(abs(t)), args.data, args.fc]
-            cmd += ["--frames", str(args.frames), "--epochs", str(args.epochs)]
-            nice = (lambda: os.nice(19)) if t < 0 else None
-            procs.append(subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True,
-                                          preexec_fn=nice))  # fmt: skip
-        for p in procs:
-            out, _ = p.communicate()
-            if p.returncode:
-                raise SystemExit(f"a job failed (exit {p.returncode})")
-            fits.append(float(out.split()[1]))
-    return time.perf_counter() - t0, fits
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("data")
-    ap.add_argument("fc")
-    ap.add_argument("--rounds", type=int, default=2)
-    ap.add_argument("--frames", type=int, default=3000)
-    ap.add_argument("--epochs", type=int, default=2)
-    ap.add_argument("--load", action="store_true", help="a CPU-bound process runs beside")
+    job_arguments(ap, rounds=2, frames=3000, epochs=2)
     args = ap.parse_args()
     hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if args.load else None
     walls: dict[str, list[float]] = {k: [] for k in PLANS}
@@ -67,7 +41,8 @@ def main() -> None:
     try:
         for r in range(args.rounds):
             for name, plan in PLANS.items():
-                w, fits = _run(args, plan)
+                w, outs = run_plan(args, plan)
+                fits = [float(o.split()[1]) for o in outs]
                 walls[name].append(w)
                 fit2[name].append(fits[0])
                 print(f"round {r + 1} {name}: wall {w:.2f} s, fits {fits}", flush=True)
