@@ -454,7 +454,9 @@ class FeatureStream:
             vf[0] = twist[:3]  # vf is a fresh array (the filler keeps positions, not it)
         axis_now = None
         if self.path.tool_axis:
-            pf, vf, axis_now = self._with_axis(pf, vf, t, twist if use_twist else None, axis)
+            tw = twist if use_twist else None
+            pf, vf, axis_now = ta.stream_point(pf, vf, t, tw, axis, self.path.tool_length,
+                                               self.axis_last)  # fmt: skip
         h = self.path.history
         if h == 1:
             self._pending = (((pf, vf),), t, axis_now)
@@ -466,12 +468,6 @@ class FeatureStream:
             np.stack([f[0] for f in frames])[None],
             np.stack([f[1] for f in frames])[None],
         )
-
-    def _with_axis(
-        self, pf: np.ndarray, vf: np.ndarray, t: float, twist: np.ndarray | None, axis: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, float]]:
-        """(m, 3) states → (m + 1, 3) with the tool-axis point, and that point's record."""
-        return ta.stream_point(pf, vf, t, twist, axis, self.path.tool_length, self.axis_last)
 
     def commit(self) -> None:
         """Keep the state of the last :meth:`push`."""
