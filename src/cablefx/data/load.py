@@ -1,7 +1,8 @@
 """Load a data set into NumPy, applying measurement noise and missing points at load time.
 
 One clean data set serves every noise level of the paper's Table 2: the noise, the re-derived
-velocities and the missing points are made here, deterministically from ``seed``.
+velocities and the missing points are made at load time, deterministically from ``seed``
+(``data/measurement.py``); the loaded set is a :class:`~cablefx.data.dataset.Dataset`.
 """
 
 from __future__ import annotations
@@ -10,13 +11,13 @@ import logging
 import math
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from cablefx.config.errors import CablefxError, DataError
+from cablefx.data.dataset import Dataset
 from cablefx.data.format import (
     EPISODE_FILE_RE,
     EPISODES_PATH,
@@ -30,166 +31,34 @@ from cablefx.data.format import (
     validate_info,
 )
 from cablefx.data.integrity import check_episode_values, stats_bounds, verify_episode_file
+from cablefx.data.measurement import (
+    _STREAM_CAMERA,
+    _STREAM_SPLIT,
+    KNOWN_NODES,
+    apply_camera,
+    apply_measurement,
+    derive_velocities,
+)
 from cablefx.sim.config import SimConfig
 from cablefx.sim.schema import CAMERA_FEATURES, FEATURES
+
+# Dataset and the measurement functions: re-exported, callers import them from here.
+__all__ = [
+    "KNOWN_NODES",
+    "MEASUREMENTS",
+    "VELOCITY_FILTERS",
+    "Dataset",
+    "apply_camera",
+    "apply_measurement",
+    "derive_velocities",
+    "load_dataset",
+    "split_episodes",
+]
 
 logger = logging.getLogger("cablefx.data")
 
 VELOCITY_FILTERS = ("backward", "central", "simulator")
 MEASUREMENTS = ("truth", "camera")
-# Node 0 sits in the gripper clamp: its pose comes from the robot's joint encoders and forward
-# kinematics, not from the camera, so it is neither noisy nor ever missing.
-KNOWN_NODES = (0,)
-
-# Independent random streams per purpose, so that e.g. the split does not change with the noise
-# level and the missing-point pattern is the same at every noise level.
-_STREAM_SPLIT, _STREAM_NOISE, _STREAM_MISSING, _STREAM_CAMERA = 0, 1, 2, 3
-
-
-@dataclass
-class Dataset:
-    """A loaded data set.
-
-    Attributes
-    ----------
-    root : Path
-    info : dict
-        ``meta/info.json``.
-    stats : dict or None
-        ``meta/stats.json`` (statistics of the clean data), None when generation never finished.
-    config : SimConfig or None
-        The configuration the data set was generated from; None for a recording.
-    episodes : list of dict
-        Per episode, feature name -> float64 array (T, *frame_shape); ``node_pos`` in m,
-        ``node_vel`` in m/s, after noise/missing points were applied.
-    episode_index : list of int
-        The generation index of each entry of ``episodes``.
-    episode_meta : list of dict
-        Each episode's metadata from ``meta/episodes.jsonl``.
-    train_index, val_index : list of int
-        Generation indices in the training / validation split.
-    noise_mm, missing, seed, velocity_filter, measurement
-        The load options used.
-    camera_model : CameraModel or None
-        The camera measurement model applied at load time, if any.
-    recording : RecordingInfo or None
-        The description of a recorded data set (``cablefx.data.recording``), None for a
-        simulated one: then ``node_pos`` holds the clamp (point 0) and the markers, and only the
-        recorded columns are loaded (docs/recordings.md).
-    """
-
-    root: Path
-    info: dict[str, Any]
-    stats: dict[str, Any] | None
-    config: SimConfig | None
-    episodes: list[dict[str, np.ndarray]]
-    episode_index: list[int]
-    episode_meta: list[dict[str, Any]]
-    train_index: list[int]
-    val_index: list[int]
-    noise_mm: float = 0.0
-    missing: float = 0.0
-    seed: int = 0
-    velocity_filter: str | None = None
-    measurement: str = "truth"
-    camera_model: Any = None
-    recording: Any = None
-    _pos: dict[int, int] = field(default_factory=dict, repr=False)
-
-    def __post_init__(self) -> None:
-        self._pos = {idx: k for k, idx in enumerate(self.episode_index)}
-
-    def __len__(self) -> int:
-        return len(self.episodes)
-
-    @property
-    def fps(self) -> float:
-        """Recording rate, Hz."""
-        return float(self.info["fps"])
-
-    @property
-    def n_nodes(self) -> int:
-        """Points per ``node_pos`` frame: the cable's nodes, or a recording's clamp + markers."""
-        return int(self.info["n_nodes"])
-
-    @property
-    def cable_length(self) -> float:
-        """Length of the cable, m."""
-        if self.recording is not None:
-            return float(self.recording.cable_length)
-        return float(self.config.cable.length)
-
-    @property
-    def point_arc(self) -> np.ndarray | None:
-        """A recording's arc length of every ``node_pos`` point, m, shape (n_nodes,); None for
-        a simulated set, whose nodes are evenly spaced (their index is their arc position)."""
-        return None if self.recording is None else self.recording.point_arc
-
-    @property
-    def camera_nodes(self) -> tuple[int, ...] | None:
-        """Cable nodes measured by the camera (marker cubes), None without camera columns."""
-        cam = self.info.get("camera")
-        return tuple(int(i) for i in cam["nodes"]) if isinstance(cam, dict) else None
-
-    @property
-    def n_frames(self) -> int:
-        """Frames over all loaded episodes."""
-        return sum(len(ep["time"]) for ep in self.episodes)
-
-    def episode(self, index: int) -> dict[str, np.ndarray]:
-        """The episode with generation index ``index``."""
-        return self.episodes[self._pos[index]]
-
-    @property
-    def train(self) -> list[dict[str, np.ndarray]]:
-        """Training episodes (about 1 - val_fraction of them)."""
-        return [self.episode(i) for i in self.train_index]
-
-    @property
-    def val(self) -> list[dict[str, np.ndarray]]:
-        """Validation episodes."""
-        return [self.episode(i) for i in self.val_index]
-
-    def frames(
-        self, split: str = "all", features: Sequence[str] | None = None
-    ) -> dict[str, np.ndarray]:
-        """Frames of a split concatenated along time.
-
-        Parameters
-        ----------
-        split : {'all', 'train', 'val'}
-        features : sequence of str, optional
-            Default: every loaded feature.
-
-        Returns
-        -------
-        dict of str to ndarray
-            name -> (S, *frame_shape), S the frames of the split, plus ``episode_index`` (S,)
-            int64 naming each frame's episode.
-        """
-        if split == "all":
-            indices = list(self.episode_index)
-        elif split in ("train", "val"):
-            indices = self.train_index if split == "train" else self.val_index
-        else:
-            raise DataError(f"split must be 'all', 'train' or 'val', got {split!r}")
-        eps = [self.episode(i) for i in indices]
-        names = list(features) if features is not None else list(self.episodes[0])
-        unknown = [n for n in names if n not in self.episodes[0]]
-        if unknown:
-            raise DataError(f"features {unknown} are not loaded; loaded: {list(self.episodes[0])}")
-        out = {
-            name: np.concatenate([ep[name] for ep in eps]) if eps else np.empty((0,))
-            for name in names
-        }
-        out["episode_index"] = np.concatenate(
-            [
-                np.full(len(ep["time"]), i, dtype=np.int64)
-                for i, ep in zip(indices, eps, strict=True)
-            ]
-            or [np.empty(0, dtype=np.int64)]
-        )
-        return out
 
 
 def _check_options(noise_mm: float, missing: float, val_fraction: float, vf: str | None) -> None:
@@ -220,115 +89,6 @@ def split_episodes(indices: Sequence[int], val_fraction: float, seed: int) -> tu
     val = sorted(idx[k] for k in perm[:n_val])
     val_set = set(val)
     return [i for i in idx if i not in val_set], val
-
-
-def derive_velocities(pos: np.ndarray, t: np.ndarray, scheme: str = "backward") -> np.ndarray:
-    """Velocities from positions by finite differences along time.
-
-    Parameters
-    ----------
-    pos : ndarray, shape (T, N, 3)
-        Positions, m (NaN where missing).
-    t : ndarray, shape (T,)
-        Frame times, s.
-    scheme : {'backward', 'central'}
-        'backward' is the paper's ``v(t) = (p(t) - p(t - dt)) / dt`` (eq. 4), with frame 0 taking
-        the forward difference; 'central' is second-order central differences (one-sided at the
-        ends), which amplify noise less.
-
-    Returns
-    -------
-    ndarray, shape (T, N, 3)
-        m/s; NaN wherever a position used is missing.
-    """
-    if len(t) < 2:
-        return np.full_like(pos, np.nan)
-    if scheme == "central":
-        return np.gradient(pos, t, axis=0)
-    vel = np.empty_like(pos)
-    vel[1:] = np.diff(pos, axis=0) / np.diff(t)[:, None, None]
-    vel[0] = vel[1]
-    return vel
-
-
-def apply_measurement(
-    ep: dict[str, np.ndarray],
-    index: int,
-    noise_mm: float,
-    missing: float,
-    seed: int,
-    velocity_filter: str | None,
-) -> dict[str, np.ndarray]:
-    """Apply noise / missing points / re-derived velocities to one episode (in place).
-
-    Noise is ``noise_mm * z / 1000`` m with ``z`` standard normal drawn from
-    ``default_rng([seed, 1, index])``; a node-frame is missing (NaN position) with probability
-    ``missing`` from ``default_rng([seed, 2, index])``. The nodes in ``KNOWN_NODES`` are exempt.
-    """
-    pos = ep["node_pos"]
-    n_t, n = pos.shape[:2]
-    measured = np.ones(n, dtype=bool)
-    measured[list(KNOWN_NODES)] = False
-    if noise_mm > 0:
-        z = np.random.default_rng([seed, _STREAM_NOISE, index]).standard_normal(pos.shape)
-        pos[:, measured] += (noise_mm * 1e-3) * z[:, measured]
-    mask = None
-    if missing > 0:
-        mask = np.random.default_rng([seed, _STREAM_MISSING, index]).random((n_t, n)) < missing
-        mask[:, ~measured] = False
-        pos[mask] = np.nan
-    if "node_vel" in ep:
-        vel = ep["node_vel"]
-        if velocity_filter != "simulator":
-            derived = derive_velocities(pos, ep["time"], velocity_filter or "backward")
-            vel[:, measured] = derived[:, measured]
-        elif mask is not None:
-            vel[mask] = np.nan
-    return ep
-
-
-def apply_camera(ep: dict[str, np.ndarray], camera_nodes: Sequence[int]) -> dict[str, np.ndarray]:
-    """Replace the true node states by what the camera measured (in place).
-
-    The cube nodes take ``camera_pos`` (NaN where not detected); the clamped end nodes (node 0
-    in the gripper, the last node in the fixture) keep their true states, known from the robot
-    and fixture poses; every other node becomes NaN (nothing measures it). Velocities of the
-    cube nodes are backward differences over the *camera* timestamps, since consecutive records
-    can report frames 1/30 s or 2/30 s apart.
-
-    Parameters
-    ----------
-    ep : dict
-        Needs ``node_pos`` (T, N, 3) m, ``camera_pos`` (T, M, 3) m, ``camera_time`` (T,) s;
-        ``node_vel`` (T, N, 3) m/s when loaded.
-    camera_nodes : sequence of int
-        The M cube nodes.
-    """
-    pos = ep["node_pos"]
-    n = pos.shape[1]
-    nodes = list(camera_nodes)
-    keep = np.zeros(n, dtype=bool)
-    keep[[0, n - 1]] = True
-    cam = ep["camera_pos"]
-    pos[:, ~keep] = np.nan
-    pos[:, nodes] = cam
-    # The capture time of the measured points: the feature path differences over it.
-    ep["frame_time"] = np.asarray(ep["camera_time"], dtype=np.float64)
-    if "node_vel" in ep:
-        vel = ep["node_vel"]
-        vel[:, ~keep] = np.nan
-        tc = ep["camera_time"]
-        v = np.full_like(cam, np.nan)
-        if len(tc) > 1:
-            dt = np.diff(tc)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                v[1:] = np.diff(cam, axis=0) / dt[:, None, None]
-            # A repeated frame (camera slower than the records) carries the last velocity.
-            for k in np.flatnonzero(~(dt > 0)):
-                v[k + 1] = v[k]
-            v[0] = v[1]
-        vel[:, nodes] = v
-    return ep
 
 
 def load_dataset(
