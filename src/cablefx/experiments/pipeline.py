@@ -12,7 +12,6 @@ folder so that the next run resumes it). Everything a stage needs arrives in a
 
 from __future__ import annotations
 
-import hashlib
 import os
 import shutil
 import sys
@@ -23,23 +22,20 @@ from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
-from cablefx import __version__
 from cablefx.config.errors import ConfigError
 from cablefx.experiments._parallel import PRELOAD, Child, can_send, preload_torch, start_child
 from cablefx.experiments._progress import StatusLine
 from cablefx.experiments._schedule import (
     HostLoad,
-    available_cores,
     pick_next,
     stage_slots,
     stage_workers,
 )
 from cablefx.experiments._stage import Stage, StageContext
+from cablefx.experiments._stage_graph import _StageGraph
+from cablefx.experiments._stage_records import PIPELINE_FILE, RESULT_FILE, _StageRecords
 from cablefx.experiments._store import (
-    STAGE_FILE,
-    _canonical,
     _module_missing,
-    _outputs,
     _read_json,
     _write_json_atomic,
     outputs_hash,
@@ -47,8 +43,6 @@ from cablefx.experiments._store import (
 )
 from cablefx.experiments.budget import STAGE_ORDER, ReproduceBudget, get_budget
 
-RESULT_FILE = "result.json"
-PIPELINE_FILE = "pipeline.json"
 BUDGET_FILE = "budget.json"
 
 #: Stage statuses. ``done`` / ``reused``: outputs valid. ``unavailable``: the code it calls is not
@@ -56,7 +50,7 @@ BUDGET_FILE = "budget.json"
 STATUSES = ("done", "reused", "unavailable", "blocked", "failed", "interrupted")
 
 
-class Pipeline:
+class Pipeline(_StageGraph, _StageRecords):
     """Runs a list of stages into a results folder.
 
     Parameters
@@ -110,74 +104,7 @@ class Pipeline:
         self._alone: set[str] | None = None
         self.load = load
 
-    # -- graph ------------------------------------------------------------------------------
-    def descendants(self, names: Iterable[str]) -> set[str]:
-        """``names`` and every stage downstream of them."""
-        out = set(names)
-        for s in self.stages.values():  # declaration order is topological
-            if any(d in out for d in s.deps):
-                out.add(s.name)
-        return out
-
-    def ancestors(self, names: Iterable[str]) -> set[str]:
-        """``names`` and every stage upstream of them."""
-        out, todo = set(), list(names)
-        while todo:
-            n = todo.pop()
-            if n not in out:
-                out.add(n)
-                todo.extend(self.stages[n].deps)
-        return out
-
-    def _check_names(self, names: Iterable[str], what: str) -> None:
-        bad = [n for n in names if n not in self.stages]
-        if bad:
-            raise ConfigError(f"{what}: unknown stage(s) {bad}; valid: {list(self.stages)}")
-
-    # -- hashing and reuse -----------------------------------------------------------------
-    def input_hash(self, stage: Stage) -> str:
-        """SHA-256 of the stage's name, config, cablefx version and upstream output hashes."""
-        ups = {}
-        for d in stage.deps:
-            rec = self.records.get(d) or self._stored(d) or {}
-            # An upstream that is not done contributes its status and reason, so that a
-            # dependent (the report) is redone once it becomes available.
-            ups[d] = rec.get("outputs_hash") or [rec.get("status"), rec.get("reason")]
-        payload = {"stage": stage.name, "config": stage.config, "cablefx": __version__, "in": ups}
-        return hashlib.sha256(_canonical(payload).encode()).hexdigest()
-
-    def _stored(self, name: str) -> dict[str, Any] | None:
-        return _read_json(self.results_dir / name / STAGE_FILE)
-
-    def reusable(self, stage: Stage) -> bool:
-        """True when ``results/<stage>`` is done with the same input hash and all its outputs."""
-        rec = self._stored(stage.name)
-        if not rec or rec.get("status") != "done" or rec.get("hash") != self.input_hash(stage):
-            return False
-        folder = self.results_dir / stage.name
-        for rel, size in (rec.get("outputs") or {}).items():
-            p = folder / rel
-            if not p.is_file() or p.stat().st_size != size:
-                return False
-        return True
-
     # -- running ----------------------------------------------------------------------------
-    def plan(
-        self, force: Iterable[str] = (), only: Iterable[str] = (), targets: Iterable[str] = ()
-    ):
-        """Stages to consider, in order, and the set that must be redone regardless of cache."""
-        force, only, targets = list(force), list(only), list(targets)
-        self._check_names(force, "--force")
-        self._check_names(only, "--only")
-        self._check_names(targets, "target")
-        if only:
-            selected = set(only)
-            forced = set(force) & selected
-        else:
-            selected = self.ancestors(targets) if targets else set(self.stages)
-            forced = self.descendants(force) & selected
-        return [n for n in self.stages if n in selected], forced
-
     def run(
         self,
         force: Iterable[str] = (),
@@ -273,19 +200,6 @@ class Pipeline:
                 d: self.records.get(d, {}) for d in self.ancestors([stage.name]) - {stage.name}
             },
         )
-
-    def _base_record(self, stage: Stage, hash_: str) -> dict[str, Any]:
-        return {
-            "stage": stage.name,
-            "deps": list(stage.deps),
-            "config": stage.config,
-            "hash": hash_,
-            "seed": self.budget.seed,
-            "preset": self.budget.preset,
-            # its ctx.workers (torch threads): the last bits of a training depend on them
-            "workers": self.stage_workers(stage),
-            "versions": package_versions(),
-        }
 
     # -- scheduling -------------------------------------------------------------------------
     def alone(self) -> set[str]:
@@ -428,75 +342,6 @@ class Pipeline:
                 status.end(child.index, rec["status"], rec.get("wall_seconds", 0.0))
                 break
 
-    def _failed(self, stage: Stage, tmp: Path, reason: str, tb: str) -> dict[str, Any]:
-        if not stage.resumable:
-            shutil.rmtree(tmp, ignore_errors=True)
-        print(f"\nstage {stage.name} failed:\n{tb or reason}", file=sys.stderr)
-        return {"stage": stage.name, "status": "failed", "reason": reason, "traceback": tb}
-
-    def _finish(
-        self, stage: Stage, hash_: str, tmp: Path, result: dict[str, Any] | None, wall: float
-    ) -> dict[str, Any]:
-        """Write the stage's record into ``tmp`` and rename it into place."""
-        (tmp / ".stage-hash.json").unlink(missing_ok=True)
-        if result is not None and not (tmp / RESULT_FILE).exists():
-            _write_json_atomic(tmp / RESULT_FILE, result)
-        rec = self._base_record(stage, hash_)
-        rec.update(
-            status="done",
-            wall_seconds=round(wall, 3),
-            finished_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-            outputs=_outputs(tmp),
-            outputs_hash=outputs_hash(tmp),
-        )
-        _write_json_atomic(tmp / STAGE_FILE, rec)
-        self._swap_in(tmp, self.results_dir / stage.name)
-        return rec
-
-    def _unavailable(self, stage: Stage, hash_: str, reason: str) -> dict[str, Any]:
-        rec = self._base_record(stage, hash_)
-        rec.update(status="unavailable", reason=reason, outputs={}, outputs_hash=None)
-        tmp = self.results_dir / f".tmp-{stage.name}-{os.getpid()}"
-        tmp.mkdir(parents=True, exist_ok=True)
-        _write_json_atomic(tmp / STAGE_FILE, rec)
-        self._swap_in(tmp, self.results_dir / stage.name)
-        return rec
-
-    def _swap_in(self, tmp: Path, final: Path) -> None:
-        # Two renames: the old folder is complete until the instant the new one replaces it.
-        old = final.with_name(f".old-{final.name}-{os.getpid()}")
-        if final.exists():
-            os.replace(final, old)
-        os.replace(tmp, final)
-        shutil.rmtree(old, ignore_errors=True)
-
-    def _clean_temporaries(self) -> None:
-        for p in self.results_dir.glob(".tmp-*"):
-            shutil.rmtree(p, ignore_errors=True)
-        for p in self.results_dir.glob(".old-*"):
-            shutil.rmtree(p, ignore_errors=True)
-
-    def _write_log(self, order: list[str], started: float, interrupted: bool = False) -> None:
-        load = self.load or HostLoad(available_cores())
-        log = {
-            "preset": self.budget.preset,
-            # the machine's other load when the run started, and what it did to the plan
-            "host": {
-                "cores": load.cores,
-                "busy_cores": round(load.busy, 2),
-                "slots": self.slots,
-                "slowdown": round(load.slowdown(), 3),
-            },
-            "started_at": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
-            "wall_seconds": round(time.time() - started, 3),
-            "interrupted": interrupted,
-            "stages": {
-                n: {k: self.records.get(n, {}).get(k) for k in ("status", "reason", "wall_seconds")}
-                for n in order
-            },
-        }
-        _write_json_atomic(self.results_dir / PIPELINE_FILE, log)
-
 
 def reproduce(
     results_dir: str | os.PathLike[str],
@@ -532,7 +377,9 @@ def reproduce(
 
 
 __all__ = [
+    "PIPELINE_FILE",
     "PRELOAD",
+    "RESULT_FILE",
     "STAGE_ORDER",
     "Pipeline",
     "ReproduceBudget",
