@@ -149,3 +149,52 @@ def test_encode_with_the_clean_episodes_given_equals_its_own_reload(results):
     Xb, yb, _ = c.encode(noisy, "train", nodes, "efm", 0.1, 0)
     assert len(ya) > len(noisy.frames("train", ["wrench"])["wrench"])  # augmented
     assert np.array_equal(Xa, Xb) and np.array_equal(ya, yb)
+
+
+def _control_ctx(results, name, noise_mm):
+    b = tiny_budget()
+    ctx = make_ctx(results, name, b, {"run": "rcen", "noise_mm": noise_mm})
+    ctx.inputs["table3"] = results / "table3_for_control"
+    return ctx
+
+
+@pytest.fixture(scope="module")
+def table3_done(results):
+    from cablefx.experiments import table3
+
+    b = tiny_budget()
+    table3.run(make_ctx(results, "table3_for_control", b, experiment_config("table3", b)))
+    return results
+
+
+def test_control_reuses_table3s_noisy_headline_which_is_its_own_training(table3_done):
+    """At Table 3's σ the control benchmark's cable model is Table 3's noisy RCEN, and that
+    run is the very one the control stage would train: the same predictions, bit for bit."""
+    import numpy as np
+
+    from cablefx.estimator import CableEffectEstimator
+    from cablefx.experiments._stages import _control_run, _train
+
+    ctx = _control_ctx(table3_done, "control_reuse", 2.0)
+    run, source = _control_run(ctx)
+    assert run == table3_done / "table3_for_control" / "runs" / "rcen_sigma2mm"
+    assert source.startswith("table3/runs/rcen_sigma2mm")
+    fresh, _ = _train(
+        ctx, "rcen", ctx.out_dir / "fresh", model="rcen", representation="efm", m=6,
+        noise_mm=2.0, headline=True, feature_config=ctx.inputs["configure"] / "feature_config.json",
+    )  # fmt: skip
+    shape = json.loads((run / "config.json").read_text())["input_shape"]
+    x = np.random.default_rng(0).normal(size=(5, *shape)).astype(np.float32)
+    a, b = (CableEffectEstimator.load(r).model.predict(x) for r in (run, fresh))
+    assert np.array_equal(a, b)
+
+
+def test_control_trains_its_own_model_at_another_noise(table3_done):
+    from cablefx.experiments._stages import _control_run
+
+    ctx = _control_ctx(table3_done, "control_own", 5.0)
+    run, source = _control_run(ctx)
+    assert run == ctx.out_dir / "rcen_5mm" and (run / "config.json").is_file()
+    assert source.startswith("control/rcen_5mm")
+    ctx2 = _control_ctx(table3_done, "control_clean", 0.0)
+    assert _control_run(ctx2) == (table3_done / "train" / "rcen", "train/rcen")

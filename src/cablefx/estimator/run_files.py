@@ -84,3 +84,38 @@ def write_run(
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+#: config.json keys that record when, with which version, how fast and into which files a run
+#: was made, not what it learned from or how: runs that differ only in these are one training.
+VOLATILE_KEYS: tuple[str, ...] = ("created_unix", "cablefx_version", "timing", "files")
+
+
+def training_differences(
+    run_dir: str | os.PathLike[str], reference: str | os.PathLike[str], **expected: Any
+) -> list[str]:
+    """The config.json keys in which run ``run_dir`` was not trained as ``reference`` was.
+
+    ``reference``'s recorded settings, with the keys of ``expected`` replaced by their values
+    (e.g. ``noise_mm=2.0``: "the reference's training at another noise"), are compared key by
+    key with ``run_dir``'s, leaving out :data:`VOLATILE_KEYS`. An empty list means the two were
+    specified alike: the same model, hyperparameters, representation, feature nodes, data set,
+    split, augmentation, velocities and seed, so the same code fits the same network (bit for
+    bit at the same torch thread count: docs/experiments.md, "Wall time").
+
+    Returns
+    -------
+    list of str
+        The differing keys, sorted; ``["config.json"]`` when either run has no readable one.
+    """
+    configs = []
+    for path in (run_dir, reference):
+        try:
+            cfg = json.loads((Path(path) / CONFIG_FILE).read_text())
+        except (OSError, ValueError):
+            return [CONFIG_FILE]
+        if not isinstance(cfg, dict) or cfg.get("format") != RUN_FORMAT:
+            return [CONFIG_FILE]
+        configs.append({k: v for k, v in cfg.items() if k not in VOLATILE_KEYS})
+    have, want = configs[0], {**configs[1], **json.loads(json.dumps(expected))}
+    return sorted(k for k in set(have) | set(want) if have.get(k) != want.get(k))

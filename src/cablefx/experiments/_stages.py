@@ -273,22 +273,7 @@ def run_control(ctx: StageContext) -> dict[str, Any] | None:
     from cablefx.estimator import CableEffectEstimator
     from cablefx.experiments import control_report as report
 
-    run_dir = ctx.run_dir(ctx.config["run"])
-    noise = float(ctx.config.get("noise_mm", 0.0))
-    if noise > 0:
-        # The controller's camera is noisy (σ = noise_mm): like the paper, use a cable model
-        # trained for those measurement conditions (same network and budget as the headline).
-        run_dir, _ = _train(
-            ctx,
-            "rcen",
-            ctx.out_dir / f"rcen_{noise:g}mm",
-            model="rcen",
-            representation="efm",
-            m=ctx.budget.m,
-            noise_mm=noise,
-            headline=True,
-            feature_config=ctx.inputs["configure"] / "feature_config.json",
-        )
+    run_dir, source = _control_run(ctx)
     estimator = CableEffectEstimator.load(run_dir)
     wanted = ctx.config["controllers"]
     controllers = report.CONTROLLERS if wanted == "all" else tuple(wanted)
@@ -312,8 +297,47 @@ def run_control(ctx: StageContext) -> dict[str, Any] | None:
         "columns": columns,
         "rows": [[r.get(c) for c in columns] for r in result.rows],
         "figures": [f.name for f in files if f.suffix == ".png"],
-        "notes": report.NOTES + f" Feature points: {result.config['measurement']}.",
+        "notes": report.NOTES
+        + f" Feature points: {result.config['measurement']}. Cable model: {source}.",
+        "estimator_run": source,
     }
+
+
+def _control_run(ctx: StageContext) -> tuple[Path, str]:
+    """The control benchmark's trained run and where it came from (for the result).
+
+    With ``noise_mm`` > 0 the controller's camera is noisy: like the paper, the benchmark uses
+    a cable model trained for those measurement conditions, the headline RCEN's network and
+    budget at σ = ``noise_mm``. Table 3's noisy half trains exactly that run when its σ is the
+    same (``budget.noisy_mm``); it is reused when its recorded settings equal the headline's
+    with only the noise changed (``run_files.training_differences``), else trained here.
+    """
+    from cablefx.estimator.run_files import training_differences
+
+    name = ctx.config["run"]
+    noise = float(ctx.config.get("noise_mm", 0.0))
+    if noise <= 0:
+        return ctx.run_dir(name), f"train/{name}"
+    label = f"{name}_sigma{noise:g}mm"
+    if "table3" in ctx.inputs:
+        candidate = Path(ctx.inputs["table3"]) / "runs" / label
+        # a noisy training also augments at its own σ (estimator.training)
+        same = dict(noise_mm=noise, augment_noise_mm=noise)
+        if not training_differences(candidate, ctx.run_dir(name), **same):
+            return candidate, f"table3/runs/{label} (the headline {name} at σ = {noise:g} mm)"
+    model, representation, m = ctx.budget.runs[name]
+    run_dir, _ = _train(
+        ctx,
+        name,
+        ctx.out_dir / f"{name}_{noise:g}mm",
+        model=model,
+        representation=representation,
+        m=m,
+        noise_mm=noise,
+        headline=True,
+        feature_config=ctx.inputs["configure"] / "feature_config.json",
+    )
+    return run_dir, f"control/{run_dir.name} (the headline {name} at σ = {noise:g} mm)"
 
 
 def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
@@ -471,13 +495,17 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
     stages.append(
         Stage(
             "control",
-            ("simulate", "configure", "train"),
+            # table3: its noisy RCEN is the one the benchmark needs (run_control); waiting for
+            # it costs nothing, the stages run two at a time and control is among the last
+            ("simulate", "configure", "train", "table3"),
             # source: the modelled camera (experiments.feature_sources), cheap to run, at the
-            # project camera's 60 Hz / 3 ms (CameraConfig's defaults; docs/drsmc.md).
+            # project camera's 60 Hz / 3 ms (CameraConfig's defaults; docs/drsmc.md). Its cable
+            # model is trained at Table 3's noise (docs/drsmc.md, "The benchmark's cable
+            # model"), so Table 3's noisy headline RCEN serves, not a training of its own.
             {
                 "controllers": "all",
                 "run": "rcen",
-                "noise_mm": 5.0,
+                "noise_mm": b.noisy_mm,
                 "source": "model",
                 "source_params": {"rate": 60.0, "exposure": 0.003},
             },

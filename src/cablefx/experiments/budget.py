@@ -301,7 +301,9 @@ _QUICK_ESTIMATES = {
     "fig8": 4.0,
     "fig9": 3.0,
     "timing": 9.0,
-    "control": 199.0,
+    # control: the benchmark alone since session 7 (its cable model is Table 3's), 87 s
+    # measured on the session-7 host; it trained a 5 mm RCEN of its own before (199 s)
+    "control": 87.0,
     "camera": 47.0,
     "generalization": 18.0,
     "report": 1.0,
