@@ -8,11 +8,11 @@ import os
 
 import pytest
 
-from cablefx.experiments._schedule import makespan, pick_next
+from cablefx.experiments._schedule import critical_path_order, makespan, pick_next
 from cablefx.experiments.budget import ReproduceBudget
 from cablefx.experiments.pipeline import Pipeline, stage_slots
 
-from .parallel_standins import stages
+from .parallel_standins import record, stages
 
 BUDGET = ReproduceBudget(preset="test", n_episodes=2, episode_duration=1.0)
 
@@ -114,7 +114,7 @@ def test_time_left_before_the_first_run_is_the_schedule_not_the_sum():
     total = sum(e for _, e in plan)
     assert line.eta() == makespan(dict(plan), [n for n, _ in plan], deps, pipe.alone(), 2)
     assert 0.5 * total < line.eta() < 0.8 * total  # two at a time, but not all of them
-    assert pipe.alone() == {"simulate", "train", "timing"}
+    assert pipe.alone() == {"simulate", "timing"}
     assert StatusLine(None, plan).eta() == pytest.approx(total)  # one at a time: the sum
 
 
@@ -124,3 +124,56 @@ def test_a_forced_stage_is_estimated_at_its_last_time_not_at_zero(tmp_path):
     wall = json.loads((tmp_path / "a" / "stage.json").read_text())["wall_seconds"]
     assert pipe._estimate("a") == 0.0  # reused
     assert pipe._estimate("a", forced=True) == wall
+
+
+def test_the_longest_chain_starts_first():
+    # x, y, z: 4 s each; w (8 s) -> v (8 s). Declared order: 20 s on 2 slots, w first: 16 s.
+    deps = {"x": ("s",), "y": ("s",), "z": ("s",), "w": ("s",), "v": ("w",)}
+    secs = {"s": 1.0, "x": 4.0, "y": 4.0, "z": 4.0, "w": 8.0, "v": 8.0}
+    declared = ["s", "x", "y", "z", "w", "v"]
+    order = critical_path_order(declared, secs, deps)
+    assert order == ["s", "w", "v", "x", "y", "z"]
+    assert makespan(secs, declared, deps, set(), 2) == 21.0
+    assert makespan(secs, order, deps, set(), 2) == 17.0
+    # ties and zero-second stages keep the declared, topological order
+    zero = {n: 0.0 for n in declared}
+    assert critical_path_order(declared, zero, deps) == declared
+    assert critical_path_order(declared, {}, deps) == declared
+
+
+def test_the_quick_schedule_in_critical_path_order_is_no_longer_and_topological():
+    from cablefx.experiments._stages import default_stages
+    from cablefx.experiments.budget import get_budget
+
+    b = get_budget("quick")
+    st = default_stages(b)
+    declared = [s.name for s in st]
+    deps = {s.name: s.deps for s in st}
+    secs = {n: b.estimate(n) for n in declared}
+    alone = Pipeline(st, "/nonexistent", b, workers=2, stream=None).alone()
+    order = critical_path_order(declared, secs, deps)
+    assert sorted(order) == sorted(declared)
+    assert all(order.index(d) < order.index(n) for n in order for d in deps[n])
+    assert makespan(secs, order, deps, alone, 2) <= makespan(secs, declared, deps, alone, 2)
+    assert order.index("table3") < order.index("table1")  # control waits on table3
+
+
+def test_the_pipeline_starts_the_longest_chain_first(tmp_path):
+    """table1 and table2 are declared first, but table3 -> control is the longest chain."""
+    from cablefx.experiments.pipeline import Stage
+
+    budget = ReproduceBudget(
+        preset="test", estimates={"table1": 1.0, "table2": 1.0, "table3": 50.0, "control": 50.0}
+    )
+
+    def st(name, deps):
+        return Stage(name, deps, {"sleep": 0.0}, record)
+
+    graph = [st("configure", ()), st("table1", ("configure",)), st("table2", ("configure",)),
+             st("table3", ("configure",)), st("control", ("table3",))]  # fmt: skip
+    out = io.StringIO()
+    recs = Pipeline(graph, tmp_path, budget, workers=2, stream=out).run()
+    assert list(recs) == ["configure", "table1", "table2", "table3", "control"]  # as declared
+    t0 = {n: ran(tmp_path, n)["t0"] for n in recs}
+    assert t0["table3"] <= t0["table1"] and t0["table3"] <= t0["table2"]
+    assert "[2/5] table3" in out.getvalue()

@@ -63,6 +63,46 @@ def pick_next(
     return (shared[0], False) if shared else None
 
 
+def critical_path_order(
+    order: Sequence[str], seconds: Mapping[str, float], deps: Mapping[str, Sequence[str]]
+) -> list[str]:
+    """``order`` sorted by each stage's critical path, longest first (ties keep ``order``).
+
+    A stage's critical path is its own expected seconds plus the longest such path among the
+    stages that wait on it. :func:`pick_next` starts the first ready stage of its list, so
+    this order makes it start the longest chain first (list scheduling by critical path): a
+    short stage never delays the stage a long chain waits for, and the last two stages end
+    close together. With the session-6 stage times the quick reproduce's schedule takes 589 s
+    in this order against 603 s in declaration order (docs/experiments.md, "Wall time").
+    An upstream stage's path is never shorter than its downstream stages', so the order stays
+    topological.
+
+    Parameters
+    ----------
+    order : sequence of str
+        Stages in declaration (topological) order.
+    seconds : mapping of str to float
+        Expected wall seconds of each stage (missing: 0).
+    deps : mapping of str to sequence of str
+        Each stage's upstream stages.
+
+    Returns
+    -------
+    list of str
+    """
+    waiting_on: dict[str, list[str]] = {n: [] for n in order}
+    for n in order:
+        for d in deps.get(n, ()):
+            if d in waiting_on:
+                waiting_on[d].append(n)
+    path: dict[str, float] = {}
+    for n in reversed(order):  # every stage that waits on n comes after it
+        below = max((path[c] for c in waiting_on[n]), default=0.0)
+        path[n] = max(float(seconds.get(n, 0.0)), 0.0) + below
+    rank = {n: k for k, n in enumerate(order)}
+    return sorted(order, key=lambda n: (-path[n], rank[n]))
+
+
 def makespan(
     seconds: Mapping[str, float],
     todo: Sequence[str],

@@ -468,10 +468,11 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             },
             run_train,
             (TRAINING,),
-            # alone, with every core as before: torch's sums depend on the thread count, so
-            # the headline models, and every stage that reads them, keep their numbers (1
-            # thread beside table2 would cost it ~1.5x: docs/experiments.md, "Wall time")
-            alone=True,
+            # Beside table2, one torch thread each like every other stage: one thread costs
+            # the training ~1.5x, two threads on the two cores waste a quarter of them, and
+            # two threads collapse when anything else runs (docs/experiments.md, "Wall time",
+            # part 8). Torch's sums depend on the thread count, so the models' last digits
+            # moved once with this (<= 6.3e-6 relative).
         ),
     ]
     # Table 1 reads the train stage only to reuse its headline run (table1_headline_budget).

@@ -293,7 +293,8 @@ _QUICK_ESTIMATES = {
     # not their sum.
     "simulate": 61.0,
     "configure": 1.0,
-    "train": 167.0,  # alone, 2 threads
+    # train: 1 thread beside table2 since session 7, 1.5x its 2-thread time alone (167 s)
+    "train": 250.0,
     "table1": 216.0,
     "table2": 241.0,
     "table3": 261.0,

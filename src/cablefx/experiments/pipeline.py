@@ -27,6 +27,7 @@ from cablefx.experiments._parallel import PRELOAD, Child, can_send, preload_torc
 from cablefx.experiments._progress import StatusLine
 from cablefx.experiments._schedule import (
     HostLoad,
+    critical_path_order,
     pick_next,
     stage_slots,
     stage_workers,
@@ -159,9 +160,13 @@ class Pipeline(_StageGraph, _StageRecords):
         slow = self.load.slowdown()
         if self.slots > 1:
             preload_torch()  # before the first child process: each then skips torch's import
+        estimates = {n: self._estimate(n, n in forced) * slow for n in order}
+        # The longest chain first, for what starts and for the time left alike.
+        declared = order
+        order = critical_path_order(order, estimates, {n: self.stages[n].deps for n in order})
         status = StatusLine(
             self.stream,
-            [(n, self._estimate(n, n in forced) * slow) for n in order],
+            [(n, estimates[n]) for n in order],
             deps={n: self.stages[n].deps for n in order},
             alone=self.alone(),
             slots=self.slots,
@@ -170,12 +175,12 @@ class Pipeline(_StageGraph, _StageRecords):
         try:
             self._schedule(order, forced, status)
         except KeyboardInterrupt:
-            self._write_log(order, started, interrupted=True)
+            self._write_log(declared, started, interrupted=True)
             status.close()
             raise
-        self._write_log(order, started)
+        self._write_log(declared, started)
         status.close()
-        return {n: self.records[n] for n in order}
+        return {n: self.records[n] for n in declared}
 
     def _estimate(self, name: str, forced: bool = False) -> float:
         rec = self._stored(name)
@@ -216,14 +221,15 @@ class Pipeline(_StageGraph, _StageRecords):
         return stage_workers(self.workers, alone, stage.pool, self.slots, self.load)
 
     def _schedule(self, order: list[str], forced: set[str], status: StatusLine) -> None:
-        """Run ``order``: :func:`pick_next` decides what starts; up to ``slots`` side by side."""
+        """Run ``order`` (critical path first): :func:`pick_next` decides what starts; up to
+        ``slots`` side by side."""
         todo, running = list(order), {}
         deps = {n: self.stages[n].deps for n in order}
         try:
             while todo or running:
                 nxt = pick_next(todo, running, deps, self.alone(), self.slots)
                 if nxt is None:
-                    if not running:  # cannot happen in declaration (topological) order
+                    if not running:  # cannot happen in a topological order
                         raise ConfigError(f"no stage of {todo} can start: a dependency cycle")
                     self._wait(running, status)
                     continue
