@@ -24,7 +24,7 @@ in the same run. Then it prints, for every run pair,
 
     python benchmarks/cover_quick.py OUT [EPISODES] [DURATION] [WORKERS]
         [--data DIR] [--feature-config FILE] [--tool-axis] [--baseline TRAIN] [--threads N]
-        [--epochs E] [--no-generalization]
+        [--epochs E] [--no-generalization] [--representation R --history T] [--suffix S]
 """
 
 from __future__ import annotations
@@ -146,6 +146,13 @@ def _args() -> argparse.Namespace:
         help="the headline RCEN's epochs (default: the quick budget's, 30)",
     )
     ap.add_argument("--no-generalization", action="store_true")
+    ap.add_argument(
+        "--representation",
+        default="efm",
+        help="the headline RCEN's representation (default efm; e.g. efm_seq with --history)",
+    )
+    ap.add_argument("--history", type=int, default=1, help="frames per efm_seq sample")
+    ap.add_argument("--suffix", default="", help="appended to the trained runs' names")
     return ap.parse_args()
 
 
@@ -179,12 +186,13 @@ def _train_runs(a: argparse.Namespace, root: Path, fc: Path, wall: dict) -> list
                 for p in [dst, *dst.rglob("*")]:  # a read-only results tree: writable copies
                     p.chmod(p.stat().st_mode | 0o200)
         pairs.append(("plsr1", "rcen"))
-    suffix = "_axis" if a.tool_axis else ""
-    for name, (model, rep) in {"plsr1": ("plsr", "rf"), "rcen": ("rcen", "efm")}.items():
+    suffix = ("_axis" if a.tool_axis else "") + a.suffix
+    for name, (model, rep) in {"plsr1": ("plsr", "rf"), "rcen": ("rcen", a.representation)}.items():
         t0 = time.time()
         head = name == "rcen"  # the train stage's budget of each run
         train(root / "simulate", root / "train" / f"{name}{suffix}", model=model,
               representation=rep, m=M, noise_mm=0.0, seed=0, feature_config=fc,
+              history=a.history if head else 1,
               threads=a.threads or a.workers,
               n_runs=budget.headline_runs if head else budget.model_runs,
               max_epochs=(a.epochs or budget.headline_max_epochs) if head
