@@ -4,10 +4,11 @@ One rule decides both what the pipeline starts and what the time-left display pr
 prediction follows the real order. Up to ``slots`` stages run side by side, each in its own
 process; a stage that must run *alone* (it measures its own speed, or uses every core itself,
 or cannot be sent to another process) waits until nothing else runs and lets nothing start
-beside it. On an idle machine the first stage in declaration order whose upstream stages have
-finished starts (so the training, which most stages wait for, starts as soon as it can); beside
-a running stage, the first such stage that can share the machine (docs/experiments.md, "Wall
-time").
+beside it. The stages are taken in critical-path order (:func:`critical_path_order`: the
+longest chain of expected seconds first): on an idle machine the first of them whose upstream
+stages have finished starts (so the training, which most stages wait for, starts as soon as it
+can); beside a running stage, the first such stage that can share the machine
+(docs/experiments.md, "Wall time").
 
 The load guard (:class:`HostLoad`) is measured once when a run starts: it cuts the torch
 threads of a stage to the cores other processes leave free, and scales every estimate by the
@@ -173,9 +174,10 @@ def stage_workers(
 
     Without ``--workers`` (``workers`` None), a stage whose workers are torch threads gets them
     cut to what the other processes left free when the run started (:meth:`HostLoad.threads`):
-    on a quiet machine nothing changes; on 2 cores with one other busy process the lone
-    ``train`` stage gets 1 thread instead of 2 (its last digits then move, <= 5e-6 relative:
-    docs/experiments.md, "Wall time"), the shared stages keep their 1. A process-pool stage
+    on a quiet machine nothing changes; on 4 cores with one other busy process a shared stage
+    gets 1 thread instead of 2 (its last digits then move, <= 5e-6 relative:
+    docs/experiments.md, "Wall time"); on 2 cores the shared stages keep their 1. A lone
+    torch stage (timing) is cut the same way. A process-pool stage
     (``pool``: simulate) keeps every worker (None: the pool's default, every core):
     independent processes lose nothing beside another program.
 
