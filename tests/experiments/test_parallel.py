@@ -174,6 +174,7 @@ def test_the_pipeline_starts_the_longest_chain_first(tmp_path):
     out = io.StringIO()
     recs = Pipeline(graph, tmp_path, budget, workers=2, stream=out).run()
     assert list(recs) == ["configure", "table1", "table2", "table3", "control"]  # as declared
-    t0 = {n: ran(tmp_path, n)["t0"] for n in recs}
-    assert t0["table3"] <= t0["table1"] and t0["table3"] <= t0["table2"]
-    assert "[2/5] table3" in out.getvalue()
+    # the order the pipeline started them in (its start lines; the children's own clocks race)
+    text = out.getvalue()
+    assert "[2/5] table3" in text
+    assert text.index("table3") < text.index("table1") < text.index("table2")
