@@ -320,7 +320,9 @@ CLAIMS: list[ClaimSpec] = [
         "8× real time",
         "× real time",
         _sim_speed,
-        "the 50-segment cable's per-step cost; see docs/cable_model.md, speed",
+        "the 50-segment cable's per-step cost, and the figure follows the host's speed at the "
+        "time (the same code ran 10.4× in session 6 and 4.2× in session 7 on a host ~2.5× "
+        "slower: docs/experiments.md, Wall time, part 8); see docs/cable_model.md, speed",
     ),
     ClaimSpec("Algorithm 1 configures m = 10 feature points", "10", "points", _m10),
     ClaimSpec(
