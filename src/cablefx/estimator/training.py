@@ -35,6 +35,7 @@ from cablefx.estimator.training_samples import (  # the samples; re-exported for
     _load_split,
     _samples,
     _Settings,
+    augment_noise_mm,
     augment_samples,
     run_arc,
 )
@@ -43,6 +44,7 @@ __all__ = [
     "CLEAN_AUGMENT_NOISE_MM",
     "RUN_FORMAT",
     "RUN_FORMAT_VERSION",
+    "augment_noise_mm",
     "augment_samples",
     "info_hash",
     "is_complete_run",

@@ -26,6 +26,14 @@ logger = logging.getLogger("cablefx.estimator")
 #: the same noise level of measurement", which clean data do not have; 1 mm is the order of a
 #: good stereo camera's error at 1 m and of Table 2's middle rows.
 CLEAN_AUGMENT_NOISE_MM = 1.0
+
+
+def augment_noise_mm(noise_mm: float) -> float:
+    """σ of the augmented samples, mm: the measurement's own noise, or
+    :data:`CLEAN_AUGMENT_NOISE_MM` for clean data (``noise_mm`` = 0)."""
+    return float(noise_mm) if noise_mm > 0 else CLEAN_AUGMENT_NOISE_MM
+
+
 #: Seed stream of the augmentation noise, apart from the loader's streams (0, 1, 2).
 _AUGMENT_STREAM = 7
 
@@ -248,7 +256,7 @@ def _samples(s: _Settings, ds: Any, fc: Any) -> _Samples:
     X, y, _ = build(ds.train, ds.train_index)
     X_val, y_val, _ = build(ds.val, ds.val_index)
     n_train = len(y)
-    aug_noise = float(s.noise_mm) if s.noise_mm > 0 else CLEAN_AUGMENT_NOISE_MM
+    aug_noise = augment_noise_mm(s.noise_mm)
     n_aug = 0
     if s.augment > 0 and s.representation != RIGID:
         clean = (

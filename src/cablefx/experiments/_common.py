@@ -73,7 +73,7 @@ def encode(
     caller that encodes many noise levels), else they are loaded here when ``ds`` is noisy.
     """
     from cablefx.estimator.features import build_xy
-    from cablefx.estimator.training import CLEAN_AUGMENT_NOISE_MM, augment_samples
+    from cablefx.estimator.training import augment_noise_mm, augment_samples
 
     flat = representation.endswith("_map")
     rep = representation[: -len("_map")] if flat else representation
@@ -87,7 +87,7 @@ def encode(
 
     X, y, info = build(eps, idx)
     if augment > 0 and split == "train":
-        noise = ds.noise_mm if ds.noise_mm > 0 else CLEAN_AUGMENT_NOISE_MM
+        noise = augment_noise_mm(ds.noise_mm)
         if ds.noise_mm == 0:
             clean = ds.train
         elif clean is None:

@@ -71,10 +71,10 @@ def critical_path_order(
 
     A stage's critical path is its own expected seconds plus the longest such path among the
     stages that wait on it. :func:`pick_next` starts the first ready stage of its list, so
-    this order makes it start the longest chain first (list scheduling by critical path): a
-    short stage never delays the stage a long chain waits for, and the last two stages end
-    close together. With the session-6 stage times the quick reproduce's schedule takes 589 s
-    in this order against 603 s in declaration order (docs/experiments.md, "Wall time").
+    this order makes it start the longest chain first (list scheduling by critical path), so
+    a short stage does not delay the stage a long chain waits for. In the time model with
+    session-6 stage times, the quick reproduce takes 632 s in this order against 718 s in
+    declaration order, with ``train`` alone (docs/experiments.md, "Wall time", part 8).
     An upstream stage's path is never shorter than its downstream stages', so the order stays
     topological.
 

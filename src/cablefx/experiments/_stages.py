@@ -313,6 +313,7 @@ def _control_run(ctx: StageContext) -> tuple[Path, str]:
     with only the noise changed (``run_files.training_differences``), else trained here.
     """
     from cablefx.estimator.run_files import training_differences
+    from cablefx.estimator.training import augment_noise_mm
 
     name = ctx.config["run"]
     noise = float(ctx.config.get("noise_mm", 0.0))
@@ -321,8 +322,7 @@ def _control_run(ctx: StageContext) -> tuple[Path, str]:
     label = f"{name}_sigma{noise:g}mm"
     if "table3" in ctx.inputs:
         candidate = Path(ctx.inputs["table3"]) / "runs" / label
-        # a noisy training also augments at its own σ (estimator.training)
-        same = dict(noise_mm=noise, augment_noise_mm=noise)
+        same = dict(noise_mm=noise, augment_noise_mm=augment_noise_mm(noise))
         if not training_differences(candidate, ctx.run_dir(name), **same):
             return candidate, f"table3/runs/{label} (the headline {name} at σ = {noise:g} mm)"
     model, representation, m = ctx.budget.runs[name]
@@ -496,8 +496,8 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
     stages.append(
         Stage(
             "control",
-            # table3: its noisy RCEN is the one the benchmark needs (run_control); waiting for
-            # it costs nothing, the stages run two at a time and control is among the last
+            # table3: its noisy RCEN is the one the benchmark needs (run_control); the
+            # critical-path order starts table3 right after train, so the wait costs little
             ("simulate", "configure", "train", "table3"),
             # source: the modelled camera (experiments.feature_sources), cheap to run, at the
             # project camera's 60 Hz / 3 ms (CameraConfig's defaults; docs/drsmc.md). Its cable
