@@ -23,6 +23,21 @@ def run(root: Path, calls: Calls, config=None, **kw):
     return pipe.run(**kw)
 
 
+DEPS = {s.name: s.deps for s in standin_stages(Calls())}
+
+
+def assert_ran(calls: Calls, expected: list[str]) -> None:
+    """These stages ran, each once and after what it depends on.
+
+    Independent stages (table1 beside train -> table3) run in critical-path order, which
+    a rerun takes from the last run's measured wall times: their order is not fixed.
+    """
+    assert sorted(calls.names) == sorted(expected)
+    for i, name in enumerate(calls.names):
+        late = [d for d in DEPS[name] if d in calls.names[i:]]
+        assert not late, f"{name} ran before its dependencies {late}: {calls.names}"
+
+
 def stage_json(root: Path, name: str) -> dict:
     return json.loads((root / name / "stage.json").read_text())
 
@@ -65,7 +80,7 @@ def test_force_redoes_the_step_and_its_dependents(tmp_path):
     run(tmp_path, Calls())
     calls = Calls()
     run(tmp_path, calls, force=["configure"])
-    assert calls.names == ["configure", "train", "table1", "table3"]
+    assert_ran(calls, ["configure", "train", "table1", "table3"])
     calls = Calls()
     run(tmp_path, calls, force=["table1"])
     assert calls.names == ["table1"]
@@ -129,7 +144,7 @@ def test_interrupt_keeps_finished_stages(tmp_path):
     assert json.loads((tmp_path / "pipeline.json").read_text())["interrupted"] is True
     calls = Calls()
     run(tmp_path, calls)
-    assert calls.names == ["train", "table1", "table3"]
+    assert_ran(calls, ["train", "table1", "table3"])
 
 
 def test_resumable_stage_keeps_its_partial_folder(tmp_path):
