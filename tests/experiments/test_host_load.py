@@ -16,12 +16,14 @@ import pytest
 from cablefx.experiments import _schedule
 from cablefx.experiments._parallel import PRELOAD, preload_torch
 from cablefx.experiments._schedule import HostLoad, available_cores
-from cablefx.experiments.budget import ReproduceBudget
+from cablefx.experiments.budget import PROBE_REFERENCE_S, ReproduceBudget
+from cablefx.experiments.host_speed import HostSpeed
 from cablefx.experiments.pipeline import Pipeline
 
 from .parallel_standins import stages
 
 BUDGET = ReproduceBudget(preset="test", n_episodes=2, episode_duration=1.0)
+REFERENCE = HostSpeed(PROBE_REFERENCE_S)  # the estimates' own host: factor 1
 
 
 @pytest.mark.parametrize(
@@ -88,10 +90,11 @@ def test_a_loaded_host_cuts_the_lone_torch_stage_not_the_pool(tmp_path, monkeypa
 def test_the_run_records_the_load_and_scales_its_estimate(tmp_path):
     out = io.StringIO()
     pipe = Pipeline(stages(sleep=0.0), tmp_path, BUDGET, workers=2, stream=out,
-                    load=HostLoad(2, 1.0))  # fmt: skip
+                    load=HostLoad(2, 1.0), speed=REFERENCE)  # fmt: skip
     pipe.run()
     host = json.loads((tmp_path / "pipeline.json").read_text())["host"]
-    assert host == {"cores": 2, "busy_cores": 1.0, "slots": 2, "slowdown": 1.5}
+    assert host == {"cores": 2, "busy_cores": 1.0, "slots": 2, "slowdown": 1.5,
+                    "probe_s": PROBE_REFERENCE_S, "speed_factor": 1.0}  # fmt: skip
     rec = json.loads((tmp_path / "simulate" / "stage.json").read_text())
     assert rec["workers"] == 2  # --workers 2: not cut
 
@@ -105,7 +108,7 @@ def test_the_time_left_shown_first_is_the_schedule_times_the_slowdown(tmp_path):
     for busy, factor in ((0.0, 1.0), (1.0, 1.5)):
         out = io.StringIO()
         pipe = Pipeline(st, tmp_path / str(busy), BUDGET, workers=2, stream=out,
-                        load=HostLoad(2, busy))  # fmt: skip
+                        load=HostLoad(2, busy), speed=REFERENCE)  # fmt: skip
         pipe.run()
         first = next(line for line in out.getvalue().splitlines() if "left ~" in line)
         want = makespan(est, list(est), deps, pipe.alone(), 2) * factor

@@ -12,14 +12,22 @@ sys.path.insert(0, str(Path(__file__).parents[1] / "report"))
 from standins import Calls, budget, standin_stages  # noqa: E402
 
 from cablefx.config.errors import ConfigError  # noqa: E402
-from cablefx.experiments.budget import PRESETS, ReproduceBudget, get_budget  # noqa: E402
+from cablefx.experiments.budget import (  # noqa: E402
+    PRESETS,
+    PROBE_REFERENCE_S,
+    ReproduceBudget,
+    get_budget,
+)
+from cablefx.experiments.host_speed import HostSpeed  # noqa: E402
 from cablefx.experiments.pipeline import Pipeline, Stage  # noqa: E402
 
 ALL = ["simulate", "configure", "train", "table1", "table3"]  # the stand-ins that run
 
 
 def run(root: Path, calls: Calls, config=None, **kw):
-    pipe = Pipeline(standin_stages(calls, config), root, budget(), stream=None)
+    # the speed probe is tests/experiments/test_host_speed.py's; here it would cost ~0.6 s a run
+    speed = HostSpeed(PROBE_REFERENCE_S)
+    pipe = Pipeline(standin_stages(calls, config), root, budget(), stream=None, speed=speed)
     return pipe.run(**kw)
 
 

@@ -24,6 +24,7 @@ from cablefx.experiments._store import (
     outputs_hash,
     package_versions,
 )
+from cablefx.experiments.budget import PROBE_REFERENCE_S
 
 RESULT_FILE = "result.json"
 PIPELINE_FILE = "pipeline.json"
@@ -43,6 +44,8 @@ class _StageRecords:
             # its ctx.workers (torch threads): the last bits of a training depend on them
             "workers": self.stage_workers(stage),
             "versions": package_versions(),
+            # this run's host speed probe: a later run scales this stage's time by it
+            "host_probe_s": self.speed.probe_s if self.speed else None,
         }
 
     def _failed(self, stage: Stage, tmp: Path, reason: str, tb: str) -> dict[str, Any]:
@@ -103,6 +106,10 @@ class _StageRecords:
                 "busy_cores": round(load.busy, 2),
                 "slots": self.slots,
                 "slowdown": round(load.slowdown(), 3),
+                "probe_s": self.speed.probe_s if self.speed else None,
+                "speed_factor": round(self.speed.factor(PROBE_REFERENCE_S), 3)
+                if self.speed
+                else None,
             },
             "started_at": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
             "wall_seconds": round(time.time() - started, 3),

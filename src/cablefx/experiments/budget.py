@@ -282,6 +282,11 @@ class ReproduceBudget:
         return out
 
 
+#: experiments.host_speed.probe_seconds (s) on the host and in the session where the estimates
+#: below were measured; a run scales every estimate by its own probe over this one.
+#: PROVISIONAL: today's probe; the estimates are recalibrated beside it in the next commit.
+PROBE_REFERENCE_S = 0.12
+
 _QUICK_ESTIMATES = {
     # Wall seconds on a quiet 2-core machine as the stages run now (up to two side by side,
     # 1 thread each; simulate, train and timing alone): the midpoint of the two fresh quick

@@ -42,7 +42,8 @@ from cablefx.experiments._store import (
     outputs_hash,
     package_versions,
 )
-from cablefx.experiments.budget import STAGE_ORDER, ReproduceBudget, get_budget
+from cablefx.experiments.budget import PROBE_REFERENCE_S, STAGE_ORDER, ReproduceBudget, get_budget
+from cablefx.experiments.host_speed import HostSpeed
 
 BUDGET_FILE = "budget.json"
 
@@ -73,6 +74,11 @@ class Pipeline(_StageGraph, _StageRecords):
         With ``workers=None`` it caps the torch stages' threads (:meth:`stage_workers`,
         :meth:`HostLoad.threads`); always, it scales the time-left estimates
         (:meth:`HostLoad.slowdown`).
+    speed : HostSpeed, optional
+        This host's speed probe (default: measured when :meth:`run` starts, after the load).
+        It scales the time-left estimates by how much slower or faster this host is than the
+        one they were measured on (:meth:`HostSpeed.factor`), and every stage record keeps it
+        (``host_probe_s``) so that a later run can scale that stage's measured time alike.
     """
 
     def __init__(
@@ -85,6 +91,7 @@ class Pipeline(_StageGraph, _StageRecords):
         stream: Any = sys.stderr,
         slots: int | None = None,
         load: HostLoad | None = None,
+        speed: HostSpeed | None = None,
     ) -> None:
         self.stages = {s.name: s for s in stages}
         seen: set[str] = set()
@@ -104,6 +111,7 @@ class Pipeline(_StageGraph, _StageRecords):
         self.records: dict[str, dict[str, Any]] = {}
         self._alone: set[str] | None = None
         self.load = load
+        self.speed = speed
 
     # -- running ----------------------------------------------------------------------------
     def run(
@@ -157,6 +165,8 @@ class Pipeline(_StageGraph, _StageRecords):
                 )
         if self.load is None:
             self.load = HostLoad.measure()
+        if self.speed is None:
+            self.speed = HostSpeed.measure(self.load.cores, self.load.busy)
         slow = self.load.slowdown()
         if self.slots > 1:
             preload_torch()  # before the first child process: each then skips torch's import
@@ -186,9 +196,11 @@ class Pipeline(_StageGraph, _StageRecords):
         rec = self._stored(name)
         if not forced and rec and rec.get("status") == "done" and self.reusable(self.stages[name]):
             return 0.0  # reused: no time (a forced stage is redone)
+        speed = self.speed or HostSpeed(PROBE_REFERENCE_S)
         if rec and isinstance(rec.get("wall_seconds"), (int, float)):
-            return float(rec["wall_seconds"])  # measured last time: better than the preset's
-        return self.budget.estimate(name)
+            # measured last time: better than the preset's, scaled by that run's probe
+            return float(rec["wall_seconds"]) * speed.factor(rec.get("host_probe_s"))
+        return self.budget.estimate(name) * speed.factor(PROBE_REFERENCE_S)
 
     def _context_fields(self, stage: Stage, out_dir: Path, workers: int | None) -> dict[str, Any]:
         return dict(
