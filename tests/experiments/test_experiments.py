@@ -154,20 +154,66 @@ def test_encode_with_the_clean_episodes_given_equals_its_own_reload(results):
 def _control_ctx(results, name, noise_mm):
     b = tiny_budget()
     ctx = make_ctx(results, name, b, {"run": "rcen", "noise_mm": noise_mm})
-    ctx.inputs["table3"] = results / "table3_for_control"
+    ctx.inputs["train_noisy"] = results / "train_noisy"
     return ctx
 
 
 @pytest.fixture(scope="module")
-def table3_done(results):
-    from cablefx.experiments import table3
+def noisy_done(results):
+    from cablefx.experiments import train_noisy
 
     b = tiny_budget()
-    table3.run(make_ctx(results, "table3_for_control", b, experiment_config("table3", b)))
-    return results
+    res = train_noisy.run(make_ctx(results, "train_noisy", b, experiment_config("train_noisy", b)))
+    return results, res
 
 
-def test_control_reuses_table3s_noisy_headline_which_is_its_own_training(table3_done):
+def test_train_noisy_trains_every_run_at_table3s_noise(noisy_done):
+    results, res = noisy_done
+    b = tiny_budget()
+    assert res["experiment"] == "train_noisy" and len(res["rows"]) == len(b.runs)
+    for name in b.runs:
+        run = results / "train_noisy" / "runs" / f"{name}_sigma{b.noisy_mm:g}mm"
+        cfg = json.loads((run / "config.json").read_text())
+        assert cfg["noise_mm"] == b.noisy_mm, name
+        assert res["metrics"][f"{name}_mean_force_error"] > 0
+
+
+def test_train_noisy_needs_no_clean_run_and_table3_control_wait_for_it():
+    from cablefx.experiments._stages import default_stages
+
+    deps = {s.name: s.deps for s in default_stages(tiny_budget())}
+    assert deps["train_noisy"] == ("simulate", "configure")  # beside train, not after it
+    assert "train_noisy" in deps["table3"] and "train_noisy" in deps["control"]
+
+
+def test_train_noisy_refuses_a_noise_that_is_none(results):
+    from cablefx.experiments import train_noisy
+
+    b = tiny_budget()
+    config = {**experiment_config("train_noisy", b), "noisy_mm": 0.0}
+    with pytest.raises(ValueError, match="noisy_mm must be > 0"):
+        train_noisy.run(make_ctx(results, "train_noisy_bad", b, config))
+
+
+def test_table3_reads_the_noisy_half_from_train_noisy(noisy_done):
+    from cablefx.experiments import table3
+
+    results, noisy = noisy_done
+    b = tiny_budget()
+    ctx = make_ctx(results, "table3_reuse", b, experiment_config("table3", b))
+    ctx.inputs["train_noisy"] = results / "train_noisy"
+    res = table3.run(ctx)
+    assert not (ctx.out_dir / "runs").exists()  # nothing trained here
+    cols = res["columns"]
+    rows = {(r[0], r[1]): r for r in res["rows"]}
+    rcen = rows[("RCEN", b.noisy_mm)]
+    assert rcen[cols.index("source")] == f"train_noisy/runs/rcen_sigma{b.noisy_mm:g}mm"
+    assert rows[("RCEN", 0.0)][cols.index("source")] == "train/rcen"
+    want = noisy["metrics"]["rcen_mean_force_error"]
+    assert res["metrics"]["rcen_noisy_mean_force_error"] == want
+
+
+def test_control_reuses_table3s_noisy_headline_which_is_its_own_training(noisy_done):
     """At Table 3's σ the control benchmark's cable model is Table 3's noisy RCEN, and that
     run is the very one the control stage would train: the same predictions, bit for bit."""
     import numpy as np
@@ -175,10 +221,11 @@ def test_control_reuses_table3s_noisy_headline_which_is_its_own_training(table3_
     from cablefx.estimator import CableEffectEstimator
     from cablefx.experiments._stages import _control_run, _train
 
-    ctx = _control_ctx(table3_done, "control_reuse", 2.0)
+    results, _ = noisy_done
+    ctx = _control_ctx(results, "control_reuse", 2.0)
     run, source = _control_run(ctx)
-    assert run == table3_done / "table3_for_control" / "runs" / "rcen_sigma2mm"
-    assert source.startswith("table3/runs/rcen_sigma2mm")
+    assert run == results / "train_noisy" / "runs" / "rcen_sigma2mm"
+    assert source.startswith("train_noisy/runs/rcen_sigma2mm")
     fresh, _ = _train(
         ctx, "rcen", ctx.out_dir / "fresh", model="rcen", representation="efm", m=6,
         noise_mm=2.0, headline=True, feature_config=ctx.inputs["configure"] / "feature_config.json",
@@ -189,9 +236,10 @@ def test_control_reuses_table3s_noisy_headline_which_is_its_own_training(table3_
     assert np.array_equal(a, b)
 
 
-def test_control_trains_its_own_model_at_another_noise(table3_done):
+def test_control_trains_its_own_model_at_another_noise(noisy_done):
     from cablefx.experiments._stages import _control_run
 
+    table3_done, _ = noisy_done
     ctx = _control_ctx(table3_done, "control_own", 5.0)
     run, source = _control_run(ctx)
     assert run == ctx.out_dir / "rcen_5mm" and (run / "config.json").is_file()

@@ -155,7 +155,9 @@ def test_the_quick_schedule_in_critical_path_order_is_no_longer_and_topological(
     assert sorted(order) == sorted(declared)
     assert all(order.index(d) < order.index(n) for n in order for d in deps[n])
     assert makespan(secs, order, deps, alone, 2) <= makespan(secs, declared, deps, alone, 2)
-    assert order.index("table3") < order.index("table1")  # control waits on table3
+    # train_noisy -> control is as long a chain as train's: both start before the tables
+    assert {order[2], order[3]} == {"train", "train_noisy"}
+    assert order.index("train_noisy") < order.index("table1")
 
 
 def test_the_pipeline_starts_the_longest_chain_first(tmp_path):

@@ -85,7 +85,7 @@ def _tables() -> dict[str, dict[str, Any]]:
                     f / 7,
                     f / 6.7,
                     f / 5.5,
-                    "train" if s == 0 else "table3",
+                    "train" if s == 0 else "train_noisy",
                     12.0,
                 ]
             )

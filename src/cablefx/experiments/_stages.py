@@ -308,23 +308,26 @@ def _control_run(ctx: StageContext) -> tuple[Path, str]:
 
     With ``noise_mm`` > 0 the controller's camera is noisy: like the paper, the benchmark uses
     a cable model trained for those measurement conditions, the headline RCEN's network and
-    budget at σ = ``noise_mm``. Table 3's noisy half trains exactly that run when its σ is the
-    same (``budget.noisy_mm``); it is reused when its recorded settings equal the headline's
-    with only the noise changed (``run_files.training_differences``), else trained here.
+    budget at σ = ``noise_mm``. The train_noisy stage (Table 3's noisy half) trains exactly
+    that run when its σ is the same (``budget.noisy_mm``); it is reused when its recorded
+    settings equal the headline's with only the noise changed
+    (``run_files.training_differences``), else trained here.
     """
     from cablefx.estimator.run_files import training_differences
     from cablefx.estimator.training import augment_noise_mm
+    from cablefx.experiments.train_noisy import run_label
 
     name = ctx.config["run"]
     noise = float(ctx.config.get("noise_mm", 0.0))
     if noise <= 0:
         return ctx.run_dir(name), f"train/{name}"
-    label = f"{name}_sigma{noise:g}mm"
-    if "table3" in ctx.inputs:
-        candidate = Path(ctx.inputs["table3"]) / "runs" / label
+    label = run_label(name, noise)
+    if "train_noisy" in ctx.inputs:
+        candidate = Path(ctx.inputs["train_noisy"]) / "runs" / label
         same = dict(noise_mm=noise, augment_noise_mm=augment_noise_mm(noise))
         if not training_differences(candidate, ctx.run_dir(name), **same):
-            return candidate, f"table3/runs/{label} (the headline {name} at σ = {noise:g} mm)"
+            where = f"train_noisy/runs/{label}"
+            return candidate, f"{where} (the headline {name} at σ = {noise:g} mm)"
     model, representation, m = ctx.budget.runs[name]
     run_dir, _ = _train(
         ctx,
@@ -381,6 +384,14 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
         "table3": {
             **sweep,
             "runs": {k: list(v) for k, v in b.runs.items()},
+            "run_params": b.run_params,
+            "noisy_mm": b.noisy_mm,
+        },
+        # the train stage's budget (its config's headline / others) at Table 3's noise
+        "train_noisy": {
+            "runs": {k: list(v) for k, v in b.runs.items()},
+            "headline": [b.headline_max_epochs, b.headline_runs],
+            "others": [b.model_max_epochs, b.model_runs],
             "run_params": b.run_params,
             "noisy_mm": b.noisy_mm,
         },
@@ -475,10 +486,22 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
             # moved once with this (<= 6.3e-6 relative).
         ),
     ]
+    stages.append(
+        Stage(
+            "train_noisy",
+            # Only the data and the feature points: it starts beside train, off the longest
+            # chain (experiments.train_noisy; docs/experiments.md, "Wall time", part 9).
+            ("simulate", "configure"),
+            experiment_config("train_noisy", b),
+            experiment_runner("cablefx.experiments.train_noisy"),
+            ("cablefx.experiments.train_noisy", TRAINING),
+        )
+    )
     # Table 1 reads the train stage only to reuse its headline run (table1_headline_budget).
     deps = {
         "table1": ("simulate", "configure", *(("train",) if b.table1_headline_budget else ())),
         "table2": ("simulate", "configure"),
+        "table3": ("simulate", "configure", "train", "train_noisy"),
     }
     for name in EXPERIMENTS:
         mod = f"cablefx.experiments.{name}"
@@ -496,13 +519,14 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
     stages.append(
         Stage(
             "control",
-            # table3: its noisy RCEN is the one the benchmark needs (run_control); the
-            # critical-path order starts table3 right after train, so the wait costs little
-            ("simulate", "configure", "train", "table3"),
+            # train_noisy: its RCEN is the one the benchmark needs (run_control); train: the
+            # headline run that one is checked against
+            ("simulate", "configure", "train", "train_noisy"),
             # source: the modelled camera (experiments.feature_sources), cheap to run, at the
             # project camera's 60 Hz / 3 ms (CameraConfig's defaults; docs/drsmc.md). Its cable
             # model is trained at Table 3's noise (docs/drsmc.md, "The benchmark's cable
-            # model"), so Table 3's noisy headline RCEN serves, not a training of its own.
+            # model"), so Table 3's noisy headline RCEN (train_noisy's) serves, not a training
+            # of its own.
             {
                 "controllers": "all",
                 "run": "rcen",

@@ -31,7 +31,14 @@ EXPERIMENT_STAGES: tuple[str, ...] = (
 )
 
 #: Stage names in execution order (the report is always last).
-STAGE_ORDER: tuple[str, ...] = ("simulate", "configure", "train", *EXPERIMENT_STAGES, "report")
+STAGE_ORDER: tuple[str, ...] = (
+    "simulate",
+    "configure",
+    "train",
+    "train_noisy",
+    *EXPERIMENT_STAGES,
+    "report",
+)
 
 #: The models of Table 3 / Fig. 6 trained by the ``train`` stage: run name -> (model, repr, m).
 #: Representations follow the paper: RF for MLP and bi-LSTM, EFM for CNN and RCEN; PLSR0 is the
@@ -282,36 +289,37 @@ class ReproduceBudget:
         return out
 
 
-#: experiments.host_speed.probe_seconds (s) on the host and in the session where the estimates
-#: below were measured; a run scales every estimate by its own probe over this one.
-#: PROVISIONAL: today's probe; the estimates are recalibrated beside it in the next commit.
-PROBE_REFERENCE_S = 0.12
+#: experiments.host_speed.probe_seconds (s) at the start of the reproduce whose stage times
+#: are the estimates below (session 8, 285294d, pipeline.json's host.probe_s). A run scales
+#: every preset estimate by its own probe over this one (HostSpeed.factor): the first time
+#: left of session 7 showed 47 % of the wall time on a host 2.6x slower than the estimates'.
+PROBE_REFERENCE_S = 0.142137
 
 _QUICK_ESTIMATES = {
-    # Wall seconds on a quiet 2-core machine as the stages run now (up to two side by side,
-    # 1 thread each; simulate, train and timing alone): the midpoint of the two fresh quick
-    # reproduces measured on the project's 2-core host, session 5 (43d3679: 822 s) and
-    # session 6 (e6c542b: 651 s, the host ~1.3x faster that day), so that a run at either
-    # speed sees its first estimate within 25 %. The display replaces these by the measured
-    # times after one run, scales them by the host's load (experiments._schedule.HostLoad.
-    # slowdown), and its time left is the schedule's length (experiments._schedule.makespan),
-    # not their sum.
-    "simulate": 61.0,
-    "configure": 1.0,
-    # train: 1 thread beside table2 since session 7, 1.5x its 2-thread time alone (167 s)
-    "train": 250.0,
-    "table1": 216.0,
-    "table2": 241.0,
-    "table3": 261.0,
+    # Wall seconds of each stage in session 8's fresh quick reproduce (285294d, 1238 s), on
+    # the project's 2-core host with nothing else running, as the stages run now: up to two
+    # side by side with 1 thread each, simulate and timing alone. They hold for that host's
+    # speed on that day; HostSpeed scales them to this one's, HostLoad.slowdown to its load,
+    # the measured times of the last run replace them, and the time left is the schedule's
+    # length (experiments._schedule.makespan), not their sum.
+    "simulate": 120.0,
+    "configure": 3.0,
+    "train": 498.0,
+    # train_noisy: what table3 took when it still trained the noisy half itself (508 s), less
+    # the table (below)
+    "train_noisy": 505.0,
+    "table1": 400.0,
+    "table2": 459.0,
+    # table3 now only reads both halves and draws Fig. 6: its process start, mostly
+    "table3": 5.0,
     # tiny stages: mostly the start of their own process (imports, ~2-5 s)
     "fig8": 4.0,
-    "fig9": 3.0,
-    "timing": 9.0,
-    # control: the benchmark alone since session 7 (its cable model is Table 3's), 87 s
-    # measured on the session-7 host; it trained a 5 mm RCEN of its own before (199 s)
-    "control": 87.0,
-    "camera": 47.0,
-    "generalization": 18.0,
+    "fig9": 4.0,
+    "timing": 15.0,
+    # control: the benchmark alone; its cable model is train_noisy's RCEN
+    "control": 82.0,
+    "camera": 73.0,
+    "generalization": 29.0,
     "report": 1.0,
 }
 

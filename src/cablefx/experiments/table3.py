@@ -1,16 +1,16 @@
 """Table 3 / Fig. 6: rigid, PLSR0, PLSR1, MLP, CNN, bi-LSTM and RCEN on clean and noisy data.
 
 The clean half reuses the ``train`` stage's runs (their ``metrics.json``: train and held-out
-validation summaries). The noisy half trains every model again through
+validation summaries), the noisy half the ``train_noisy`` stage's: every model again through
 ``estimator.training.train`` with σ = ``noisy_mm`` on the training and validation positions
 (velocities re-derived) and exactly the train stage's budget (epoch caps, runs,
-hyperparameters, 10 % augmentation), so that clean and noisy rows are comparable; a clean run
-the train stage did not leave is trained the same way.
+hyperparameters, 10 % augmentation), so that clean and noisy rows are comparable
+(:mod:`cablefx.experiments.train_noisy`). A run either stage did not leave is trained here
+the same way.
 """
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 from typing import Any
@@ -18,6 +18,7 @@ from typing import Any
 from cablefx.experiments import _common as c
 from cablefx.experiments._figures import save_figure
 from cablefx.experiments.budget import METHOD_ORDER, in_method_order
+from cablefx.experiments.train_noisy import read_run, run_label, specs_of, train_at_noise
 
 LABELS = {
     "rigid": "rigid",
@@ -54,56 +55,13 @@ def _nodes(ctx: Any, m: int) -> list[int]:
     return list(FeatureConfig.load(Path(ctx.inputs["configure"]) / name).node_indices)
 
 
-def _train_run(ctx: Any, name: str, spec: Any, sigma: float) -> dict[str, Any]:
-    """Train run ``name`` as the train stage does, at noise σ; its train/val summaries."""
-    from cablefx.estimator.training import train
-
-    b = ctx.budget
-    model, rep, m = spec
-    headline = name == "rcen"
-    fc = Path(ctx.inputs["configure"]) / (
-        "feature_config.json" if int(m) == b.m else f"feature_config_m{m}.json"
-    )
-    out = Path(ctx.out_dir) / "runs" / f"{name}_sigma{sigma:g}mm"
-    params = dict(ctx.config.get("run_params", {}).get(name, b.run_params.get(name, {})))
-    path = train(
-        ctx.data_dir,
-        out,
-        model=model,
-        representation=rep,
-        m=int(m),
-        feature_config=fc if model != "rigid" else None,
-        noise_mm=sigma,
-        n_runs=b.headline_runs if headline else b.model_runs,
-        seed=int(ctx.seed),
-        max_epochs=b.headline_max_epochs if headline else b.model_max_epochs,
-        threads=getattr(ctx, "workers", None),
-        progress=False,
-        **params,
-    )
-    res = _read_run(path)
-    res["source"] = f"table3/runs/{out.name}"
-    return res
-
-
-def _read_run(run: Path) -> dict[str, Any]:
-    m = json.loads((run / "metrics.json").read_text())
-    cfg = json.loads((run / "config.json").read_text())
-    hist = json.loads((run / "history.json").read_text())
-    return {
-        "train": m["train"],
-        "val": m["val"],
-        "epochs": len(hist.get("val_loss", [])),
-        "fit_s": cfg.get("timing", {}).get("wall_s"),
-    }
-
-
-def _clean_from_train(ctx: Any, run: str) -> dict[str, Any] | None:
-    path = Path(ctx.inputs.get("train", "/nonexistent")) / run
+def _from_stage(ctx: Any, stage: str, folder: str, run: str) -> dict[str, Any] | None:
+    """Run ``run`` as stage ``stage`` left it in ``<stage>/<folder>``, or None without it."""
+    path = Path(ctx.inputs.get(stage, "/nonexistent")) / folder / run
     if not (path / "metrics.json").is_file():
         return None
-    res = _read_run(path)
-    res["source"] = f"train/{run}"
+    res = read_run(path)
+    res["source"] = "/".join(p for p in (stage, folder, run) if p)
     return res
 
 
@@ -123,9 +81,7 @@ def run(ctx: Any) -> dict[str, Any]:
     """
     cfg = ctx.config
     threads = c.set_threads(ctx)
-    specs = cfg["runs"]
-    if not isinstance(specs, dict):
-        specs = {k: ctx.budget.runs[k] for k in specs}
+    specs = specs_of(ctx)
     names = in_method_order(specs)
     sigma = float(cfg["noisy_mm"])
     t0 = time.perf_counter()
@@ -145,8 +101,9 @@ def run(ctx: Any) -> dict[str, Any]:
     }
     notes = (
         "noise = σ (mm) on the measured positions in training and test data (velocities "
-        "re-derived); clean rows reuse the train stage's runs, noisy rows are trained here "
-        "with the same budget. mean_force_error = mean ‖F_err‖ on held-out episodes, N."
+        "re-derived); clean rows reuse the train stage's runs, noisy rows the train_noisy "
+        "stage's, trained with the same budget. mean_force_error = mean ‖F_err‖ on "
+        "held-out episodes, N."
     )
     return c.result(
         ctx,
@@ -163,13 +120,17 @@ def _collect(
     ctx: Any, names: list[str], specs: dict[str, Any], sigma: float
 ) -> dict[tuple[str, float], dict[str, Any]]:
     """Every run's train/val summaries keyed by (name, σ mm): the clean ones from the train
-    stage where it left them, the rest trained here (clean first, then noisy)."""
+    stage and the noisy ones from the train_noisy stage where they left them, the rest
+    trained here (clean first, then noisy)."""
     results: dict[tuple[str, float], dict[str, Any]] = {}
     steps = [(n, s) for s in (0.0, sigma) for n in names]
     for k, (name, s) in enumerate(steps):
         ctx.progress(k / len(steps), f"{name} σ={s:g}")
-        reused = _clean_from_train(ctx, name) if s == 0.0 else None
-        results[(name, s)] = reused or _train_run(ctx, name, specs[name], s)
+        if s == 0.0:
+            reused = _from_stage(ctx, "train", "", name)
+        else:
+            reused = _from_stage(ctx, "train_noisy", "runs", run_label(name, s))
+        results[(name, s)] = reused or train_at_noise(ctx, name, specs[name], s)
     return results
 
 

@@ -30,6 +30,7 @@ TITLES = {
     "simulate": "Simulated data set",
     "configure": "Feature-point configuration (Algorithm 1)",
     "train": "Trained models",
+    "train_noisy": "Models trained at Table 3's noise",
     "table1": "Table 1: cable representations",
     "table2": "Table 2: RCEN under measurement noise",
     "table3": "Table 3 / Fig. 6: modelling methods",
