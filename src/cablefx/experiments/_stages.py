@@ -343,6 +343,17 @@ def _control_run(ctx: StageContext) -> tuple[Path, str]:
     return run_dir, f"control/{run_dir.name} (the headline {name} at σ = {noise:g} mm)"
 
 
+def training_config(b: ReproduceBudget) -> dict[str, Any]:
+    """The train stage's config (part of its input hash): the runs and their budget; the
+    train_noisy stage's is the same plus its noise."""
+    return {
+        "runs": {k: list(v) for k, v in b.runs.items()},
+        "headline": [b.headline_max_epochs, b.headline_runs],
+        "others": [b.model_max_epochs, b.model_runs],
+        "run_params": b.run_params,
+    }
+
+
 def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
     """The config dict each experiment gets as ``ctx.config`` (part of its input hash)."""
     sweep = {
@@ -387,14 +398,8 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
             "run_params": b.run_params,
             "noisy_mm": b.noisy_mm,
         },
-        # the train stage's budget (its config's headline / others) at Table 3's noise
-        "train_noisy": {
-            "runs": {k: list(v) for k, v in b.runs.items()},
-            "headline": [b.headline_max_epochs, b.headline_runs],
-            "others": [b.model_max_epochs, b.model_runs],
-            "run_params": b.run_params,
-            "noisy_mm": b.noisy_mm,
-        },
+        # the train stage's budget at Table 3's noise
+        "train_noisy": {**training_config(b), "noisy_mm": b.noisy_mm},
         "fig8": {"run": "rcen", "speed_threshold": 0.25},
         "fig9": {"run": "rcen"},
         "timing": {"runs": sorted(b.runs), "repeats": 200},
@@ -471,12 +476,7 @@ def default_stages(b: ReproduceBudget, finish: Sequence[StageFactory] = ()) -> l
         Stage(
             "train",
             ("simulate", "configure"),
-            {
-                "runs": {k: list(v) for k, v in b.runs.items()},
-                "headline": [b.headline_max_epochs, b.headline_runs],
-                "others": [b.model_max_epochs, b.model_runs],
-                "run_params": b.run_params,
-            },
+            training_config(b),
             run_train,
             (TRAINING,),
             # Beside table2, one torch thread each like every other stage: one thread costs
