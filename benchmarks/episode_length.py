@@ -24,7 +24,6 @@ An OUT that already holds trained runs reuses them (give every arm its own OUT).
 from __future__ import annotations
 
 import argparse
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -88,16 +87,9 @@ def _args() -> argparse.Namespace:
 def main() -> None:
     a = _args()
     root = a.out
-    root.mkdir(parents=True, exist_ok=True)
-    sim = root / "simulate"
-    if not sim.exists():
-        sim.symlink_to(a.data.resolve(), target_is_directory=True)
+    sim, fc = lc.arm_root(root, a.data, a.feature_config)
     wall: dict[str, float] = {}
-    if a.feature_config is not None:
-        (root / "configure").mkdir(parents=True, exist_ok=True)
-        fc = root / "configure" / "feature_config.json"
-        shutil.copyfile(a.feature_config, fc)
-    else:
+    if fc is None:
         t0 = time.time()
         fc = cq.configure(root)
         wall["configure"] = time.time() - t0

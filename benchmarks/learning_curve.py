@@ -59,6 +59,21 @@ def fixed_split(n_train: int):
     return split
 
 
+def arm_root(root: Path, data: Path, feature_config: Path | None) -> tuple[Path, Path | None]:
+    """Make an arm's OUT: ``data`` linked as its simulate stage, a given feature config copied
+    as its configure stage's. Returns (the simulate folder, the feature config or None)."""
+    root.mkdir(parents=True, exist_ok=True)
+    sim = root / "simulate"
+    if not sim.exists():
+        sim.symlink_to(data.resolve(), target_is_directory=True)
+    if feature_config is None:
+        return sim, None
+    (root / "configure").mkdir(parents=True, exist_ok=True)
+    fc = root / "configure" / "feature_config.json"
+    shutil.copyfile(feature_config, fc)
+    return sim, fc
+
+
 def train_pair(
     root: Path,
     sim: Path,
@@ -120,17 +135,10 @@ def _args() -> argparse.Namespace:
 def main() -> None:
     a = _args()
     root = a.out
-    root.mkdir(parents=True, exist_ok=True)
     load.split_episodes = fixed_split(a.n_train)
-    sim = root / "simulate"
-    if not sim.exists():
-        sim.symlink_to(a.data.resolve(), target_is_directory=True)
+    sim, fc = arm_root(root, a.data, a.feature_config)
     wall: dict[str, float] = {}
-    if a.feature_config is not None:
-        (root / "configure").mkdir(parents=True, exist_ok=True)
-        fc = root / "configure" / "feature_config.json"
-        shutil.copyfile(a.feature_config, fc)
-    else:
+    if fc is None:
         t0 = time.time()
         load.split_episodes = fixed_split(64)  # Algorithm 1 on the quick training split
         fc = cq.configure(root)
