@@ -58,17 +58,21 @@ def _ctx(root: Path, name: str, budget, workers: int, config=None) -> StageConte
                         budget=budget, results_dir=root, seed=0, workers=workers)  # fmt: skip
 
 
+def pooled(rows: list[tuple[float, float, float]]) -> tuple[float, float]:
+    """Force / torque error ratios of the union of speed bins given as (frames, force ratio,
+    torque ratio): Eq. 6 is a mean over frames, so the frame-weighted mean of the bins."""
+    n, f, t = (np.array(c, dtype=float) for c in zip(*rows, strict=True))
+    return float(n @ f / n.sum()), float(n @ t / n.sum())
+
+
 def slow_ratios(ctx: StageContext, top: float = 0.25) -> tuple[float, float]:
     """RCEN's force / torque error ratios over the validation frames whose ±0.5 s window speed
-    is <= ``top`` m/s: Fig. 9's bins up to ``top`` pooled (Eq. 6 is a mean over frames, so the
-    frame-weighted mean of the bins is the ratio of their union)."""
+    is <= ``top`` m/s: Fig. 9's bins up to ``top`` pooled."""
     res = fig9.run(ctx)
     col = {name: k for k, name in enumerate(res["columns"])}
     rows = [r for r in res["rows"] if float(str(r[col["bin_m_s"]]).split("–")[-1]) <= top]
-    n = np.array([r[col["n_samples"]] for r in rows], dtype=float)
-    f = np.array([r[col["error_ratio_force"]] for r in rows], dtype=float)
-    t = np.array([r[col["error_ratio_torque"]] for r in rows], dtype=float)
-    return float(n @ f / n.sum()), float(n @ t / n.sum())
+    return pooled([(r[col["n_samples"]], r[col["error_ratio_force"]],
+                    r[col["error_ratio_torque"]]) for r in rows])  # fmt: skip
 
 
 def configure(root: Path) -> Path:
@@ -174,9 +178,37 @@ def _data(a: argparse.Namespace, root: Path, wall: dict) -> float:
     return dur
 
 
+def train_quick(
+    sim: Path,
+    out: Path,
+    name: str,
+    model: str,
+    rep: str,
+    fc: Path,
+    *,
+    epochs: int | None = None,
+    threads: int = 1,
+    seed: int = 0,
+    overrides: dict | None = None,
+    **extra,
+) -> float:
+    """Train run ``name`` ("rcen": the headline budget, else the other models') at the quick
+    train stage's budget into ``out``: its ``run_params`` updated by ``overrides``, ``epochs``
+    replacing the headline's; ``extra`` goes to ``train``. Prints and returns the wall s."""
+    budget, head = BUDGETS["quick"], name == "rcen"
+    t0 = time.time()
+    train(sim, out, model=model, representation=rep, m=M, seed=seed, feature_config=fc,
+          threads=threads, n_runs=budget.headline_runs if head else budget.model_runs,
+          max_epochs=(epochs or budget.headline_max_epochs) if head else budget.model_max_epochs,
+          gripper_velocity=budget.gripper_velocity, progress=False,
+          **extra, **{**budget.run_params.get(name, {}), **(overrides or {})})  # fmt: skip
+    wall = time.time() - t0
+    print(f"train {out.name}: {wall:.0f} s", flush=True)
+    return wall
+
+
 def _train_runs(a: argparse.Namespace, root: Path, fc: Path, wall: dict) -> list[tuple]:
     """(plsr1 name, rcen name) pairs to compare: the baseline's copied in, the trained ones."""
-    budget = BUDGETS["quick"]
     pairs = []
     if a.baseline is not None:
         for name in ("plsr1", "rcen"):
@@ -188,19 +220,11 @@ def _train_runs(a: argparse.Namespace, root: Path, fc: Path, wall: dict) -> list
         pairs.append(("plsr1", "rcen"))
     suffix = ("_axis" if a.tool_axis else "") + a.suffix
     for name, (model, rep) in {"plsr1": ("plsr", "rf"), "rcen": ("rcen", a.representation)}.items():
-        t0 = time.time()
-        head = name == "rcen"  # the train stage's budget of each run
-        train(root / "simulate", root / "train" / f"{name}{suffix}", model=model,
-              representation=rep, m=M, noise_mm=0.0, seed=0, feature_config=fc,
-              history=a.history if head else 1,
-              threads=a.threads or a.workers,
-              n_runs=budget.headline_runs if head else budget.model_runs,
-              max_epochs=(a.epochs or budget.headline_max_epochs) if head
-              else budget.model_max_epochs,
-              gripper_velocity=budget.gripper_velocity, progress=False, tool_axis=a.tool_axis,
-              **budget.run_params.get(name, {}))  # fmt: skip
-        wall[f"train {name}{suffix}"] = time.time() - t0
-        print(f"train {name}{suffix}: {wall[f'train {name}{suffix}']:.0f} s", flush=True)
+        wall[f"train {name}{suffix}"] = train_quick(
+            root / "simulate", root / "train" / f"{name}{suffix}", name, model, rep, fc,
+            epochs=a.epochs, threads=a.threads or a.workers, noise_mm=0.0,
+            history=a.history if name == "rcen" else 1, tool_axis=a.tool_axis,
+        )  # fmt: skip
     pairs.append((f"plsr1{suffix}", f"rcen{suffix}"))
     return pairs
 

@@ -28,8 +28,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import cover_quick as cq  # noqa: E402
@@ -38,13 +36,11 @@ from cablefx.estimator.evaluate import evaluate  # noqa: E402
 
 
 def slow_windows(result: dict, top: float = 0.25) -> tuple[float, float]:
-    """Force / torque error ratios pooled over the window-speed bins up to ``top`` m/s (Eq. 6
-    is a mean over frames, so the frame-weighted mean of the bins is their union's ratio)."""
+    """Force / torque error ratios over the frames whose window speed is <= ``top`` m/s:
+    ``evaluate``'s window-speed bins up to ``top`` pooled."""
     rows = [r for r in result["by_window_speed"] if r["hi"] <= top and r["n_samples"]]
-    n = np.array([r["n_samples"] for r in rows], dtype=float)
-    f = np.array([r["force_error_ratio"] for r in rows])
-    t = np.array([r["torque_error_ratio"] for r in rows])
-    return float(n @ f / n.sum()), float(n @ t / n.sum())
+    return cq.pooled([(r["n_samples"], r["force_error_ratio"], r["torque_error_ratio"])
+                      for r in rows])  # fmt: skip
 
 
 def score(root: Path, name: str, data: Path) -> str:

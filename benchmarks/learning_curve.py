@@ -35,7 +35,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import cablefx.data.load as load  # noqa: E402
 import cover_quick as cq  # noqa: E402
-from cablefx.estimator.training import train  # noqa: E402
 from cablefx.experiments import generalization as g  # noqa: E402
 from cablefx.experiments.budget import PRESETS as BUDGETS  # noqa: E402
 
@@ -86,25 +85,23 @@ def train_pair(
     """Train PLSR1 (RF) and the headline RCEN (EFM) on ``sim`` at the quick budget into
     ``root/train/{plsr1,rcen}`` (``epochs`` / ``channels`` override RCEN's); a run that is
     already there is kept (a resumed arm). Returns the wall seconds per training."""
-    budget = BUDGETS["quick"]
-    params = dict(budget.run_params.get("rcen", {}))
-    if channels:
-        params["channels"] = channels
     wall: dict[str, float] = {}
     for name, model, rep in (("plsr1", "plsr", "rf"), ("rcen", "rcen", "efm")):
-        head = name == "rcen"
         if (root / "train" / name / "metrics.json").exists():
             continue  # trained by an earlier call with the same OUT (the arm is resumed)
-        t0 = time.time()
-        train(sim, root / "train" / name, model=model, representation=rep, m=cq.M,
-              feature_config=fc, seed=seed, threads=threads,
-              n_runs=budget.headline_runs if head else budget.model_runs,
-              max_epochs=(epochs or budget.headline_max_epochs) if head
-              else budget.model_max_epochs,
-              gripper_velocity=budget.gripper_velocity, progress=False,
-              **(params if head else budget.run_params.get(name, {})))  # fmt: skip
-        wall[f"train {name}"] = time.time() - t0
-        print(f"train {name}: {wall[f'train {name}']:.0f} s", flush=True)
+        over = {"channels": channels} if name == "rcen" and channels else None
+        wall[f"train {name}"] = cq.train_quick(
+            sim,
+            root / "train" / name,
+            name,
+            model,
+            rep,
+            fc,
+            epochs=epochs,
+            threads=threads,
+            seed=seed,
+            overrides=over,
+        )
     return wall
 
 
