@@ -15,6 +15,7 @@ figure is ``cablefx.estimator.evaluate``'s, the deployed path's offline mode.
 
     python benchmarks/episode_length.py TRAIN_DATA OUT --test NAME=DATA [--test ...]
         [--feature-config FILE] [--epochs E] [--channels C] [--seed S] [--generalization]
+        [--mirror]
 
 Per test set it prints RCEN's whole-set force / torque error ratios, the ratios over the
 frames whose ±0.5 s window speed is <= 0.25 m/s, and RCEN's mean force error below PLSR1's.
@@ -72,6 +73,7 @@ def _args() -> argparse.Namespace:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--generalization", action="store_true", help="also the stage's rows")
+    ap.add_argument("--mirror", action="store_true", help="train with the mirror images")
     a = ap.parse_args()
     tests = [t.split("=", 1) for t in a.test]
     if any(len(t) != 2 or not Path(t[1]).is_dir() for t in tests):
@@ -89,7 +91,8 @@ def main() -> None:
         t0 = time.time()
         fc = cq.configure(root)
         wall["configure"] = time.time() - t0
-    wall.update(lc.train_pair(root, sim, fc, a.epochs, a.channels, a.seed, a.threads))
+    extra = {"mirror": True} if a.mirror else {}
+    wall.update(lc.train_pair(root, sim, fc, a.epochs, a.channels, a.seed, a.threads, **extra))
     cq._report_pair(root, "plsr1", "rcen", 1)  # the data set's own validation split
     for name, data in a.test:
         print(score(root, name, data), flush=True)

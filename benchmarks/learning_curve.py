@@ -81,10 +81,12 @@ def train_pair(
     channels: int | None = None,
     seed: int = 0,
     threads: int = 1,
+    **extra,
 ) -> dict[str, float]:
     """Train PLSR1 (RF) and the headline RCEN (EFM) on ``sim`` at the quick budget into
-    ``root/train/{plsr1,rcen}`` (``epochs`` / ``channels`` override RCEN's); a run that is
-    already there is kept (a resumed arm). Returns the wall seconds per training."""
+    ``root/train/{plsr1,rcen}`` (``epochs`` / ``channels`` override RCEN's; ``extra`` goes to
+    both ``train`` calls); a run that is already there is kept (a resumed arm). Returns the
+    wall seconds per training."""
     wall: dict[str, float] = {}
     for name, model, rep in (("plsr1", "plsr", "rf"), ("rcen", "rcen", "efm")):
         if (root / "train" / name / "metrics.json").exists():
@@ -101,6 +103,7 @@ def train_pair(
             threads=threads,
             seed=seed,
             overrides=over,
+            **extra,
         )
     return wall
 

@@ -57,6 +57,16 @@ def test_train_tool_axis_is_recorded(data, tmp_path, capsys):
     assert on["input_shape"] == [off["input_shape"][0] + 6]  # RF: one point more
 
 
+def test_train_mirror_is_recorded(data, tmp_path, capsys):
+    run = tmp_path / "mirror"
+    argv = ["train", "--data", str(data), "--model", "plsr", "--repr", "rf", "--m", "4",
+            "--param", "n_components=3", "--out", str(run), "--mirror"]  # fmt: skip
+    assert main(argv) == 0
+    assert "mirror images" in capsys.readouterr().out
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["mirror"] is True and cfg["n_mirrored_samples"] == cfg["n_train_samples"] > 0
+
+
 @pytest.mark.parametrize(
     "extra, needle",
     [

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from tests.estimator.conftest import PLSR
 
 import cablefx.models as M
 from cablefx import CableEffectEstimator
@@ -103,3 +104,16 @@ def test_onnx_export_and_estimator(rcen_run, data_dir):
     b = CableEffectEstimator.load(rcen_run, onnx=True)
     p = ds.episodes[0]["node_pos"][:, list(a.node_indices)]
     np.testing.assert_allclose(b.predict(p), a.predict(p), atol=1e-5)
+
+
+def test_mirror_images_double_the_training_samples(tmp_path, data_dir, plsr_run):
+    out = train(data_dir, tmp_path / "mirror", mirror=True, progress=False,
+                gripper_velocity="difference", **PLSR)  # fmt: skip
+    cfg = json.loads((out / "config.json").read_text())
+    base = json.loads((plsr_run / "config.json").read_text())
+    assert cfg["mirror"] is True and base["mirror"] is False and base["n_mirrored_samples"] == 0
+    assert cfg["n_mirrored_samples"] == cfg["n_train_samples"] == base["n_train_samples"]
+    assert cfg["n_val_samples"] == base["n_val_samples"]  # the validation stays as measured
+    with pytest.raises(ConfigError, match="mirror must be True or False"):
+        train(data_dir, tmp_path / "bad", mirror="yes", **PLSR)
+    assert not (tmp_path / "bad").exists()

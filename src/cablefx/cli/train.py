@@ -48,6 +48,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "orientation=); default: cablefx.estimator.feature_path.DEFAULT_TOOL_AXIS "
         "(docs/estimator.md, 'The tool axis')",
     )  # fmt: skip
+    parser.add_argument(
+        "--mirror", action="store_true",
+        help="also train on the training episodes' mirror images through the base frame's "
+        "y = 0 plane: twice the samples from the same data, exact for an achiral cable under "
+        "gravity along -z (docs/trajectories.md, 'Mirror images as training data')",
+    )  # fmt: skip
     parser.add_argument("--force", action="store_true", help="retrain a finished run")
     parser.add_argument("--no-progress", action="store_true")
 
@@ -118,6 +124,7 @@ def run(args: argparse.Namespace) -> int:
         history=parse_int("--history", args.history, R.HISTORY),
         gripper_velocity=gripper,
         tool_axis=DEFAULT_TOOL_AXIS if args.tool_axis is None else args.tool_axis,
+        mirror=args.mirror,
         **params,
     )
     if existed and not args.force:
@@ -127,7 +134,8 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{out}: {cfg['model']} / {cfg['representation']}, nodes {cfg['node_indices']}, "
         f"gripper velocity {cfg.get('gripper_velocity', 'legacy')}, tool axis "
-        f"{'on' if cfg.get('tool_axis') else 'off'}; "
+        f"{'on' if cfg.get('tool_axis') else 'off'}"
+        f"{', mirror images' if cfg.get('mirror') else ''}; "
         f"val mean |F err| {val['force_mae_N']:.3f} N, |T err| {val['torque_mae_Nm']:.4f} N·m, "
         f"error ratio F {100 * val['force_error_ratio']:.1f} % T "
         f"{100 * val['torque_error_ratio']:.1f} %; {cfg['timing']['wall_s']:.1f} s wall"

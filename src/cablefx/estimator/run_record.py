@@ -74,6 +74,8 @@ def _run_record(
         "seed": int(s.seed),
         "n_train_samples": xy.n_train,
         "n_augmented_samples": xy.n_aug,
+        "mirror": bool(s.mirror),
+        "n_mirrored_samples": xy.n_mirror,
         "n_val_samples": len(xy.y_val),
         # The truth: every velocity is re-derived from the (noisy) positions by the feature
         # path; node 0 from the twist only in "twist" mode.

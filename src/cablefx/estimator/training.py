@@ -37,6 +37,7 @@ from cablefx.estimator.training_samples import (  # the samples; re-exported for
     _Settings,
     augment_noise_mm,
     augment_samples,
+    mirror_samples,
     run_arc,
 )
 
@@ -46,6 +47,7 @@ __all__ = [
     "RUN_FORMAT_VERSION",
     "augment_noise_mm",
     "augment_samples",
+    "mirror_samples",
     "info_hash",
     "is_complete_run",
     "run_arc",
@@ -90,6 +92,7 @@ def train(
     point_filter: str = DEFAULT_POINT_FILTER,
     camera_model: Any = None,
     tool_axis: bool = DEFAULT_TOOL_AXIS,
+    mirror: bool = False,
     **model_params: Any,
 ) -> Path:
     """Train a cable effect model on a data set and write a run directory.
@@ -155,6 +158,13 @@ def train(
         Give the model the clamp axis as one more point (the episodes' ``clamp_quat``;
         ``predict``/``step`` then need ``orientation=``): docs/estimator.md, "The tool axis".
         Recorded in config.json (``tool_axis``, ``tool_axis_length_m``).
+    mirror : bool
+        Add the training episodes' mirror images through the base frame's y = 0 plane
+        (``cablefx.data.mirror``): twice the training samples from the same simulation, each
+        one a physical episode of the same distribution when the set-up is symmetric about
+        y = 0 (the generator's default). The validation episodes stay as measured. Recorded in
+        config.json (``mirror``, ``n_mirrored_samples``); docs/trajectories.md, "Mirror images
+        as training data".
     **model_params
         Hyperparameters of the model (``channels=32``, ``patience=10``, ...).
 
@@ -178,9 +188,11 @@ def train(
         raise ConfigError(f"point_filter must be one of {POINT_FILTERS}, got {point_filter!r}")
     if not isinstance(tool_axis, bool):
         raise ConfigError(f"tool_axis must be True or False, got {tool_axis!r}")
+    if not isinstance(mirror, bool):
+        raise ConfigError(f"mirror must be True or False, got {mirror!r}")
     s = _Settings(data_dir, representation, noise_mm, missing, augment, seed, history,
                   val_fraction, gripper_velocity, point_filter, camera_model,
-                  tool_axis and representation != RIGID)  # fmt: skip
+                  tool_axis and representation != RIGID, mirror)  # fmt: skip
 
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     import torch

@@ -107,6 +107,34 @@ def run_arc(ds: Any, node_indices: Sequence[int]) -> list[float] | None:
     return None if arc is None else [float(a) for a in arc[list(node_indices)]]
 
 
+def mirror_samples(
+    episodes: list[dict[str, np.ndarray]], index: Sequence[int], build: Any
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """The episodes' mirror images through the y = 0 plane, encoded by ``build``.
+
+    Each mirror image is a physical episode (``cablefx.data.mirror``): as measured, noise and
+    missing points included (mirrored with them), so ``train`` and the Table 1 rows get the
+    same extra samples from the same function.
+
+    Parameters
+    ----------
+    episodes : list of dict
+        Training episodes as loaded (``EPISODE_FEATURES``), not changed.
+    index : sequence of int
+        Their generation indices (passed to ``build`` with them).
+    build : callable
+        Episodes, indices → ``(X, y, info)`` (``build_xy`` with the run's settings).
+
+    Returns
+    -------
+    X, y, n : the mirrored inputs, their targets (n, 6) [N; N·m] and n.
+    """
+    from cablefx.data.mirror import mirror_episode
+
+    X, y, _ = build([mirror_episode(e) for e in episodes], index)
+    return X, y, len(y)
+
+
 def augment_samples(
     clean_eps: list[dict[str, np.ndarray]],
     train_index: Sequence[int],
@@ -193,12 +221,14 @@ class _Settings:
     point_filter: str = DEFAULT_POINT_FILTER
     camera_model: Any = None
     tool_axis: bool = False
+    mirror: bool = False
 
 
 @dataclass(frozen=True)
 class _Samples:
     """Training and validation samples; the first ``n_train`` of ``X``/``y`` are the
-    encoded training frames, the ``n_aug`` after them the augmentation."""
+    encoded training frames, the ``n_aug`` after them the augmentation, the ``n_mirror`` after
+    those the training episodes' mirror images."""
 
     X: np.ndarray
     y: np.ndarray
@@ -207,6 +237,7 @@ class _Samples:
     n_train: int
     n_aug: int
     aug_noise: float
+    n_mirror: int = 0
 
 
 def _load_split(
@@ -268,4 +299,8 @@ def _samples(s: _Settings, ds: Any, fc: Any) -> _Samples:
         )
         Xa, ya, n_aug = augment_samples(clean, ds.train_index, aug_noise, s.augment, s.seed, build)
         X, y = np.concatenate([X, Xa]), np.concatenate([y, ya])
-    return _Samples(X, y, X_val, y_val, n_train, n_aug, aug_noise)
+    n_mirror = 0
+    if s.mirror:
+        Xm, ym, n_mirror = mirror_samples(ds.train, ds.train_index, build)
+        X, y = np.concatenate([X, Xm]), np.concatenate([y, ym])
+    return _Samples(X, y, X_val, y_val, n_train, n_aug, aug_noise, n_mirror)
