@@ -71,6 +71,7 @@ def test_table1_can_take_the_headline_budget():
     assert cfg["max_epochs"] == quick.headline_max_epochs
     assert cfg["max_samples"] == 0
     assert cfg["model_params"]["rcen"] == quick.run_params["rcen"]
+    assert cfg["mirror"] is quick.headline_mirror is True  # as the headline it may reuse
     # Table 2 keeps the cheaper sweep budget.
     t2 = experiment_config("table2", quick)
     assert t2["max_epochs"] == quick.sweep_max_epochs

@@ -70,6 +70,7 @@ def test_every_keyword_reaches_train(tmp_path, monkeypatch):
     assert path == tmp_path / "rcen"
     assert seen["noise_mm"] == 0.0 and seen["max_epochs"] == budget.headline_max_epochs
     assert seen["channels"] == budget.run_params["rcen"]["channels"]  # the model's own
+    assert seen["mirror"] is budget.headline_mirror is True  # the quick headline's mirror images
     assert set(kwargs) < set(seen)
 
 

@@ -61,6 +61,7 @@ def encode(
     augment: float = 0.0,
     seed: int = 0,
     clean: list[dict[str, np.ndarray]] | None = None,
+    mirror: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """X, y, info of one split, through the feature path ``train`` uses. ``of``/``rf`` given as
     ``"of_map"``/``"rf_map"`` become (N, 6, 1, m) maps: the same vector, points along one row,
@@ -71,9 +72,11 @@ def encode(
     covers the un-augmented samples only. The augmentation re-encodes the *clean* training
     episodes: ``clean`` gives them (``load_split(root, 0, seed).train``, loaded once by a
     caller that encodes many noise levels), else they are loaded here when ``ds`` is noisy.
+    ``mirror`` (training split) appends the episodes' mirror images after that, as ``train``
+    does (``estimator.training.mirror_samples``).
     """
     from cablefx.estimator.features import build_xy
-    from cablefx.estimator.training import augment_noise_mm, augment_samples
+    from cablefx.estimator.training import augment_noise_mm, augment_samples, mirror_samples
 
     flat = representation.endswith("_map")
     rep = representation[: -len("_map")] if flat else representation
@@ -94,6 +97,9 @@ def encode(
             clean = load_split(ds.root, 0.0, ds.seed).train
         Xa, ya, _ = augment_samples(clean, ds.train_index, noise, augment, seed, build)
         X, y = np.concatenate([X, Xa]), np.concatenate([y, ya])
+    if mirror and split == "train":
+        Xm, ym, _ = mirror_samples(eps, idx, build)
+        X, y = np.concatenate([X, Xm]), np.concatenate([y, ym])
     if flat:  # [p1, v1, ..., pm, vm] → channels = the 6 components, width = the points
         X = np.ascontiguousarray(X.reshape(len(X), -1, 6).transpose(0, 2, 1)[:, :, None, :])
     return X, y, info

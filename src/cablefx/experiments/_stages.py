@@ -75,6 +75,7 @@ def _train(
         threads=ctx.workers,
         progress=False,
         gripper_velocity=b.gripper_velocity,
+        mirror=b.headline_mirror and headline,
     )
     # Model hyperparameters go to train's **model_params (they are the model's own names).
     params = b.run_params.get(name, {})
@@ -351,6 +352,8 @@ def training_config(b: ReproduceBudget) -> dict[str, Any]:
         "headline": [b.headline_max_epochs, b.headline_runs],
         "others": [b.model_max_epochs, b.model_runs],
         "run_params": b.run_params,
+        # only when set, so that the stages of a budget without it keep their input hashes
+        **({"headline_mirror": True} if b.headline_mirror else {}),
     }
 
 
@@ -372,6 +375,7 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
             max_samples=0,
             model_params={"rcen": dict(b.run_params.get("rcen", {}))},
             reuse_run="rcen",
+            **({"mirror": True} if b.headline_mirror else {}),
         )
     return {
         # (representation, points): "all" = every node, "configured" = Algorithm 1's m points.

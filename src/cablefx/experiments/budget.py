@@ -125,6 +125,11 @@ class ReproduceBudget:
     cable : CableSpec or None
         The simulated cable (``reproduce --cable``); None: the simulator's default. It enters
         the simulate stage's configuration, so a different cable never reuses cached stages.
+    headline_mirror : bool
+        Train every headline-budget RCEN (the train, train_noisy and control stages', Table 1's
+        rows at the headline budget) with the training episodes' mirror images too
+        (``train(..., mirror=True)``, ``cablefx.data.mirror``): twice the samples per epoch
+        from the same simulation (the quick preset runs 18 headline epochs with it, not 30).
     """
 
     preset: str
@@ -150,6 +155,7 @@ class ReproduceBudget:
     table1_headline_budget: bool = False
     gripper_velocity: str = "twist"
     cable: CableSpec | None = None
+    headline_mirror: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.cable, dict):  # from budget.json
@@ -172,6 +178,10 @@ class ReproduceBudget:
             _pos_int(name, getattr(self, name))
         _pos_int("m", self.m, 2)
         _pos_int("sweep_max_samples", self.sweep_max_samples, 0)
+        if not isinstance(self.headline_mirror, bool):
+            raise ConfigError(
+                f"budget headline_mirror must be true or false, got {self.headline_mirror!r}"
+            )
         if not isinstance(self.table1_headline_budget, bool):
             raise ConfigError(
                 f"budget table1_headline_budget must be true or false, "
@@ -252,7 +262,8 @@ class ReproduceBudget:
             (
                 "headline RCEN",
                 f"early stopping, ≤ {self.headline_max_epochs} epochs, "
-                f"best of {self.headline_runs} run(s)",
+                f"best of {self.headline_runs} run(s)"
+                + (", with the training episodes' mirror images" if self.headline_mirror else ""),
             ),
             (
                 "other Table 3 models",
@@ -328,7 +339,8 @@ _QUICK_ESTIMATES = {
 #: (conv cost ∝ channels²). With a constant rate and patience 3 it stopped at ~25 epochs while
 #: the validation loss still fell (bs 512, lr 2e-3); a cosine decay of lr 2e-3 over the whole
 #: 30-epoch cap (headline_max_epochs) at batch 256 cut the held-out mean force error from
-#: 0.485 to 0.337 N (docs/models.md, "Headline training budget"). Patience 6 is a guard only:
+#: 0.485 to 0.337 N (docs/models.md, "Headline training budget"; the cap is 18 epochs of twice
+#: the samples since the mirror images, headline_mirror). Patience 6 is a guard only:
 #: under the decaying rate the validation loss never went > 3 epochs without a new best.
 #: The paper preset keeps the models' defaults, plus the same schedule for the headline.
 _QUICK_RUN_PARAMS: dict[str, dict[str, Any]] = {
@@ -356,8 +368,13 @@ _PRESET_FIELDS: dict[str, tuple[Any, Any]] = {
     "episode_duration": (12.5, 25.0),
     "configure_max_samples": (50_000, 200_000),
     # The cosine schedule spans the cap, so the cap sets the length of the decay; the paper's
-    # headline patience is 20 % of its cap.
-    "headline_max_epochs": (30, 200),
+    # headline patience is 20 % of its cap. The quick headline trains on the mirror images too
+    # (twice the samples per epoch, ~1.9x the epoch's wall time): 18 epochs beat 30 without
+    # them everywhere for ~1.1x the headline trainings, ~5 % of the reproduce; 20 epochs cost
+    # +10.5 % (docs/trajectories.md, "Mirror images as training data"). The paper preset keeps
+    # the paper's data.
+    "headline_max_epochs": (18, 200),
+    "headline_mirror": (True, False),
     "headline_runs": (1, 5),
     "model_max_epochs": (15, 500),
     "model_runs": (1, 5),

@@ -47,6 +47,7 @@ def _same_run(
     params: dict[str, Any],
     augment: float,
     n_train: int,
+    mirror: bool = False,
 ) -> Path | str:
     """The ``train`` stage's run that *is* this row's training, or why there is none.
 
@@ -83,18 +84,20 @@ def _same_run(
         "noise_mm": 0.0,
         "missing": 0.0,
         "augment": augment,
+        "mirror": mirror,
         "seed": int(ctx.seed),
         "history": 1,
         "gripper_velocity": DEFAULT_GRIPPER_VELOCITY,
-        "n_train_samples+n_augmented_samples": n_train,
+        "n_train_samples+n_augmented_samples+n_mirrored_samples": n_train,
         "data.info_hash": info_hash(ctx.data_dir),
         "data.train_index": list(ds.train_index),
         "data.val_index": list(ds.val_index),
     }
     data = cfg.get("data") or {}
     have = {k: cfg.get(k) for k in want}
-    have["n_train_samples+n_augmented_samples"] = (cfg.get("n_train_samples") or 0) + (
-        cfg.get("n_augmented_samples") or 0
+    have["mirror"] = bool(cfg.get("mirror", False))  # runs made before it existed: False
+    have["n_train_samples+n_augmented_samples+n_mirrored_samples"] = sum(
+        cfg.get(k) or 0 for k in ("n_train_samples", "n_augmented_samples", "n_mirrored_samples")
     )
     for k in ("info_hash", "train_index", "val_index"):
         have[f"data.{k}"] = data.get(k)
@@ -109,7 +112,8 @@ def run(ctx: Any) -> dict[str, Any]:
     ----------
     ctx : StageContext
         ``ctx.config``: ``model`` (default rcen), ``rows`` [[repr, "all"|"configured"], ...],
-        ``max_epochs``, ``n_runs``, ``max_samples`` (training frames per row), ``model_params``.
+        ``max_epochs``, ``n_runs``, ``max_samples`` (training frames per row), ``model_params``,
+        ``mirror`` (the training episodes' mirror images too, as ``train(..., mirror=True)``).
 
     Returns
     -------
@@ -124,14 +128,17 @@ def run(ctx: Any) -> dict[str, Any]:
     t0 = time.perf_counter()
     ds = c.load_split(ctx.data_dir, 0.0, ctx.seed)
     augment = float(cfg.get("augment", 0.1))
+    mirror = bool(cfg.get("mirror", False))
     rows, metrics, reused = [], {}, {}
     for k, (rep, points) in enumerate(cfg["rows"]):
         ctx.progress(k / len(cfg["rows"]), f"{rep} {points}")
         nodes = c.node_indices(ctx, points)
-        Xtr, ytr, _ = c.encode(ds, "train", nodes, _rep_for_map(rep), augment, ctx.seed)
+        Xtr, ytr, _ = c.encode(
+            ds, "train", nodes, _rep_for_map(rep), augment, ctx.seed, mirror=mirror
+        )
         Xv, yv, _ = c.encode(ds, "val", nodes, _rep_for_map(rep))
         train_xy = c.subsample(Xtr, ytr, n_max, ctx.seed)
-        run = _same_run(ctx, ds, model, rep, nodes, params, augment, len(train_xy[1]))
+        run = _same_run(ctx, ds, model, rep, nodes, params, augment, len(train_xy[1]), mirror)
         if isinstance(run, Path):
             fit = c.eval_run(run, train_xy, (Xv, yv))
             reused[f"{rep} {points}"] = f"train/{run.name}"

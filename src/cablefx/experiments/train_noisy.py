@@ -80,6 +80,7 @@ def train_at_noise(ctx: Any, name: str, spec: Any, sigma: float) -> dict[str, An
         max_epochs=b.headline_max_epochs if headline else b.model_max_epochs,
         threads=getattr(ctx, "workers", None),
         progress=False,
+        mirror=b.headline_mirror and headline,
         **params,
     )
     res = read_run(path)
