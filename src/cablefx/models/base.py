@@ -111,6 +111,9 @@ class CableEffectModel(RegressorMixin, BaseEstimator):
 
     name: ClassVar[str] = ""
     saved_state_keys: ClassVar[frozenset[str]] = frozenset()
+    #: Whether ``fit`` takes ``augment=`` (models trained by mini-batches; their ``_fit`` then
+    #: accepts an ``augment`` keyword).
+    supports_augment: ClassVar[bool] = False
 
     def fit(
         self,
@@ -119,6 +122,8 @@ class CableEffectModel(RegressorMixin, BaseEstimator):
         X_val: Any = None,
         y_val: Any = None,
         sample_weight: Any = None,
+        *,
+        augment: Any = None,
     ) -> CableEffectModel:
         """Fit the model.
 
@@ -134,11 +139,23 @@ class CableEffectModel(RegressorMixin, BaseEstimator):
             (they split 20 % off ``X`` when it is missing) and ignored by linear models.
         sample_weight : array_like, shape (N,), optional
             Non-negative per-sample weights.
+        augment : callable, optional
+            A per-mini-batch augmentation of the training samples,
+            ``augment(X_batch, y_batch, generator) -> (X_batch, y_batch)`` on torch tensors
+            (e.g. :class:`~cablefx.models.augment.YawAugment`), for the models trained by
+            mini-batches (``supports_augment``); the others refuse it.
 
         Returns
         -------
         self
         """
+        if augment is not None and not type(self).supports_augment:
+            raise ConfigError(
+                f"model {self.name!r} is not trained by mini-batches, so it cannot take a "
+                "per-batch augmentation (augment=); the networks can (mlp, cnn, bilstm, rcen)"
+            )
+        if augment is not None and not callable(augment):
+            raise ConfigError(f"augment must be callable, got {type(augment).__name__}")
         X = as_features(X, "X")
         y = as_wrench(y, X.shape[0], "y")
         X = self._check_input_shape(X, fitting=True)
@@ -157,7 +174,12 @@ class CableEffectModel(RegressorMixin, BaseEstimator):
                 raise DataError(f"sample_weight must be finite with shape ({X.shape[0]},)")
             if np.any(sample_weight < 0) or sample_weight.sum() <= 0:
                 raise DataError("sample_weight must be non-negative and not all zero")
-        self._fit(X, y, X_val, y_val, sample_weight)
+        if augment is None:
+            self._fit(X, y, X_val, y_val, sample_weight)
+        else:
+            if hasattr(augment, "check"):
+                augment.check(tuple(X.shape[1:]))
+            self._fit(X, y, X_val, y_val, sample_weight, augment=augment)
         self.input_shape_ = tuple(int(s) for s in X.shape[1:])
         return self
 

@@ -132,6 +132,7 @@ class TorchModel(CableEffectModel):
 
     config_class: ClassVar[type | None] = None
     saved_state_keys: ClassVar[frozenset[str]] = frozenset({"a", "k", "normalization", "training"})
+    supports_augment: ClassVar[bool] = True
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -160,7 +161,7 @@ class TorchModel(CableEffectModel):
             self.a_,
         )
 
-    def _fit(self, X, y, X_val, y_val, sample_weight) -> None:
+    def _fit(self, X, y, X_val, y_val, sample_weight, augment=None) -> None:
         # Validated again here: set_params may have changed them since __init__.
         arch, training = self.architecture_config(), self.training_config()
         cfg = training.trainer_config()
@@ -182,7 +183,9 @@ class TorchModel(CableEffectModel):
             self.x_mean_, self.x_std_ = X.mean(axis=0), _floored_std(X)
         self.y_mean_, self.y_std_ = ys.mean(axis=0), _floored_std(ys)
         shape = tuple(X.shape[1:])
-        result = train(lambda: self._build_net(shape), X, ys, X_val, yvs, cfg, sample_weight)
+        result = train(
+            lambda: self._build_net(shape), X, ys, X_val, yvs, cfg, sample_weight, augment
+        )
         self._set_net(result.net)
         self.history_ = result.history
         self.runs_ = result.runs

@@ -25,6 +25,10 @@ from cablefx.config.errors import ConfigError
 from .configuration import OptimizerSettings, non_negative
 
 EVAL_CHUNK = 8192
+#: Offset of the augmentation's generator seed from the run's seed.
+AUG_SEED = 7_919
+#: A per-batch augmentation: (X, y, generator) -> (X, y) (see ``train``).
+Augment = Callable[[torch.Tensor, torch.Tensor, torch.Generator], tuple[torch.Tensor, torch.Tensor]]
 
 
 @dataclass
@@ -171,6 +175,7 @@ def train(
     y_val: np.ndarray,
     cfg: TrainConfig,
     sample_weight: np.ndarray | None = None,
+    augment: Augment | None = None,
 ) -> TrainResult:
     """Train ``cfg.n_runs`` freshly built networks and keep the best validation checkpoint.
 
@@ -184,6 +189,11 @@ def train(
         Scaled targets [F, a·T], N.
     cfg : TrainConfig
     sample_weight : ndarray, shape (N,), optional
+    augment : callable, optional
+        ``augment(X_batch, y_batch, generator) -> (X_batch, y_batch)``, applied to every
+        training mini-batch (not to the validation set), e.g.
+        :class:`~cablefx.models.augment.YawAugment`; ``generator`` is a CPU
+        ``torch.Generator`` seeded from the run's seed, so a run is reproducible.
 
     Returns
     -------
@@ -203,7 +213,8 @@ def train(
     runs: list[dict] = []
     for run in range(cfg.n_runs):
         seed = cfg.seed + run
-        res = _one_run(build, data, cfg, seed, device, world, rank, f"run {run + 1}/{cfg.n_runs}")
+        label = f"run {run + 1}/{cfg.n_runs}"
+        res = _one_run(build, data, cfg, seed, device, world, rank, label, augment)
         runs.append(
             {
                 "run": run,
@@ -258,9 +269,12 @@ def _one_run(
     world: int,
     rank: int,
     label: str,
+    augment: Augment | None = None,
 ) -> _RunResult:
     """One seeded run: epochs until ``max_epochs``, divergence or ``patience`` stale epochs."""
     torch.manual_seed(seed)
+    # Its own stream, so that a run without augmentation draws the same batches as before.
+    aug = None if augment is None else (augment, torch.Generator().manual_seed(seed + AUG_SEED))
     net = build().to(device)
     n = data.X.shape[0]
     model, sampler = _wrap(net, n, seed, device, world)
@@ -286,7 +300,7 @@ def _one_run(
         else:
             order = torch.randperm(n, generator=gen).to(device)
         per_step = plateau is None  # plateau sets the rate per epoch, below
-        total, count, step = _epoch(model, opt, data, order, cfg, per_step, step, total_steps)
+        total, count, step = _epoch(model, opt, data, order, cfg, per_step, step, total_steps, aug)
         train_loss = _mean_across_ranks(total, count, world, device)
         val_loss = evaluate_loss(net, data.X_val, data.y_val, cfg.k)
         hist["train_loss"].append(train_loss)
@@ -317,6 +331,7 @@ def _epoch(
     per_step_lr: bool,
     step: int,
     total_steps: int,
+    aug: tuple[Augment, torch.Generator] | None = None,
 ) -> tuple[float, int, int]:
     """One pass over ``order`` in mini-batches: (summed loss, samples, optimizer steps so far)."""
     total, count = 0.0, 0
@@ -330,7 +345,10 @@ def _epoch(
         step += 1
         opt.zero_grad(set_to_none=True)
         w = None if data.w is None else data.w[idx]
-        loss = wrench_loss(model(data.X[idx]), data.y[idx], cfg.k, w)
+        xb, yb = data.X[idx], data.y[idx]
+        if aug is not None:
+            xb, yb = aug[0](xb, yb, aug[1])
+        loss = wrench_loss(model(xb), yb, cfg.k, w)
         loss.backward()
         opt.step()
         total += float(loss.detach()) * idx.numel()

@@ -35,6 +35,12 @@ class Representation:
         One line saying what the output is.
     needs_history : bool
         True when ``transform`` expects a history axis: inputs shaped (..., T, m, 3).
+    vector_axis : int or None
+        The axis of one sample's output along which the entries come in consecutive triples
+        (x, y, z) of world-frame vectors (positions, their differences, velocities), or None
+        when the output has no such layout. It is what lets a trainer rotate an encoded
+        sample about the vertical axis without re-encoding it
+        (``cablefx.models.augment.YawAugment``): every built-in representation has one.
     """
 
     name: str
@@ -42,6 +48,7 @@ class Representation:
     needs_history: bool
     _transform: Callable[..., np.ndarray]
     _shape: Callable[..., tuple[int, ...]]
+    vector_axis: int | None = None
 
     def transform(self, positions: np.ndarray, velocities: np.ndarray, **kw: Any) -> np.ndarray:
         """Representation of the cable state.
@@ -93,24 +100,24 @@ _REGISTRY: dict[str, Representation] = {
     for r in (
         Representation(
             "of", "Eq. (1): [p1, v1, ..., pm, vm], (6m,)", False, original_features,
-            lambda m: (6 * m,),
+            lambda m: (6 * m,), 0,
         ),
         Representation(
             "rf", "Eq. (2) flat: [dp1, dv1, ...], (6(m-1),)", False, relative_features,
-            lambda m: (6 * (m - 1),),
+            lambda m: (6 * (m - 1),), 0,
         ),
         Representation(
             "rf_seq", "Eq. (2) as a sequence for LSTMs, (m-1, 6)", False, relative_sequence,
-            lambda m: (m - 1, 6),
+            lambda m: (m - 1, 6), 1,
         ),
-        Representation("fm", "helix feature map, (6, H, W)", False, feature_map, _fm_shape),
+        Representation("fm", "helix feature map, (6, H, W)", False, feature_map, _fm_shape, 0),
         Representation(
             "efm", "extended map, the FM repeated tiles x tiles times, (6, tH, tW)", False,
-            extended_feature_map, _efm_shape,
+            extended_feature_map, _efm_shape, 0,
         ),
         Representation(
             "efm_seq", "extended map of T sequential FMs, newest at the centre", True,
-            sequential_feature_map, _efm_seq_shape,
+            sequential_feature_map, _efm_seq_shape, 0,
         ),
     )
 }  # fmt: skip
