@@ -67,10 +67,23 @@ def test_train_mirror_is_recorded(data, tmp_path, capsys):
     assert cfg["mirror"] is True and cfg["n_mirrored_samples"] == cfg["n_train_samples"] > 0
 
 
+def test_train_yaw_augment_is_recorded(data, tmp_path, capsys):
+    run = tmp_path / "yaw"
+    argv = ["train", "--data", str(data), "--model", "mlp", "--repr", "rf", "--m", "4",
+            "--param", "hidden=[8]", "--epochs", "1", "--out", str(run), "--yaw-augment", "45",
+            "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    assert "turned about the vertical by up to ±45°" in capsys.readouterr().out
+    assert json.loads((run / "config.json").read_text())["yaw_augment_deg"] == 45.0
+
+
 @pytest.mark.parametrize(
     "extra, needle",
     [
         (["--model", "nope"], "unknown"),
+        (["--yaw-augment", "200"], "--yaw-augment"),
+        (["--yaw-augment", "x"], "--yaw-augment"),
+        (["--model", "plsr", "--yaw-augment", "10"], "mini-batches"),
         (["--repr", "nope"], "representation"),
         (["--nodes", "0,a"], "--nodes"),
         (["--noise-mm", "-1"], "--noise-mm"),

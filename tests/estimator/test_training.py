@@ -117,3 +117,34 @@ def test_mirror_images_double_the_training_samples(tmp_path, data_dir, plsr_run)
     with pytest.raises(ConfigError, match="mirror must be True or False"):
         train(data_dir, tmp_path / "bad", mirror="yes", **PLSR)
     assert not (tmp_path / "bad").exists()
+
+
+def test_yaw_augmentation_is_recorded_and_changes_the_fit(tmp_path, data_dir):
+    mlp = dict(model="mlp", representation="efm", m=6, hidden=[16], max_epochs=2, threads=1,
+               gripper_velocity="difference", progress=False)  # fmt: skip
+    plain = train(data_dir, tmp_path / "plain", **mlp)
+    turned = train(data_dir, tmp_path / "yaw", yaw_augment_deg=180, **mlp)
+    cfg = json.loads((turned / "config.json").read_text())
+    base = json.loads((plain / "config.json").read_text())
+    assert cfg["yaw_augment_deg"] == 180.0 and base["yaw_augment_deg"] == 0.0
+    assert cfg["n_train_samples"] == base["n_train_samples"]  # the same samples per epoch
+    a = json.loads((plain / "history.json").read_text())["train_loss"]
+    b = json.loads((turned / "history.json").read_text())["train_loss"]
+    assert a != b
+
+
+@pytest.mark.parametrize(
+    "kw, needle",
+    [
+        (dict(PLSR, yaw_augment_deg=30), "mini-batches"),
+        (dict(model="rigid", yaw_augment_deg=30), "mini-batches"),
+        (dict(model="mlp", representation="rf", yaw_augment_deg=-5), r"\[0, 180\]"),
+        (dict(model="mlp", representation="rf", yaw_augment_deg=270), r"\[0, 180\]"),
+        (dict(model="mlp", representation="rf", yaw_augment_deg="30"), r"\[0, 180\]"),
+        (dict(model="mlp", representation="rf", yaw_augment_deg=True), r"\[0, 180\]"),
+    ],
+)
+def test_yaw_augmentation_refusals_come_before_any_work(tmp_path, data_dir, kw, needle):
+    with pytest.raises(ConfigError, match=needle):
+        train(data_dir, tmp_path / "bad", progress=False, **kw)
+    assert not (tmp_path / "bad").exists()

@@ -54,6 +54,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "y = 0 plane: twice the samples from the same data, exact for an achiral cable under "
         "gravity along -z (docs/trajectories.md, 'Mirror images as training data')",
     )  # fmt: skip
+    parser.add_argument(
+        "--yaw-augment", default=None, metavar="DEG",
+        help="turn each training sample about the vertical by a random angle in +-DEG "
+        "degrees, drawn afresh per mini-batch (networks only; 180 = any heading; default 0 = "
+        "off): docs/trajectories.md, 'Rotations about the vertical as training data'",
+    )  # fmt: skip
     parser.add_argument("--force", action="store_true", help="retrain a finished run")
     parser.add_argument("--no-progress", action="store_true")
 
@@ -79,6 +85,11 @@ def _params(items: list[str]) -> dict:
             raise ConfigError(f"--param {key.strip()} must be finite, got {value!r}")
         out[key.strip()] = parsed
     return out
+
+
+def _yaw_text(cfg: dict) -> str:
+    deg = cfg.get("yaw_augment_deg") or 0
+    return f", turned about the vertical by up to ±{deg:g}°" if deg else ""
 
 
 def run(args: argparse.Namespace) -> int:
@@ -125,6 +136,11 @@ def run(args: argparse.Namespace) -> int:
         gripper_velocity=gripper,
         tool_axis=DEFAULT_TOOL_AXIS if args.tool_axis is None else args.tool_axis,
         mirror=args.mirror,
+        yaw_augment_deg=(
+            0.0
+            if args.yaw_augment is None
+            else parse_float("--yaw-augment", args.yaw_augment, R.YAW_AUGMENT_DEG)
+        ),
         **params,
     )
     if existed and not args.force:
@@ -135,7 +151,8 @@ def run(args: argparse.Namespace) -> int:
         f"{out}: {cfg['model']} / {cfg['representation']}, nodes {cfg['node_indices']}, "
         f"gripper velocity {cfg.get('gripper_velocity', 'legacy')}, tool axis "
         f"{'on' if cfg.get('tool_axis') else 'off'}"
-        f"{', mirror images' if cfg.get('mirror') else ''}; "
+        f"{', mirror images' if cfg.get('mirror') else ''}"
+        f"{_yaw_text(cfg)}; "
         f"val mean |F err| {val['force_mae_N']:.3f} N, |T err| {val['torque_mae_Nm']:.4f} N·m, "
         f"error ratio F {100 * val['force_error_ratio']:.1f} % T "
         f"{100 * val['torque_error_ratio']:.1f} %; {cfg['timing']['wall_s']:.1f} s wall"

@@ -92,6 +92,8 @@ NOISE_MM = Range(0.0, 1000.0, "mm")
 PROBABILITY = Range(0.0, 1.0)
 #: Augmented samples per training sample.
 AUGMENT = Range(0.0, 100.0)
+#: Largest per-batch rotation about the vertical for training (train --yaw-augment), degrees.
+YAW_AUGMENT_DEG = Range(0.0, 180.0, "deg")
 #: Restarts of a network's training, best kept.
 RUNS = Range(1, 1000, integer=True)
 #: Maximum training epochs.

@@ -76,6 +76,7 @@ def _run_record(
         "n_augmented_samples": xy.n_aug,
         "mirror": bool(s.mirror),
         "n_mirrored_samples": xy.n_mirror,
+        "yaw_augment_deg": float(s.yaw_augment_deg),
         "n_val_samples": len(xy.y_val),
         # The truth: every velocity is re-derived from the (noisy) positions by the feature
         # path; node 0 from the twist only in "twist" mode.

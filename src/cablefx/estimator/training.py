@@ -53,6 +53,7 @@ __all__ = [
     "run_arc",
     "train",
     "write_run",
+    "yaw_augment",
 ]
 
 logger = logging.getLogger("cablefx.estimator")
@@ -93,6 +94,7 @@ def train(
     camera_model: Any = None,
     tool_axis: bool = DEFAULT_TOOL_AXIS,
     mirror: bool = False,
+    yaw_augment_deg: float = 0.0,
     **model_params: Any,
 ) -> Path:
     """Train a cable effect model on a data set and write a run directory.
@@ -165,6 +167,14 @@ def train(
         y = 0 (the generator's default). The validation episodes stay as measured. Recorded in
         config.json (``mirror``, ``n_mirrored_samples``); docs/trajectories.md, "Mirror images
         as training data".
+    yaw_augment_deg : float
+        Turn every training sample and its wrench about the vertical (world z) axis by a
+        random angle in ±``yaw_augment_deg`` degrees, drawn afresh for each mini-batch
+        (``cablefx.models.augment.YawAugment``): the same training steps, a new heading every
+        epoch. Exact wherever gravity is the only preferred direction (any cable, chiral ones
+        too); needs a network and a representation with ``vector_axis``. 0 (default) = off,
+        180 = any heading. Recorded in config.json (``yaw_augment_deg``); docs/trajectories.md,
+        "Rotations about the vertical as training data".
     **model_params
         Hyperparameters of the model (``channels=32``, ``patience=10``, ...).
 
@@ -190,9 +200,11 @@ def train(
         raise ConfigError(f"tool_axis must be True or False, got {tool_axis!r}")
     if not isinstance(mirror, bool):
         raise ConfigError(f"mirror must be True or False, got {mirror!r}")
+    yaw = yaw_augment(model, representation, yaw_augment_deg)
     s = _Settings(data_dir, representation, noise_mm, missing, augment, seed, history,
                   val_fraction, gripper_velocity, point_filter, camera_model,
-                  tool_axis and representation != RIGID, mirror)  # fmt: skip
+                  tool_axis and representation != RIGID, mirror,
+                  0.0 if yaw is None else float(yaw.max_deg))  # fmt: skip
 
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     import torch
@@ -212,7 +224,8 @@ def train(
             {"n_runs": n_runs, "seed": seed, "max_epochs": max_epochs, "progress": progress},
         )
         t_fit = time.perf_counter()
-        est = _make_and_fit(models, model, params, model_params, (xy.X, xy.y, xy.X_val, xy.y_val))
+        data = (xy.X, xy.y, xy.X_val, xy.y_val)
+        est = _make_and_fit(models, model, params, model_params, data, yaw)
         fit_s = time.perf_counter() - t_fit
         metrics = _fit_metrics(est, xy)
         timing = {
@@ -253,12 +266,59 @@ def _checked_representation(
     return representation
 
 
-def _make_and_fit(models: Any, model: str, params: dict, given: dict, data: tuple) -> Any:
+def yaw_augment(model: Any, representation: str, max_deg: Any, vector_axis: int | None = None):
+    """The per-batch yaw augmentation ``train(yaw_augment_deg=)`` asks for, or None for 0.
+
+    Parameters
+    ----------
+    model : str
+        Registered model name; it must be trained by mini-batches (``supports_augment``).
+    representation : str
+        Registered representation name; it must have a ``vector_axis``.
+    max_deg : float
+        Largest rotation, degrees, in [0, 180]; 0 = no augmentation.
+    vector_axis : int, optional
+        Overrides the representation's (a caller that lays the samples out its own way, e.g.
+        Table 1's OF/RF maps).
+
+    Raises
+    ------
+    ConfigError
+        A bad angle, a model that is not a network, or a representation without the layout.
+    """
+    import cablefx.models as models
+    from cablefx.models.augment import YawAugment
+    from cablefx.representation import get
+
+    if isinstance(max_deg, bool) or not isinstance(max_deg, int | float) or not 0 <= max_deg <= 180:
+        raise ConfigError(f"yaw_augment_deg must be a number in [0, 180] degrees, got {max_deg!r}")
+    if max_deg == 0:
+        return None
+    if not models.model_class(model).supports_augment:
+        raise ConfigError(
+            f"yaw_augment_deg needs a network trained by mini-batches (mlp, cnn, bilstm, rcen); "
+            f"model {model!r} is not one"
+        )
+    if vector_axis is None:
+        if representation == RIGID:
+            raise ConfigError("yaw_augment_deg does not apply to the rigid baseline")
+        vector_axis = get(representation).vector_axis
+    if vector_axis is None:
+        raise ConfigError(
+            f"representation {representation!r} declares no vector_axis, so its samples cannot "
+            "be turned about the vertical; train without yaw_augment_deg"
+        )
+    return YawAugment(float(max_deg), int(vector_axis))
+
+
+def _make_and_fit(
+    models: Any, model: str, params: dict, given: dict, data: tuple, augment: Any = None
+) -> Any:
     """The fitted model; a hyperparameter the model cannot use (``channels=-4``, a string
     where a number belongs) is a ConfigError naming the parameters, not a torch traceback."""
     try:
         est = models.make(model, **params)
-        est.fit(*data)
+        est.fit(*data, **({} if augment is None else {"augment": augment}))
     except CablefxError:
         raise
     except (ValueError, TypeError, RuntimeError, OverflowError, ZeroDivisionError) as exc:

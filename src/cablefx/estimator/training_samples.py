@@ -222,6 +222,7 @@ class _Settings:
     camera_model: Any = None
     tool_axis: bool = False
     mirror: bool = False
+    yaw_augment_deg: float = 0.0
 
 
 @dataclass(frozen=True)
