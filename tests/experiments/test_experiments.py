@@ -72,6 +72,7 @@ def test_table1_can_take_the_headline_budget():
     assert cfg["max_samples"] == 0
     assert cfg["model_params"]["rcen"] == quick.run_params["rcen"]
     assert cfg["mirror"] is quick.headline_mirror is True  # as the headline it may reuse
+    assert cfg["yaw_augment_deg"] == quick.headline_yaw_deg == 180.0
     # Table 2 keeps the cheaper sweep budget.
     t2 = experiment_config("table2", quick)
     assert t2["max_epochs"] == quick.sweep_max_epochs
@@ -132,8 +133,25 @@ def test_table1_trains_itself_when_the_headline_run_differs(results):
     assert isinstance(why, str)
     assert "model_params" in why and "n_train_samples" in why
     assert "augment" in table1._same_run(ctx, ds, "rcen", "efm", nodes, params, 0.5, 1)
+    why = table1._same_run(ctx, ds, "rcen", "efm", nodes, c.sweep_params(ctx, "rcen"), 0.1,
+                           10**6, yaw_deg=30.0)  # fmt: skip
+    assert "yaw_augment_deg" in why
     # The flat rows never match a train-stage run (their layout is Table 1's own).
     assert isinstance(table1._same_run(ctx, ds, "rcen", "rf", nodes, params, 0.1, 1), str)
+
+
+def test_table1_rows_train_with_the_yaw_augmentation(results):
+    """A yaw row does not reuse a run trained without it, and its rows (the flat OF/RF maps
+    too) train with the per-batch rotations."""
+    from cablefx.experiments import table1
+
+    rows = [["rf", "configured"], ["efm", "configured"]]
+    ctx = _table1_ctx(results, "t1_yaw", yaw_augment_deg=30.0, rows=rows)
+    res = table1.run(ctx)
+    assert "yaw_augment_deg" in res["budget"]["trainings"]["efm configured"]
+    assert "±30°" in res["budget"]["augmentation"]
+    plain = table1.run(_table1_ctx(results, "t1_plain", rows=[["rf", "configured"]]))
+    assert plain["rows"][0][3] != res["rows"][0][3]  # the augmentation changed the RF row's fit
 
 
 def test_encode_with_the_clean_episodes_given_equals_its_own_reload(results):

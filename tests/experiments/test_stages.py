@@ -71,6 +71,7 @@ def test_every_keyword_reaches_train(tmp_path, monkeypatch):
     assert seen["noise_mm"] == 0.0 and seen["max_epochs"] == budget.headline_max_epochs
     assert seen["channels"] == budget.run_params["rcen"]["channels"]  # the model's own
     assert seen["mirror"] is budget.headline_mirror is True  # the quick headline's mirror images
+    assert seen["yaw_augment_deg"] == budget.headline_yaw_deg == 180.0  # and its rotations
     assert set(kwargs) < set(seen)
 
 

@@ -119,8 +119,11 @@ def fit_eval(
     train_xy: tuple[np.ndarray, np.ndarray],
     val_xy: tuple[np.ndarray, np.ndarray],
     eval_train: tuple[np.ndarray, np.ndarray] | None = None,
+    augment: Any = None,
 ) -> dict[str, Any]:
-    """Fit one model (validation split for early stopping) and summarise both splits.
+    """Fit one model (validation split for early stopping) and summarise both splits;
+    ``augment`` (a per-batch augmentation, e.g. ``estimator.training.yaw_augment``'s) goes to
+    ``fit``.
 
     Returns
     -------
@@ -132,7 +135,13 @@ def fit_eval(
 
     est = models.make(model, **params)
     t0 = time.perf_counter()
-    est.fit(train_xy[0], train_xy[1], val_xy[0], val_xy[1])
+    est.fit(
+        train_xy[0],
+        train_xy[1],
+        val_xy[0],
+        val_xy[1],
+        **({} if augment is None else {"augment": augment}),
+    )
     fit_s = time.perf_counter() - t0
     a = getattr(est, "a_", None)
     Xt, yt = eval_train if eval_train is not None else train_xy

@@ -76,6 +76,7 @@ def _train(
         progress=False,
         gripper_velocity=b.gripper_velocity,
         mirror=b.headline_mirror and headline,
+        yaw_augment_deg=b.headline_yaw_deg if headline else 0.0,
     )
     # Model hyperparameters go to train's **model_params (they are the model's own names).
     params = b.run_params.get(name, {})
@@ -354,6 +355,7 @@ def training_config(b: ReproduceBudget) -> dict[str, Any]:
         "run_params": b.run_params,
         # only when set, so that the stages of a budget without it keep their input hashes
         **({"headline_mirror": True} if b.headline_mirror else {}),
+        **({"headline_yaw_deg": b.headline_yaw_deg} if b.headline_yaw_deg else {}),
     }
 
 
@@ -376,6 +378,7 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
             model_params={"rcen": dict(b.run_params.get("rcen", {}))},
             reuse_run="rcen",
             **({"mirror": True} if b.headline_mirror else {}),
+            **({"yaw_augment_deg": b.headline_yaw_deg} if b.headline_yaw_deg else {}),
         )
     return {
         # (representation, points): "all" = every node, "configured" = Algorithm 1's m points.

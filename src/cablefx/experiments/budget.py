@@ -130,6 +130,11 @@ class ReproduceBudget:
         rows at the headline budget) with the training episodes' mirror images too
         (``train(..., mirror=True)``, ``cablefx.data.mirror``): twice the samples per epoch
         from the same simulation (the quick preset runs 18 headline epochs with it, not 30).
+    headline_yaw_deg : float
+        Turn every headline-budget RCEN's training samples about the vertical by a random
+        angle in ± this many degrees, drawn afresh per mini-batch
+        (``train(..., yaw_augment_deg=)``, ``cablefx.models.augment``): the same training
+        steps. 0 = off.
     """
 
     preset: str
@@ -156,6 +161,7 @@ class ReproduceBudget:
     gripper_velocity: str = "twist"
     cable: CableSpec | None = None
     headline_mirror: bool = False
+    headline_yaw_deg: float = 0.0
 
     def __post_init__(self) -> None:
         if isinstance(self.cable, dict):  # from budget.json
@@ -182,6 +188,9 @@ class ReproduceBudget:
             raise ConfigError(
                 f"budget headline_mirror must be true or false, got {self.headline_mirror!r}"
             )
+        yaw = self.headline_yaw_deg
+        if isinstance(yaw, bool) or not isinstance(yaw, int | float) or not 0 <= yaw <= 180:
+            raise ConfigError(f"budget headline_yaw_deg must be in [0, 180] degrees, got {yaw!r}")
         if not isinstance(self.table1_headline_budget, bool):
             raise ConfigError(
                 f"budget table1_headline_budget must be true or false, "
@@ -263,7 +272,12 @@ class ReproduceBudget:
                 "headline RCEN",
                 f"early stopping, ≤ {self.headline_max_epochs} epochs, "
                 f"best of {self.headline_runs} run(s)"
-                + (", with the training episodes' mirror images" if self.headline_mirror else ""),
+                + (", with the training episodes' mirror images" if self.headline_mirror else "")
+                + (
+                    f", turned about the vertical by up to ±{self.headline_yaw_deg:g}° per batch"
+                    if self.headline_yaw_deg
+                    else ""
+                ),
             ),
             (
                 "other Table 3 models",
@@ -375,6 +389,7 @@ _PRESET_FIELDS: dict[str, tuple[Any, Any]] = {
     # the paper's data.
     "headline_max_epochs": (18, 200),
     "headline_mirror": (True, False),
+    "headline_yaw_deg": (180.0, 0.0),
     "headline_runs": (1, 5),
     "model_max_epochs": (15, 500),
     "model_runs": (1, 5),

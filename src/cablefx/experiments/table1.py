@@ -48,6 +48,7 @@ def _same_run(
     augment: float,
     n_train: int,
     mirror: bool = False,
+    yaw_deg: float = 0.0,
 ) -> Path | str:
     """The ``train`` stage's run that *is* this row's training, or why there is none.
 
@@ -85,6 +86,7 @@ def _same_run(
         "missing": 0.0,
         "augment": augment,
         "mirror": mirror,
+        "yaw_augment_deg": float(yaw_deg),
         "seed": int(ctx.seed),
         "history": 1,
         "gripper_velocity": DEFAULT_GRIPPER_VELOCITY,
@@ -96,6 +98,7 @@ def _same_run(
     data = cfg.get("data") or {}
     have = {k: cfg.get(k) for k in want}
     have["mirror"] = bool(cfg.get("mirror", False))  # runs made before it existed: False
+    have["yaw_augment_deg"] = float(cfg.get("yaw_augment_deg", 0.0))
     have["n_train_samples+n_augmented_samples+n_mirrored_samples"] = sum(
         cfg.get(k) or 0 for k in ("n_train_samples", "n_augmented_samples", "n_mirrored_samples")
     )
@@ -113,13 +116,16 @@ def run(ctx: Any) -> dict[str, Any]:
     ctx : StageContext
         ``ctx.config``: ``model`` (default rcen), ``rows`` [[repr, "all"|"configured"], ...],
         ``max_epochs``, ``n_runs``, ``max_samples`` (training frames per row), ``model_params``,
-        ``mirror`` (the training episodes' mirror images too, as ``train(..., mirror=True)``).
+        ``mirror`` (the training episodes' mirror images too, as ``train(..., mirror=True)``),
+        ``yaw_augment_deg`` (per-batch rotations about the vertical, as ``train``'s).
 
     Returns
     -------
     dict
         The result.json dict (also written, with table.md/csv and table1.png).
     """
+    from cablefx.estimator.training import yaw_augment
+
     cfg = ctx.config
     threads = c.set_threads(ctx)
     model = cfg.get("model", "rcen")
@@ -129,6 +135,7 @@ def run(ctx: Any) -> dict[str, Any]:
     ds = c.load_split(ctx.data_dir, 0.0, ctx.seed)
     augment = float(cfg.get("augment", 0.1))
     mirror = bool(cfg.get("mirror", False))
+    yaw = float(cfg.get("yaw_augment_deg", 0.0))
     rows, metrics, reused = [], {}, {}
     for k, (rep, points) in enumerate(cfg["rows"]):
         ctx.progress(k / len(cfg["rows"]), f"{rep} {points}")
@@ -138,12 +145,15 @@ def run(ctx: Any) -> dict[str, Any]:
         )
         Xv, yv, _ = c.encode(ds, "val", nodes, _rep_for_map(rep))
         train_xy = c.subsample(Xtr, ytr, n_max, ctx.seed)
-        run = _same_run(ctx, ds, model, rep, nodes, params, augment, len(train_xy[1]), mirror)
+        n = len(train_xy[1])
+        run = _same_run(ctx, ds, model, rep, nodes, params, augment, n, mirror, yaw)
         if isinstance(run, Path):
             fit = c.eval_run(run, train_xy, (Xv, yv))
             reused[f"{rep} {points}"] = f"train/{run.name}"
         else:
-            fit = c.fit_eval(model, params, train_xy, (Xv, yv))
+            # OF/RF rows are (6, 1, n) maps: their triples lie along the channel axis too.
+            aug = yaw_augment(model, rep, yaw, 0 if rep in ("of", "rf") else None)
+            fit = c.fit_eval(model, params, train_xy, (Xv, yv), augment=aug)
             reused[f"{rep} {points}"] = f"trained here ({run})"
         label = f"{LABELS.get(rep, rep.upper())} {points}"
         tr, va = fit["train"], fit["val"]
@@ -170,7 +180,8 @@ def run(ctx: Any) -> dict[str, Any]:
         "model_params": params,
         "max_samples": n_max,
         "threads": threads,
-        "augmentation": f"{augment:g} x train, as cablefx train",
+        "augmentation": f"{augment:g} x train, as cablefx train"
+        + (f"; turned about the vertical by up to ±{yaw:g}° per batch" if yaw else ""),
         "trainings": reused,
         "wall_s": time.perf_counter() - t0,
     }

@@ -81,6 +81,7 @@ def train_at_noise(ctx: Any, name: str, spec: Any, sigma: float) -> dict[str, An
         threads=getattr(ctx, "workers", None),
         progress=False,
         mirror=b.headline_mirror and headline,
+        yaw_augment_deg=b.headline_yaw_deg if headline else 0.0,
         **params,
     )
     res = read_run(path)
