@@ -15,7 +15,7 @@ figure is ``cablefx.estimator.evaluate``'s, the deployed path's offline mode.
 
     python benchmarks/episode_length.py TRAIN_DATA OUT --test NAME=DATA [--test ...]
         [--feature-config FILE] [--epochs E] [--channels C] [--seed S] [--generalization]
-        [--mirror]
+        [--mirror] [--yaw DEG]
 
 Per test set it prints RCEN's whole-set force / torque error ratios, the ratios over the
 frames whose ±0.5 s window speed is <= 0.25 m/s, and RCEN's mean force error below PLSR1's.
@@ -74,6 +74,10 @@ def _args() -> argparse.Namespace:
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--generalization", action="store_true", help="also the stage's rows")
     ap.add_argument("--mirror", action="store_true", help="train with the mirror images")
+    ap.add_argument(
+        "--yaw", type=float, default=0.0, metavar="DEG",
+        help="RCEN's per-batch rotations about the vertical, up to +-DEG degrees",
+    )  # fmt: skip
     a = ap.parse_args()
     tests = [t.split("=", 1) for t in a.test]
     if any(len(t) != 2 or not Path(t[1]).is_dir() for t in tests):
@@ -92,6 +96,8 @@ def main() -> None:
         fc = cq.configure(root)
         wall["configure"] = time.time() - t0
     extra = {"mirror": True} if a.mirror else {}
+    if a.yaw:
+        extra["yaw_augment_deg"] = a.yaw
     wall.update(lc.train_pair(root, sim, fc, a.epochs, a.channels, a.seed, a.threads, **extra))
     cq._report_pair(root, "plsr1", "rcen", 1)  # the data set's own validation split
     for name, data in a.test:

@@ -85,13 +85,15 @@ def train_pair(
 ) -> dict[str, float]:
     """Train PLSR1 (RF) and the headline RCEN (EFM) on ``sim`` at the quick budget into
     ``root/train/{plsr1,rcen}`` (``epochs`` / ``channels`` override RCEN's; ``extra`` goes to
-    both ``train`` calls); a run that is already there is kept (a resumed arm). Returns the
-    wall seconds per training."""
+    both ``train`` calls, but ``yaw_augment_deg`` only to RCEN's: PLSR is fitted in closed
+    form); a run that is already there is kept (a resumed arm). Returns the wall seconds per
+    training."""
     wall: dict[str, float] = {}
     for name, model, rep in (("plsr1", "plsr", "rf"), ("rcen", "rcen", "efm")):
         if (root / "train" / name / "metrics.json").exists():
             continue  # trained by an earlier call with the same OUT (the arm is resumed)
         over = {"channels": channels} if name == "rcen" and channels else None
+        kw = {k: v for k, v in extra.items() if name == "rcen" or k != "yaw_augment_deg"}
         wall[f"train {name}"] = cq.train_quick(
             sim,
             root / "train" / name,
@@ -103,7 +105,7 @@ def train_pair(
             threads=threads,
             seed=seed,
             overrides=over,
-            **extra,
+            **kw,
         )
     return wall
 
