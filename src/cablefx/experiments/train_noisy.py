@@ -56,33 +56,29 @@ def read_run(run: Path) -> dict[str, Any]:
 
 def train_at_noise(ctx: Any, name: str, spec: Any, sigma: float) -> dict[str, Any]:
     """Train run ``name`` as the train stage does, at noise σ (mm), into
-    ``ctx.out_dir/runs/<run_label>``; its :func:`read_run` summaries and ``source``."""
-    from cablefx.estimator.training import train
+    ``ctx.out_dir/runs/<run_label>``; its :func:`read_run` summaries and ``source``.
+
+    The call is the train stage's own (``_stages._train``: the budget's epoch caps, runs,
+    hyperparameters, gripper velocity, mirror images and rotations), so the clean and the noisy
+    runs differ in the noise alone."""
+    from cablefx.experiments._stages import _train
 
     b = ctx.budget
     model, rep, m = spec
-    headline = name == "rcen"
     fc = Path(ctx.inputs["configure"]) / (
         "feature_config.json" if int(m) == b.m else f"feature_config_m{m}.json"
     )
     out = Path(ctx.out_dir) / "runs" / run_label(name, sigma)
-    params = dict(ctx.config.get("run_params", {}).get(name, b.run_params.get(name, {})))
-    path = train(
-        ctx.data_dir,
+    path, _ = _train(
+        ctx,
+        name,
         out,
         model=model,
         representation=rep,
         m=int(m),
-        feature_config=fc if model != "rigid" else None,
         noise_mm=sigma,
-        n_runs=b.headline_runs if headline else b.model_runs,
-        seed=int(ctx.seed),
-        max_epochs=b.headline_max_epochs if headline else b.model_max_epochs,
-        threads=getattr(ctx, "workers", None),
-        progress=False,
-        mirror=b.headline_mirror and headline,
-        yaw_augment_deg=b.headline_yaw_deg if headline else 0.0,
-        **params,
+        headline=name == "rcen",
+        feature_config=fc if model != "rigid" else None,
     )
     res = read_run(path)
     res["source"] = f"{ctx.name}/runs/{out.name}"
