@@ -320,6 +320,10 @@ class TrajectoryConfig:
             raise ConfigError(f"orientation_spacing must be > 0 m, got {self.orientation_spacing}")
 
 
+#: How the fixture's roll is chosen (``FixtureConfig.initial_twist``).
+INITIAL_TWISTS = ("untwisted", "legacy")
+
+
 @dataclass(frozen=True)
 class FixtureConfig:
     """The ground fixture holding the far end (the paper's positioning robot).
@@ -330,16 +334,30 @@ class FixtureConfig:
     positioning robot moves the fixed end before each trajectory (docs/trajectories.md). Its
     roll about the vertical is chosen so that the initial cable is untwisted, plus a random
     twist in ``±twist_range`` rad.
+
+    ``initial_twist`` says how that roll is found: ``"untwisted"`` (default) cancels the twist
+    the gripper's frame arrives with when parallel-transported along the initial cable
+    (``sim.initial_shape.end_twist``); ``"legacy"`` is the rule of the data sets written before
+    session 12, which measured it after the initial shape had already spread it along the
+    cable, so the roll came out ~0 and every episode started with a twist set by its geometry
+    and heading (docs/cable_model.md, "The initial twist"). Those data sets load as "legacy",
+    and resuming one keeps its rule.
     """
 
     center: tuple[float, float, float] = (0.4, 0.0, -0.3)
     half_size: tuple[float, float, float] = (0.12, 0.15, 0.0)
     twist_range: float = 0.3
+    initial_twist: str = "untwisted"
 
     def __post_init__(self) -> None:
         _vec3("fixture center", self.center)
         _vec3("fixture half_size", self.half_size)
         _finite("twist_range", self.twist_range)
+        if self.initial_twist not in INITIAL_TWISTS:
+            raise ConfigError(
+                f"fixture initial_twist must be one of {list(INITIAL_TWISTS)}, "
+                f"got {self.initial_twist!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -391,7 +409,10 @@ class SimConfig:
             "trajectory": _from_dict(
                 TrajectoryConfig, {**LEGACY_TRAJECTORY, **d.pop("trajectory", {})}
             ),
-            "fixture": _from_dict(FixtureConfig, d.pop("fixture", {})),
+            # Written before session 12: the fixture's roll by the legacy rule.
+            "fixture": _from_dict(
+                FixtureConfig, {"initial_twist": "legacy", **d.pop("fixture", {})}
+            ),
         }
         return _from_dict(cls, {**d, **parts})
 

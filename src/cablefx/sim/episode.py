@@ -15,8 +15,8 @@ import numpy as np
 
 from cablefx.config.errors import ConfigError, SimulationError
 from cablefx.config.robot import UR5E
-from cablefx.sim.config import SimConfig
-from cablefx.sim.initial_shape import initial_frames
+from cablefx.sim.config import INITIAL_TWISTS, SimConfig
+from cablefx.sim.initial_shape import end_twist, initial_frames
 from cablefx.sim.motions import (
     BUILTIN_FAMILIES,
     choose_family,
@@ -114,7 +114,15 @@ def episode_trajectory(config: SimConfig, index: int, trajectory=None):
     return traj, speed, rng, attempt
 
 
-def untwisted_fixture_pose(scene: Scene, position: np.ndarray, twist: float) -> np.ndarray:
+def _roll(a: float) -> np.ndarray:
+    """Rotation about the local x axis by ``a`` rad."""
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def untwisted_fixture_pose(
+    scene: Scene, position: np.ndarray, twist: float, rule: str = "untwisted"
+) -> np.ndarray:
     """Fixture clamp pose with +x up and the roll that leaves the initial cable untwisted.
 
     Parameters
@@ -125,6 +133,9 @@ def untwisted_fixture_pose(scene: Scene, position: np.ndarray, twist: float) -> 
         Fixture clamp position, world frame, m.
     twist : float
         Extra roll about the cable's end tangent, rad (0: untwisted).
+    rule : {"untwisted", "legacy"}
+        ``FixtureConfig.initial_twist``: ``"legacy"`` reproduces the roll of the data sets
+        written before session 12 (measured on the already twisted stub: ~0).
 
     Returns
     -------
@@ -134,15 +145,23 @@ def untwisted_fixture_pose(scene: Scene, position: np.ndarray, twist: float) -> 
     pose = np.eye(4)
     pose[:3, :3] = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
     pose[:3, 3] = position
-    grip = scene.clamp_pose()
-    _, rots, stub = initial_frames(grip, pose, scene.cable.length, scene.cable.n_segments)
-    # Residual roll about the vertical between the transported end frame and the fixture.
-    wanted = pose[:3, :3] @ np.diag([-1.0, 1.0, -1.0])
-    resid = stub.T @ wanted
-    phi = float(np.arctan2(resid[2, 1] - resid[1, 2], resid[1, 1] + resid[2, 2]))
-    c, s = np.cos(-phi + twist), np.sin(-phi + twist)
-    roll = np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
-    pose[:3, :3] = pose[:3, :3] @ roll
+    # The roll about the vertical (the fixture's x axis) that cancels the twist the gripper's
+    # frame, parallel-transported along the initial curve, arrives with: rolling the fixture by
+    # a takes a off that twist (initial_shape.end_twist), so a = the twist of the unrolled pose.
+    # Computed from the untwisted transport, not from initial_frames' stub, which has the twist
+    # already spread into it (before session 12 the roll was therefore ~0 and each episode
+    # started with a heading-dependent twist of up to ~105 degrees: docs/cable_model.md).
+    if rule not in INITIAL_TWISTS:
+        raise ConfigError(f"initial twist rule must be one of {list(INITIAL_TWISTS)}, got {rule!r}")
+    grip, length, n = scene.clamp_pose(), scene.cable.length, scene.cable.n_segments
+    if rule == "legacy":
+        _, _, stub = initial_frames(grip, pose, length, n)
+        resid = stub.T @ pose[:3, :3] @ np.diag([-1.0, 1.0, -1.0])
+        phi = float(np.arctan2(resid[2, 1] - resid[1, 2], resid[1, 1] + resid[2, 2]))
+        pose[:3, :3] = pose[:3, :3] @ _roll(-phi + twist)
+        return pose
+    phi = end_twist(grip, pose, length, n)
+    pose[:3, :3] = pose[:3, :3] @ _roll(phi + twist)
     return pose
 
 
@@ -176,7 +195,7 @@ def run_episode(config: SimConfig, index: int, camera=None, trajectory=None) -> 
     mujoco.mj_resetData(m, d)
     scene.set_robot_state(traj.q[0])
     mujoco.mj_kinematics(m, d)
-    fixture = untwisted_fixture_pose(scene, fixture_pos, twist)
+    fixture = untwisted_fixture_pose(scene, fixture_pos, twist, fix_cfg.initial_twist)
     scene.set_fixture_pose(fixture)
     scene.shape_cable()
     d.ctrl[:6], d.ctrl[6:] = traj.q[0], 0.0

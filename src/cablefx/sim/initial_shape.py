@@ -66,30 +66,12 @@ def _rx(a: float) -> np.ndarray:
 RY_PI = np.diag([-1.0, 1.0, -1.0])
 
 
-def initial_frames(
+def _transported(
     grip_pose: np.ndarray, fixture_pose: np.ndarray, length: float, n_segments: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Segment frames of a cable clamped at both ends.
-
-    Parameters
-    ----------
-    grip_pose, fixture_pose : ndarray (4, 4)
-        World poses of the two clamps; the cable leaves each along its +x axis.
-    length : float
-        Cable length, m.
-    n_segments : int
-        Number of segments.
-
-    Returns
-    -------
-    nodes : ndarray (n_segments + 1, 3)
-        Node positions, m, consistent with rigid segments of length ``length / n_segments``
-        (the last node may miss the fixture by a few mm; the weld closes the gap).
-    rotations : ndarray (n_segments, 3, 3)
-        World orientation of each segment (x along the segment).
-    stub_rotation : ndarray (3, 3)
-        Orientation of the end stub, that is the fixture clamp turned half a turn about its y axis.
-    """
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """The segment frames parallel-transported from the gripper clamp along the initial curve,
+    the end stub's frame so transported, and the twist (rad, about the stub's x axis) between
+    that stub and the fixture clamp's orientation."""
     p0, p1 = grip_pose[:3, 3], fixture_pose[:3, 3]
     t0, t1 = grip_pose[:3, 0], -fixture_pose[:3, 0]
     chord = float(np.linalg.norm(p1 - p0))
@@ -154,6 +136,59 @@ def initial_frames(
     wanted = fixture_pose[:3, :3] @ RY_PI
     resid = stub.T @ wanted
     phi = float(np.arctan2(resid[2, 1] - resid[1, 2], resid[1, 1] + resid[2, 2]))
+    return rotations, stub, phi
+
+
+def end_twist(
+    grip_pose: np.ndarray, fixture_pose: np.ndarray, length: float, n_segments: int
+) -> float:
+    """The twist the initial shape must spread along the cable to meet the fixture clamp, rad.
+
+    Parallel transport of the gripper clamp's frame along the initial centre line arrives at the
+    fixture with some roll about the cable's end tangent; :func:`initial_frames` twists the
+    segments evenly by this angle so that the last one meets the fixture's frame. 0 means the
+    clamps hold the cable untwisted. It is a property of the geometry alone, so it turns with
+    the scene: rotating both clamp poses about any axis leaves it unchanged.
+
+    Parameters
+    ----------
+    grip_pose, fixture_pose, length, n_segments
+        As for :func:`initial_frames`.
+
+    Returns
+    -------
+    float
+        The twist, rad, in (-pi, pi].
+    """
+    return _transported(grip_pose, fixture_pose, length, n_segments)[2]
+
+
+def initial_frames(
+    grip_pose: np.ndarray, fixture_pose: np.ndarray, length: float, n_segments: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Segment frames of a cable clamped at both ends.
+
+    Parameters
+    ----------
+    grip_pose, fixture_pose : ndarray (4, 4)
+        World poses of the two clamps; the cable leaves each along its +x axis.
+    length : float
+        Cable length, m.
+    n_segments : int
+        Number of segments.
+
+    Returns
+    -------
+    nodes : ndarray (n_segments + 1, 3)
+        Node positions, m, consistent with rigid segments of length ``length / n_segments``
+        (the last node may miss the fixture by a few mm; the weld closes the gap).
+    rotations : ndarray (n_segments, 3, 3)
+        World orientation of each segment (x along the segment).
+    stub_rotation : ndarray (3, 3)
+        Orientation of the end stub, that is the fixture clamp turned half a turn about its y axis.
+    """
+    rotations, stub, phi = _transported(grip_pose, fixture_pose, length, n_segments)
+    p0, seg_len = grip_pose[:3, 3], length / n_segments
     for i in range(n_segments):
         rotations[i] = rotations[i] @ _rx(phi * (i + 1) / (n_segments + 1))
     stub = stub @ _rx(phi)

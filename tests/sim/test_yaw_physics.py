@@ -1,0 +1,88 @@
+"""The simulated cable's physics is invariant under turns about the vertical (what
+cablefx.models.augment.YawAugment relies on).
+
+A bare clamp moves along a path from a generic start with the fixture off to one side; then
+the whole scene (start, path, fixture) turned about the world z axis moves along the turned
+path. The second run's wrenches, turned back, must be the first run's: the initial shape, the
+fixture's untwisting roll and the dynamics all turn with the scene (gravity is along -z).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from cablefx.sim.config import get_preset
+from cablefx.sim.episode import untwisted_fixture_pose
+from cablefx.sim.scene import Scene
+
+MOTION_S = 1.5
+FIXTURE = np.array([0.35, -0.12, -0.3])
+#: A start with the cable's way out (the clamp's x axis) tilted off the vertical planes.
+_A, _B = 0.4, 2.0
+START = (
+    np.array([[np.cos(_A), -np.sin(_A), 0], [np.sin(_A), np.cos(_A), 0], [0, 0, 1]])
+    @ np.array([[np.cos(_B), 0, np.sin(_B)], [0, 1, 0], [-np.sin(_B), 0, np.cos(_B)]])
+    @ np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]])
+)
+
+
+def _yaw(theta: float) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _clamp_poses(cfg, R: np.ndarray) -> list[np.ndarray]:
+    """1 kHz clamp poses: a 3-D wobble with tilts about x and y, the scene turned by R."""
+    t = np.arange(int(MOTION_S / cfg.sim.timestep)) * cfg.sim.timestep
+    w = 2 * np.pi * 0.5
+    pos = np.stack([0.45 + 0.06 * np.sin(w * t), 0.1 * np.sin(1.3 * w * t),
+                    0.35 + 0.05 * np.sin(0.7 * w * t)], axis=1)  # fmt: skip
+    poses = []
+    for p, a, b in zip(pos, 0.3 * np.sin(w * t), 0.2 * np.sin(1.7 * w * t), strict=True):
+        rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+        ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = R @ rx @ ry @ START, R @ p
+        poses.append(pose)
+    return poses
+
+
+def _run(scene: Scene, cfg, R: np.ndarray) -> np.ndarray:
+    """The cable wrench at the record rate, turned back by R^T."""
+    every, settle = cfg.sim.steps_per_record, int(round(0.5 / cfg.sim.timestep))
+    poses = _clamp_poses(cfg, R)
+    m, d = scene.model, scene.data
+    mujoco.mj_resetData(m, d)
+    scene.set_clamp_pose(poses[0])
+    mujoco.mj_kinematics(m, d)
+    scene.set_fixture_pose(untwisted_fixture_pose(scene, R @ FIXTURE, 0.0))
+    scene.shape_cable()
+    scene.step(settle)
+    out = []
+    for k, pose in enumerate(poses):
+        scene.set_clamp_pose(pose)
+        mujoco.mj_step(m, d)
+        if k % every == every - 1:
+            w = scene.cable_wrench()
+            out.append(np.concatenate([R.T @ w[:3], R.T @ w[3:]]))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("theta", [0.7, np.pi / 2, -2.5])
+def test_the_turned_scene_gives_the_turned_wrench(theta):
+    cfg = get_preset("quick")
+    scene = Scene(cfg.cable, cfg.sim, robot=None)
+    w = _run(scene, cfg, np.eye(3))
+    back = _run(scene, cfg, _yaw(theta))
+    f_scale = np.linalg.norm(w[:, :3], axis=1).mean()
+    t_scale = np.linalg.norm(w[:, 3:], axis=1).mean()
+    # The wrench is far from turning into itself: the test can tell a turned scene apart ...
+    turned = np.concatenate([w[:, :3] @ _yaw(theta).T, w[:, 3:] @ _yaw(theta).T], axis=1)
+    assert np.abs(turned[:, :2] - w[:, :2]).max() > 0.05 * f_scale
+    # ... and the turned scene reproduces the turned wrench, to rounding.
+    print(f"theta {theta:.3f}: max |dF| {np.abs(back[:, :3] - w[:, :3]).max() / f_scale:.2e} "
+          f"|dT| {np.abs(back[:, 3:] - w[:, 3:]).max() / t_scale:.2e} of the means")  # fmt: skip
+    assert np.abs(back[:, :3] - w[:, :3]).max() < 1e-4 * f_scale
+    assert np.abs(back[:, 3:] - w[:, 3:]).max() < 1e-4 * t_scale
