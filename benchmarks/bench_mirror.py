@@ -26,7 +26,7 @@ import numpy as np
 from cablefx.data import load_dataset
 from cablefx.data.mirror import mirror_episode
 from cablefx.sim.config import get_preset
-from cablefx.sim.episode import untwisted_fixture_pose
+from cablefx.sim.episode import fixture_pose
 from cablefx.sim.scene import Scene
 
 M = np.diag([1.0, -1.0, 1.0])
@@ -62,7 +62,7 @@ def _drive(scene: Scene, poses: list, fixture_pos, twist: float, settle: int, ev
     mujoco.mj_resetData(m, d)
     scene.set_clamp_pose(poses[0])
     mujoco.mj_kinematics(m, d)
-    scene.set_fixture_pose(untwisted_fixture_pose(scene, np.asarray(fixture_pos), twist))
+    scene.set_fixture_pose(fixture_pose(scene, np.asarray(fixture_pos), twist))
     scene.shape_cable()
     scene.step(settle)
     out = []

@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 
 from cablefx.config import UR5E, CableSpec  # noqa: E402
 from cablefx.sim.config import SimSettings, get_preset  # noqa: E402
-from cablefx.sim.episode import untwisted_fixture_pose  # noqa: E402
+from cablefx.sim.episode import fixture_pose  # noqa: E402
 from cablefx.sim.scene import Scene  # noqa: E402
 from cablefx.sim.trajectory import joint_trajectory  # noqa: E402
 
@@ -39,7 +39,7 @@ def settled(
     scene.set_robot_state(traj.q[0])
     mujoco.mj_kinematics(m, d)
     if with_cable:
-        pose = untwisted_fixture_pose(scene, np.array([0.4, 0.05, -0.3]), 0.0)
+        pose = fixture_pose(scene, np.array([0.4, 0.05, -0.3]), 0.0)
         scene.set_fixture_pose(pose)
         scene.shape_cable()
     d.ctrl[:6] = traj.q[0]

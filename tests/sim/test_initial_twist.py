@@ -1,8 +1,7 @@
-"""The fixture's roll leaves the initial cable untwisted, whatever the scene's heading.
-
-Before session 12 ``untwisted_fixture_pose`` measured the twist on a stub into which
-``initial_frames`` had already spread it, so the roll came out ~0 and each episode started
-with a twist set by its geometry (up to ~105 degrees on the quick data set).
+"""The fixture's roll: the "untwisted" rule leaves the initial cable untwisted whatever the
+scene's heading; the default "fixed" rule keeps the fixture's world orientation (what every
+data set before session 12 did, though its docstring said "untwisted"), so the cable starts
+with the twist its geometry implies (up to ~105 degrees on the quick data set).
 """
 
 from __future__ import annotations
@@ -13,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cablefx.sim.episode import untwisted_fixture_pose
+from cablefx.sim.episode import fixture_pose
 from cablefx.sim.initial_shape import end_twist, initial_frames
 
 LENGTH, N = 1.1, 50
@@ -42,7 +41,7 @@ def test_the_fixture_roll_cancels_the_transported_twist(twist):
         before = np.eye(4)
         before[:3, :3] = [[0.0, 0, -1], [0, 1, 0], [1, 0, 0]]
         before[:3, 3] = fixture
-        pose = untwisted_fixture_pose(_scene(grip), fixture, twist)
+        pose = fixture_pose(_scene(grip), fixture, twist, "untwisted")
         assert end_twist(grip, pose, LENGTH, N) == pytest.approx(-twist, abs=1e-9)
         assert np.allclose(pose[:3, 0], [0, 0, 1])  # still facing up: a roll about the vertical
     # ... and without the roll the geometry's own twist would be left in: the test can fail.
@@ -61,8 +60,8 @@ def test_the_untwisted_start_turns_with_the_scene(theta):
     for grip, fixture in _grips(6, seed=1):
         turned = grip.copy()
         turned[:3, :3], turned[:3, 3] = R @ grip[:3, :3], R @ grip[:3, 3]
-        a = untwisted_fixture_pose(_scene(grip), fixture, 0.1)
-        b = untwisted_fixture_pose(_scene(turned), R @ fixture, 0.1)
+        a = fixture_pose(_scene(grip), fixture, 0.1, "untwisted")
+        b = fixture_pose(_scene(turned), R @ fixture, 0.1, "untwisted")
         np.testing.assert_allclose(b[:3, :3], R @ a[:3, :3], atol=1e-9)
         na, ra, _ = initial_frames(grip, a, LENGTH, N)
         nb, rb, _ = initial_frames(turned, b, LENGTH, N)
@@ -70,29 +69,32 @@ def test_the_untwisted_start_turns_with_the_scene(theta):
         np.testing.assert_allclose(rb, R @ ra, atol=1e-9)
 
 
-def test_data_sets_written_before_load_with_the_legacy_rule():
+def test_the_default_rule_is_recorded_only_when_not_the_default():
+    """Data sets written before the option existed (no key) load as "fixed", the rule they
+    were generated with, and today's default writes no key, so they can be resumed."""
     from cablefx.config.errors import ConfigError
     from cablefx.sim.config import FixtureConfig, SimConfig
 
     new = SimConfig()
-    assert new.fixture.initial_twist == "untwisted"
-    d = new.to_dict()
-    del d["fixture"]["initial_twist"]
-    assert SimConfig.from_dict(d).fixture.initial_twist == "legacy"
+    assert new.fixture.initial_twist == "fixed"
+    assert "initial_twist" not in new.to_dict()["fixture"]
     assert SimConfig.from_dict(new.to_dict()) == new
+    other = new.replace(fixture=FixtureConfig(initial_twist="untwisted"))
+    assert other.to_dict()["fixture"]["initial_twist"] == "untwisted"
+    assert SimConfig.from_dict(other.to_dict()) == other
     with pytest.raises(ConfigError, match="initial_twist"):
         FixtureConfig(initial_twist="none")
     grip, fixture = next(_grips(1))
     with pytest.raises(ConfigError, match="initial twist rule"):
-        untwisted_fixture_pose(_scene(grip), fixture, 0.0, "none")
+        fixture_pose(_scene(grip), fixture, 0.0, "none")
 
 
-def test_the_legacy_rule_leaves_the_geometry_twist_in():
-    """What data sets written before session 12 did: the fixture rolled by the intended twist
-    only (the measured residual was ~0), so the cable kept the transported twist."""
+def test_the_fixed_rule_keeps_the_world_orientation_and_the_geometry_twist():
+    """The default: the fixture rolled by the random twist only, so the cable keeps the
+    transported twist of its geometry (the same whatever the heading of the gripper's path)."""
     for grip, fixture in _grips(6, seed=2):
-        old = untwisted_fixture_pose(_scene(grip), fixture, 0.2, "legacy")
-        roll = Rotation.from_matrix(_fixed(fixture)[:3, :3].T @ old[:3, :3]).as_rotvec()
+        pose = fixture_pose(_scene(grip), fixture, 0.2)
+        roll = Rotation.from_matrix(_fixed(fixture)[:3, :3].T @ pose[:3, :3]).as_rotvec()
         assert roll == pytest.approx([0.2, 0, 0], abs=1e-6)
         geometry = end_twist(grip, _fixed(fixture), LENGTH, N)
-        assert end_twist(grip, old, LENGTH, N) == pytest.approx(geometry - 0.2, abs=1e-6)
+        assert end_twist(grip, pose, LENGTH, N) == pytest.approx(geometry - 0.2, abs=1e-6)

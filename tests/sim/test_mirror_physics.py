@@ -13,7 +13,7 @@ import numpy as np
 
 from cablefx.data.mirror import mirror_episode
 from cablefx.sim.config import get_preset
-from cablefx.sim.episode import untwisted_fixture_pose
+from cablefx.sim.episode import fixture_pose
 from cablefx.sim.scene import Scene
 
 M = np.diag([1.0, -1.0, 1.0])
@@ -51,7 +51,7 @@ def _run(scene: Scene, poses: list[np.ndarray], every: int, settle: int) -> np.n
     mujoco.mj_resetData(m, d)
     scene.set_clamp_pose(poses[0])
     mujoco.mj_kinematics(m, d)
-    scene.set_fixture_pose(untwisted_fixture_pose(scene, FIXTURE, 0.0))
+    scene.set_fixture_pose(fixture_pose(scene, FIXTURE, 0.0))
     scene.shape_cable()
     assert np.abs(scene.node_positions()[:, 1]).max() < 1e-9  # its own mirror image
     scene.step(settle)

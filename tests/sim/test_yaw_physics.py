@@ -3,8 +3,10 @@ cablefx.models.augment.YawAugment relies on).
 
 A bare clamp moves along a path from a generic start with the fixture off to one side; then
 the whole scene (start, path, fixture) turned about the world z axis moves along the turned
-path. The second run's wrenches, turned back, must be the first run's: the initial shape, the
-fixture's untwisting roll and the dynamics all turn with the scene (gravity is along -z).
+path, its fixture pose turned too. The second run's wrenches, turned back, must be the first
+run's: the initial shape and the dynamics turn with the scene (gravity is along -z). (The
+fixture's pose is turned by hand: under the default "fixed" rule it keeps its world orientation,
+which does not turn with a scene; the "untwisted" rule's pose does, tests/sim/test_initial_twist.)
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import numpy as np
 import pytest
 
 from cablefx.sim.config import get_preset
-from cablefx.sim.episode import untwisted_fixture_pose
+from cablefx.sim.episode import fixture_pose
 from cablefx.sim.scene import Scene
 
 MOTION_S = 1.5
@@ -49,7 +51,15 @@ def _clamp_poses(cfg, R: np.ndarray) -> list[np.ndarray]:
     return poses
 
 
-def _run(scene: Scene, cfg, R: np.ndarray) -> np.ndarray:
+def _fixture(scene: Scene, cfg) -> np.ndarray:
+    """The fixture pose of the unturned scene (default rule, a 0.1 rad roll)."""
+    mujoco.mj_resetData(scene.model, scene.data)
+    scene.set_clamp_pose(_clamp_poses(cfg, np.eye(3))[0])
+    mujoco.mj_kinematics(scene.model, scene.data)
+    return fixture_pose(scene, FIXTURE, 0.1)
+
+
+def _run(scene: Scene, cfg, R: np.ndarray, fixture: np.ndarray) -> np.ndarray:
     """The cable wrench at the record rate, turned back by R^T."""
     every, settle = cfg.sim.steps_per_record, int(round(0.5 / cfg.sim.timestep))
     poses = _clamp_poses(cfg, R)
@@ -57,7 +67,9 @@ def _run(scene: Scene, cfg, R: np.ndarray) -> np.ndarray:
     mujoco.mj_resetData(m, d)
     scene.set_clamp_pose(poses[0])
     mujoco.mj_kinematics(m, d)
-    scene.set_fixture_pose(untwisted_fixture_pose(scene, R @ FIXTURE, 0.0))
+    pose = fixture.copy()
+    pose[:3, :3], pose[:3, 3] = R @ fixture[:3, :3], R @ fixture[:3, 3]
+    scene.set_fixture_pose(pose)
     scene.shape_cable()
     scene.step(settle)
     out = []
@@ -74,8 +86,9 @@ def _run(scene: Scene, cfg, R: np.ndarray) -> np.ndarray:
 def test_the_turned_scene_gives_the_turned_wrench(theta):
     cfg = get_preset("quick")
     scene = Scene(cfg.cable, cfg.sim, robot=None)
-    w = _run(scene, cfg, np.eye(3))
-    back = _run(scene, cfg, _yaw(theta))
+    fixture = _fixture(scene, cfg)
+    w = _run(scene, cfg, np.eye(3), fixture)
+    back = _run(scene, cfg, _yaw(theta), fixture)
     f_scale = np.linalg.norm(w[:, :3], axis=1).mean()
     t_scale = np.linalg.norm(w[:, 3:], axis=1).mean()
     # The wrench is far from turning into itself: the test can tell a turned scene apart ...

@@ -27,7 +27,7 @@ from cablefx.control.metrics import clamp_positions
 from cablefx.experiments.feature_sources import DEFAULT_SOURCE, Frame, make_feature_source
 from cablefx.robot.kinematics import ik_position
 from cablefx.sim.config import SimSettings
-from cablefx.sim.episode import untwisted_fixture_pose
+from cablefx.sim.episode import fixture_pose
 from cablefx.sim.scene import Scene
 from cablefx.sim.trajectory import DOWN, Q_HOME
 
@@ -271,7 +271,7 @@ class PositioningBench:
         s.set_robot_state(self.ref.q_start)
         mujoco.mj_forward(m, d)
         if self.cable:
-            s.set_fixture_pose(untwisted_fixture_pose(s, np.asarray(self.task.fixture), 0.0))
+            s.set_fixture_pose(fixture_pose(s, np.asarray(self.task.fixture), 0.0))
             s.shape_cable()
             # The arm is held rigidly (state reset every step) while the cable comes to rest,
             # so every controller starts from the same settled cable.

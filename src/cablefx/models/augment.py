@@ -5,7 +5,11 @@ isotropic, nothing collides, and the fixture end is one of the feature points. A
 episode turned about the vertical (world z) axis is therefore itself a physical episode, with
 every position, velocity, force and torque turned the same way (a rotation is proper, so axial
 vectors such as torques turn like polar ones). Unlike the mirror image (``cablefx.data.mirror``)
-it also holds for a chiral cable, e.g. a helically stranded loom.
+it also holds for a chiral cable, e.g. a helically stranded loom. The fixture's clamp turns
+too: a turned sample stands for a cell whose fixture is rolled by the turn (the generator's
+keeps its world orientation, ``FixtureConfig.initial_twist``), a wider set-up than the
+training data's, measured to help on unseen episodes (tests/sim/test_yaw_physics.py checks the
+simulator's invariance itself).
 
 The rotation acts on the *encoded* sample, so the trainer can draw a fresh angle per sample
 and batch at no extra samples per epoch: every built-in representation holds its vectors as

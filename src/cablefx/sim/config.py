@@ -321,7 +321,7 @@ class TrajectoryConfig:
 
 
 #: How the fixture's roll is chosen (``FixtureConfig.initial_twist``).
-INITIAL_TWISTS = ("untwisted", "legacy")
+INITIAL_TWISTS = ("fixed", "untwisted")
 
 
 @dataclass(frozen=True)
@@ -332,22 +332,25 @@ class FixtureConfig:
     episode its position is drawn uniformly in the box ``center ± half_size`` (robot base frame,
     m; the robot stands on a table, the fixture is on the floor below it), as the paper's
     positioning robot moves the fixed end before each trajectory (docs/trajectories.md). Its
-    roll about the vertical is chosen so that the initial cable is untwisted, plus a random
-    twist in ``±twist_range`` rad.
+    roll about the vertical is a random twist in ``±twist_range`` rad.
 
-    ``initial_twist`` says how that roll is found: ``"untwisted"`` (default) cancels the twist
-    the gripper's frame arrives with when parallel-transported along the initial cable
-    (``sim.initial_shape.end_twist``); ``"legacy"`` is the rule of the data sets written before
-    session 12, which measured it after the initial shape had already spread it along the
-    cable, so the roll came out ~0 and every episode started with a twist set by its geometry
-    and heading (docs/cable_model.md, "The initial twist"). Those data sets load as "legacy",
-    and resuming one keeps its rule.
+    ``initial_twist`` says how that roll is found. ``"fixed"`` (default): the fixture keeps its
+    world orientation and rolls by the random twist only, as a fixture whose positioning robot
+    translates it does; the initial cable then holds the twist its geometry implies (parallel
+    transport of the gripper's frame along the initial shape against the fixture's frame), a
+    function of where the clamps are, not of any earlier installation. This is what every
+    data set so far was generated with, bit for bit (the docstring said "untwisted", which it
+    is not: docs/cable_model.md, "The initial twist"). ``"untwisted"``: the roll cancels that
+    transported twist (``sim.initial_shape.end_twist``), so each episode starts as if the cable
+    had been installed untwisted at its first pose; measured, it makes every model worse.
+    The default is left out of ``SimConfig.to_dict`` so that data sets written before the
+    option existed keep their configuration and can be resumed.
     """
 
     center: tuple[float, float, float] = (0.4, 0.0, -0.3)
     half_size: tuple[float, float, float] = (0.12, 0.15, 0.0)
     twist_range: float = 0.3
-    initial_twist: str = "untwisted"
+    initial_twist: str = "fixed"
 
     def __post_init__(self) -> None:
         _vec3("fixture center", self.center)
@@ -392,8 +395,11 @@ class SimConfig:
         return int(round(self.episode_duration * self.sim.record_hz))
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        return asdict(self)
+        """JSON-ready dict (the fixture's default ``initial_twist`` left out: see there)."""
+        d = asdict(self)
+        if d["fixture"]["initial_twist"] == "fixed":
+            del d["fixture"]["initial_twist"]
+        return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> SimConfig:
@@ -409,10 +415,8 @@ class SimConfig:
             "trajectory": _from_dict(
                 TrajectoryConfig, {**LEGACY_TRAJECTORY, **d.pop("trajectory", {})}
             ),
-            # Written before session 12: the fixture's roll by the legacy rule.
-            "fixture": _from_dict(
-                FixtureConfig, {"initial_twist": "legacy", **d.pop("fixture", {})}
-            ),
+            # Without initial_twist: "fixed", the default (to_dict leaves it out).
+            "fixture": _from_dict(FixtureConfig, d.pop("fixture", {})),
         }
         return _from_dict(cls, {**d, **parts})
 

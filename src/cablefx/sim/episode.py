@@ -120,10 +120,10 @@ def _roll(a: float) -> np.ndarray:
     return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
 
 
-def untwisted_fixture_pose(
-    scene: Scene, position: np.ndarray, twist: float, rule: str = "untwisted"
+def fixture_pose(
+    scene: Scene, position: np.ndarray, twist: float, rule: str = "fixed"
 ) -> np.ndarray:
-    """Fixture clamp pose with +x up and the roll that leaves the initial cable untwisted.
+    """Fixture clamp pose: +x up, rolled about the vertical by ``rule`` and ``twist``.
 
     Parameters
     ----------
@@ -132,34 +132,38 @@ def untwisted_fixture_pose(
     position : ndarray, shape (3,)
         Fixture clamp position, world frame, m.
     twist : float
-        Extra roll about the cable's end tangent, rad (0: untwisted).
-    rule : {"untwisted", "legacy"}
-        ``FixtureConfig.initial_twist``: ``"legacy"`` reproduces the roll of the data sets
-        written before session 12 (measured on the already twisted stub: ~0).
+        Roll about the vertical, rad, beyond what ``rule`` sets.
+    rule : {"fixed", "untwisted"}
+        ``FixtureConfig.initial_twist``. ``"fixed"``: the fixture keeps its world orientation
+        (roll ``twist`` only; the initial cable holds the twist its geometry implies).
+        ``"untwisted"``: the roll also cancels the twist the gripper clamp's frame arrives with,
+        parallel-transported along the initial shape (``initial_shape.end_twist``), so the
+        initial cable is untwisted but for ``twist``; this pose turns with the scene.
 
     Returns
     -------
     ndarray, shape (4, 4)
         World pose of the fixture clamp.
     """
+    if rule not in INITIAL_TWISTS:
+        raise ConfigError(f"initial twist rule must be one of {list(INITIAL_TWISTS)}, got {rule!r}")
     pose = np.eye(4)
     pose[:3, :3] = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
     pose[:3, 3] = position
-    # The roll about the vertical (the fixture's x axis) that cancels the twist the gripper's
-    # frame, parallel-transported along the initial curve, arrives with: rolling the fixture by
-    # a takes a off that twist (initial_shape.end_twist), so a = the twist of the unrolled pose.
-    # Computed from the untwisted transport, not from initial_frames' stub, which has the twist
-    # already spread into it (before session 12 the roll was therefore ~0 and each episode
-    # started with a heading-dependent twist of up to ~105 degrees: docs/cable_model.md).
-    if rule not in INITIAL_TWISTS:
-        raise ConfigError(f"initial twist rule must be one of {list(INITIAL_TWISTS)}, got {rule!r}")
     grip, length, n = scene.clamp_pose(), scene.cable.length, scene.cable.n_segments
-    if rule == "legacy":
+    if rule == "fixed":
+        # Computed as every data set before session 12 was, bit for bit: the residual measured
+        # on initial_frames' stub, into which the twist is already spread, is ~0 (1e-7 rad),
+        # so this is the roll ``twist`` (docs/cable_model.md, "The initial twist").
         _, _, stub = initial_frames(grip, pose, length, n)
         resid = stub.T @ pose[:3, :3] @ np.diag([-1.0, 1.0, -1.0])
         phi = float(np.arctan2(resid[2, 1] - resid[1, 2], resid[1, 1] + resid[2, 2]))
         pose[:3, :3] = pose[:3, :3] @ _roll(-phi + twist)
         return pose
+    # Rolling the fixture by a takes a off the transported twist, so a = that twist.
+    phi = end_twist(grip, pose, length, n)
+    pose[:3, :3] = pose[:3, :3] @ _roll(phi + twist)
+    return pose
     phi = end_twist(grip, pose, length, n)
     pose[:3, :3] = pose[:3, :3] @ _roll(phi + twist)
     return pose
@@ -195,7 +199,7 @@ def run_episode(config: SimConfig, index: int, camera=None, trajectory=None) -> 
     mujoco.mj_resetData(m, d)
     scene.set_robot_state(traj.q[0])
     mujoco.mj_kinematics(m, d)
-    fixture = untwisted_fixture_pose(scene, fixture_pos, twist, fix_cfg.initial_twist)
+    fixture = fixture_pose(scene, fixture_pos, twist, fix_cfg.initial_twist)
     scene.set_fixture_pose(fixture)
     scene.shape_cable()
     d.ctrl[:6], d.ctrl[6:] = traj.q[0], 0.0

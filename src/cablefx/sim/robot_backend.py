@@ -27,7 +27,7 @@ from cablefx.robot.interface import (
     joint_vector,
 )
 from cablefx.sim.config import SimSettings
-from cablefx.sim.episode import untwisted_fixture_pose
+from cablefx.sim.episode import fixture_pose
 from cablefx.sim.scene import Scene
 from cablefx.sim.trajectory import Q_HOME
 
@@ -138,7 +138,7 @@ class MujocoRobot:
         s.set_robot_state(q0)
         mujoco.mj_kinematics(s.model, s.data)
         if s.with_cable:
-            s.set_fixture_pose(untwisted_fixture_pose(s, fixture, 0.0))
+            s.set_fixture_pose(fixture_pose(s, fixture, 0.0))
             s.shape_cable()
         self._hold(q0)
         mujoco.mj_forward(s.model, s.data)
