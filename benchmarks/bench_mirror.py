@@ -65,13 +65,7 @@ def _drive(scene: Scene, poses: list, fixture_pos, twist: float, settle: int, ev
     scene.set_fixture_pose(fixture_pose(scene, np.asarray(fixture_pos), twist))
     scene.shape_cable()
     scene.step(settle)
-    out = []
-    for k, pose in enumerate(poses):
-        scene.set_clamp_pose(pose)
-        mujoco.mj_step(m, d)
-        if k % every == every - 1:
-            out.append(scene.cable_wrench().copy())
-    return np.array(out)
+    return scene.follow_clamp(poses, every)
 
 
 def physics(data: str, episodes: int = 2) -> None:

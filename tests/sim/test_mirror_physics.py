@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+from tests.sim.clamp_paths import wobble
 
 from cablefx.data.mirror import mirror_episode
 from cablefx.sim.config import get_preset
@@ -17,7 +18,6 @@ from cablefx.sim.episode import fixture_pose
 from cablefx.sim.scene import Scene
 
 M = np.diag([1.0, -1.0, 1.0])
-MOTION_S = 1.5
 #: A start whose initial shape (sim.initial_shape) lies in the y = 0 plane: the clamp's x axis
 #: (the cable's way out) up and back, about y only, the fixture behind it. Starts that need
 #: the shape's sideways bulge are not their own mirror images (the bulge side is a choice).
@@ -30,19 +30,10 @@ FIXTURE = np.array([-0.3, 0.0, -0.3])
 
 def _clamp_poses(cfg, mirrored: bool) -> list[np.ndarray]:
     """1 kHz clamp poses: a 3-D wobble with tilts about x and y, from a y = 0 start."""
-    t = np.arange(int(MOTION_S / cfg.sim.timestep)) * cfg.sim.timestep
-    w = 2 * np.pi * 0.5
-    pos = np.stack([0.45 + 0.06 * np.sin(w * t), 0.1 * np.sin(1.3 * w * t),
-                    0.35 + 0.05 * np.sin(0.7 * w * t)], axis=1)  # fmt: skip
-    poses = []
-    for p, a, b in zip(pos, 0.3 * np.sin(w * t), 0.2 * np.sin(1.7 * w * t), strict=True):
-        rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
-        ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
-        pose = np.eye(4)
-        pose[:3, :3], pose[:3, 3] = rx @ ry @ START, p
-        if mirrored:
-            pose[:3, :3], pose[:3, 3] = M @ pose[:3, :3] @ M, M @ p
-        poses.append(pose)
+    poses = wobble(cfg, START)
+    if mirrored:
+        for pose in poses:
+            pose[:3, :3], pose[:3, 3] = M @ pose[:3, :3] @ M, M @ pose[:3, 3]
     return poses
 
 
@@ -55,13 +46,7 @@ def _run(scene: Scene, poses: list[np.ndarray], every: int, settle: int) -> np.n
     scene.shape_cable()
     assert np.abs(scene.node_positions()[:, 1]).max() < 1e-9  # its own mirror image
     scene.step(settle)
-    out = []
-    for k, pose in enumerate(poses):
-        scene.set_clamp_pose(pose)
-        mujoco.mj_step(m, d)
-        if k % every == every - 1:
-            out.append(scene.cable_wrench().copy())
-    return np.array(out)
+    return scene.follow_clamp(poses, every)
 
 
 def test_the_mirrored_motion_gives_the_mirrored_wrench():

@@ -14,12 +14,12 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from tests.sim.clamp_paths import wobble
 
 from cablefx.sim.config import get_preset
 from cablefx.sim.episode import fixture_pose
 from cablefx.sim.scene import Scene
 
-MOTION_S = 1.5
 FIXTURE = np.array([0.35, -0.12, -0.3])
 #: A start with the cable's way out (the clamp's x axis) tilted off the vertical planes.
 _A, _B = 0.4, 2.0
@@ -37,17 +37,9 @@ def _yaw(theta: float) -> np.ndarray:
 
 def _clamp_poses(cfg, R: np.ndarray) -> list[np.ndarray]:
     """1 kHz clamp poses: a 3-D wobble with tilts about x and y, the scene turned by R."""
-    t = np.arange(int(MOTION_S / cfg.sim.timestep)) * cfg.sim.timestep
-    w = 2 * np.pi * 0.5
-    pos = np.stack([0.45 + 0.06 * np.sin(w * t), 0.1 * np.sin(1.3 * w * t),
-                    0.35 + 0.05 * np.sin(0.7 * w * t)], axis=1)  # fmt: skip
-    poses = []
-    for p, a, b in zip(pos, 0.3 * np.sin(w * t), 0.2 * np.sin(1.7 * w * t), strict=True):
-        rx = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
-        ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
-        pose = np.eye(4)
-        pose[:3, :3], pose[:3, 3] = R @ rx @ ry @ START, R @ p
-        poses.append(pose)
+    poses = wobble(cfg, START)
+    for pose in poses:
+        pose[:3, :3], pose[:3, 3] = R @ pose[:3, :3], R @ pose[:3, 3]
     return poses
 
 
@@ -72,14 +64,8 @@ def _run(scene: Scene, cfg, R: np.ndarray, fixture: np.ndarray) -> np.ndarray:
     scene.set_fixture_pose(pose)
     scene.shape_cable()
     scene.step(settle)
-    out = []
-    for k, pose in enumerate(poses):
-        scene.set_clamp_pose(pose)
-        mujoco.mj_step(m, d)
-        if k % every == every - 1:
-            w = scene.cable_wrench()
-            out.append(np.concatenate([R.T @ w[:3], R.T @ w[3:]]))
-    return np.array(out)
+    w = scene.follow_clamp(poses, every)
+    return np.concatenate([w[:, :3] @ R, w[:, 3:] @ R], axis=1)  # each row turned by R^T
 
 
 @pytest.mark.parametrize("theta", [0.7, np.pi / 2, -2.5])
@@ -99,3 +85,13 @@ def test_the_turned_scene_gives_the_turned_wrench(theta):
           f"|dT| {np.abs(back[:, 3:] - w[:, 3:]).max() / t_scale:.2e} of the means")  # fmt: skip
     assert np.abs(back[:, :3] - w[:, :3]).max() < 1e-4 * f_scale
     assert np.abs(back[:, 3:] - w[:, 3:]).max() < 1e-4 * t_scale
+
+
+def test_follow_clamp_refuses_a_bad_stride():
+    from cablefx.config.errors import ConfigError
+
+    cfg = get_preset("quick")
+    scene = Scene(cfg.cable, cfg.sim, robot=None)
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ConfigError, match="every"):
+            scene.follow_clamp([np.eye(4)], bad)

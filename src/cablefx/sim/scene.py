@@ -265,6 +265,32 @@ class Scene:
         self.data.mocap_pos[self._clamp_mocap] = pose[:3, 3]
         self.data.mocap_quat[self._clamp_mocap] = _quat_wxyz(pose[:3, :3])
 
+    def follow_clamp(self, poses: list[np.ndarray] | np.ndarray, every: int = 1) -> np.ndarray:
+        """Drive the gripper clamp (cable-only scene) along ``poses``, one physics step each.
+
+        Parameters
+        ----------
+        poses : sequence of ndarray (4, 4)
+            Clamp poses, world frame, m, one per physics step (``settings.timestep`` apart).
+        every : int
+            Record the cable wrench after every ``every``-th step.
+
+        Returns
+        -------
+        ndarray, shape (len(poses) // every, 6)
+            :meth:`cable_wrench` [F (N); T (N·m)] at the recorded steps.
+        """
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ConfigError(f"every must be an int >= 1, got {every!r}")
+        out = []
+        for k, pose in enumerate(poses):
+            self.set_clamp_pose(pose)
+            mujoco.mj_step(self.model, self.data)
+            if k % every == every - 1:
+                out.append(self.cable_wrench().copy())
+        self.check_stable()
+        return np.array(out).reshape(-1, 6)
+
     def apply_torque(self, tau: np.ndarray) -> None:
         """Command joint torques (6,), N·m, for the next steps (torque actuation only).
 
