@@ -171,8 +171,10 @@ def train(
         Turn every training sample and its wrench about the vertical (world z) axis by a
         random angle in ±``yaw_augment_deg`` degrees, drawn afresh for each mini-batch
         (``cablefx.models.augment.YawAugment``): the same training steps, a new heading every
-        epoch. Exact wherever gravity is the only preferred direction (any cable, chiral ones
-        too); needs a network and a representation with ``vector_axis``. 0 (default) = off,
+        epoch. Physical wherever gravity is the only preferred direction (any cable, chiral
+        ones too): a turned sample stands for the cell turned with its fixture, a wider set-up
+        than the data's (the generator's fixture keeps its world orientation). Needs a network
+        and a representation with ``vector_axis``. 0 (default) = off,
         180 = any heading. Recorded in config.json (``yaw_augment_deg``); docs/trajectories.md,
         "Rotations about the vertical as training data".
     **model_params
