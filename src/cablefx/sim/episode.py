@@ -16,7 +16,7 @@ import numpy as np
 from cablefx.config.errors import ConfigError, SimulationError
 from cablefx.config.robot import UR5E
 from cablefx.sim.config import INITIAL_TWISTS, SimConfig
-from cablefx.sim.initial_shape import end_twist, initial_frames
+from cablefx.sim.initial_shape import end_twist, initial_frames, stub_roll
 from cablefx.sim.motions import (
     BUILTIN_FAMILIES,
     choose_family,
@@ -155,9 +155,7 @@ def fixture_pose(
         # Computed as every data set before session 12 was, bit for bit: the residual measured
         # on initial_frames' stub, into which the twist is already spread, is ~0 (1e-7 rad),
         # so this is the roll ``twist`` (docs/cable_model.md, "The initial twist").
-        _, _, stub = initial_frames(grip, pose, length, n)
-        resid = stub.T @ pose[:3, :3] @ np.diag([-1.0, 1.0, -1.0])
-        phi = float(np.arctan2(resid[2, 1] - resid[1, 2], resid[1, 1] + resid[2, 2]))
+        phi = stub_roll(initial_frames(grip, pose, length, n)[2], pose)
         pose[:3, :3] = pose[:3, :3] @ _roll(-phi + twist)
         return pose
     # Rolling the fixture by a takes a off the transported twist, so a = that twist.

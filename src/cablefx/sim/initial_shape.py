@@ -133,10 +133,14 @@ def _transported(
         prev_d = dirs[i]
         rotations[i] = prev_r
     stub = _min_rotation(prev_d, -fixture_pose[:3, 0]) @ prev_r
-    wanted = fixture_pose[:3, :3] @ RY_PI
-    resid = stub.T @ wanted
-    phi = float(np.arctan2(resid[2, 1] - resid[1, 2], resid[1, 1] + resid[2, 2]))
-    return rotations, stub, phi
+    return rotations, stub, stub_roll(stub, fixture_pose)
+
+
+def stub_roll(stub: np.ndarray, fixture_pose: np.ndarray) -> float:
+    """Roll (rad, about the stub's x axis) from an end-stub frame (3, 3) to the frame the
+    fixture clamp ``fixture_pose`` (4, 4) asks for (its own turned half a turn about y)."""
+    resid = stub.T @ (fixture_pose[:3, :3] @ RY_PI)
+    return float(np.arctan2(resid[2, 1] - resid[1, 2], resid[1, 1] + resid[2, 2]))
 
 
 def end_twist(
@@ -147,8 +151,9 @@ def end_twist(
     Parallel transport of the gripper clamp's frame along the initial centre line arrives at the
     fixture with some roll about the cable's end tangent; :func:`initial_frames` twists the
     segments evenly by this angle so that the last one meets the fixture's frame. 0 means the
-    clamps hold the cable untwisted. It is a property of the geometry alone, so it turns with
-    the scene: rotating both clamp poses about any axis leaves it unchanged.
+    clamps hold the cable untwisted. It turns with the scene: rotating both clamp poses about
+    the vertical leaves it unchanged (the initial shape's sideways bulge prefers the horizontal,
+    so other axes are not promised; tests/sim/test_initial_twist.py).
 
     Parameters
     ----------
