@@ -27,11 +27,14 @@ import numpy as np
 
 from cablefx.experiments import _common as c
 from cablefx.experiments._figures import save_figure
+from cablefx.experiments.matched import (
+    Frames,
+    bootstrap_interval,
+    clamp_motion,
+    matched_reference,
+)
 
 HELDOUT_SEED = 1_000_003  # + the stage seed: disjoint from every training seed in use
-#: Clamp speed bins for the speed-matched in-distribution figure, m/s.
-SPEED_EDGES = (0.0, 0.1, 0.2, 0.3, 0.45, 0.65, 0.9, np.inf)
-MIN_BIN_FRAMES = 20  # an in-distribution bin with fewer frames is not used as a reference
 #: Held-out family -> TrajectoryConfig changes (on the training set's configuration).
 FAMILIES: dict[str, dict[str, Any]] = {
     "smooth_curves": {"motions": (("lissajous", 1.0),)},
@@ -96,13 +99,13 @@ def simulate_families(ctx: Any, families: list[str]) -> dict[str, Path]:
     return out
 
 
-def _predict(estimator: Any, episodes: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(y, prediction, clamp speed) over episodes, each predicted as one time sequence.
+def _predict(estimator: Any, episodes: list[dict]) -> list[Frames]:
+    """Each episode predicted as one time sequence: its frames with speed and acceleration.
 
     The frame times, the gripper twist and the clamp orientation go with the positions, as a
     controller passes them (a twist-trained run needs the twist, a tool-axis run the
     orientation; the other runs validate and ignore them)."""
-    ys, ps, vs = [], [], []
+    out = []
     nodes = list(estimator.node_indices)
     for ep in episodes:
         estimator.reset()
@@ -112,43 +115,9 @@ def _predict(estimator: Any, episodes: list[dict]) -> tuple[np.ndarray, np.ndarr
             twist=ep["clamp_twist"],
             orientation=ep["clamp_quat"],
         )
-        ps.append(np.asarray(w, dtype=float))
-        ys.append(np.asarray(ep["wrench"], dtype=float))
-        vs.append(np.linalg.norm(np.asarray(ep["clamp_twist"])[:, :3], axis=1))
-    return np.concatenate(ys), np.concatenate(ps), np.concatenate(vs)
-
-
-def matched_reference(
-    y_in: np.ndarray, p_in: np.ndarray, v_in: np.ndarray, v_family: np.ndarray
-) -> tuple[float, float, float]:
-    """In-distribution error ratios (force, torque) at the family's speed distribution.
-
-    The in-distribution frames are binned by clamp speed (``SPEED_EDGES``); each bin's Eq. 6
-    ratio is weighted by the share of the family's frames in that bin. Bins with fewer than
-    ``MIN_BIN_FRAMES`` in-distribution frames are left out and the weights renormalised.
-
-    Returns
-    -------
-    force, torque : float
-        Matched ratios (NaN when no bin is usable).
-    covered : float
-        Share of the family's frames whose speed bin had a reference.
-    """
-    from cablefx.models.metrics import error_ratio
-
-    b_in = np.digitize(v_in, SPEED_EDGES[1:-1])
-    b_f = np.digitize(v_family, SPEED_EDGES[1:-1])
-    ref, weight = np.zeros(2), 0.0
-    for b in np.unique(b_f):
-        sel = b_in == b
-        if sel.sum() < MIN_BIN_FRAMES:
-            continue
-        w = float((b_f == b).mean())
-        ref += w * np.asarray(error_ratio(y_in[sel], p_in[sel]))
-        weight += w
-    if weight == 0:
-        return float("nan"), float("nan"), 0.0
-    return float(ref[0] / weight), float(ref[1] / weight), weight
+        speed, accel = clamp_motion(ep["time"], ep["clamp_twist"])
+        out.append(Frames(np.asarray(ep["wrench"], float), np.asarray(w, float), speed, accel))
+    return out
 
 
 def _runs(ctx: Any) -> list[str]:
@@ -173,6 +142,57 @@ def _validation(run_dir: Path, data_dir: Path) -> list[dict]:
         data_dir, val_fraction=cfg["data"].get("val_fraction", 0.2), features=FEATURES
     )
     return [ds.episode(int(i)) for i in cfg["data"]["val_index"]]
+
+
+COLUMNS = [
+    "run",
+    "held-out family",
+    "frames",
+    "mean speed (m/s)",
+    "mean |a| (m/s²)",
+    "force error ratio",
+    "in-dist. force (matched speed)",
+    "force ×",
+    "force × 90 % interval",
+    "torque error ratio",
+    "in-dist. torque (matched speed)",
+    "torque ×",
+    "torque × 90 % interval",
+    "force × (speed and |a| matched)",
+    "torque × (speed and |a| matched)",
+    "speed coverage",
+]
+BOOTSTRAP_RESAMPLES = 500
+
+
+def family_row(name: str, fam: str, held: list[Frames], ref: list[Frames], seed: int):
+    """One table row and its metrics: ``name``'s error ratios on the family ``held`` against
+    the in-distribution episodes ``ref`` (speed-matched, with an episode-bootstrap interval,
+    and speed-and-acceleration matched as a diagnostic)."""
+    from cablefx.models.metrics import error_ratio
+
+    h, r = Frames.concat(held), Frames.concat(ref)
+    rf, rt = error_ratio(h.y, h.p)
+    mf, mt, cov = matched_reference(r.y, r.p, r.speed, h.speed)
+    af, at, _ = matched_reference(r.y, r.p, r.speed, h.speed, r.accel, h.accel)
+    ci = bootstrap_interval(held, ref, BOOTSTRAP_RESAMPLES, seed)
+    row = [name, fam, len(h.y), float(h.speed.mean()), float(h.accel.mean()), rf, mf, rf / mf]
+    row += [_interval(ci[0]), rt, mt, rt / mt, _interval(ci[1]), rf / af, rt / at, cov]
+    metrics = {
+        f"{name}_{fam}_force_ratio": rf,
+        f"{name}_{fam}_torque_ratio": rt,
+        f"{name}_{fam}_force_vs_indist": rf / mf,
+        f"{name}_{fam}_torque_vs_indist": rt / mt,
+        f"{name}_{fam}_force_vs_indist_hi": float(ci[0, 1]),
+        f"{name}_{fam}_torque_vs_indist_hi": float(ci[1, 1]),
+        f"{name}_{fam}_force_vs_indist_accel": rf / af,
+        f"{name}_{fam}_torque_vs_indist_accel": rt / at,
+    }
+    return row, metrics, ci
+
+
+def _interval(lo_hi: np.ndarray) -> str:
+    return f"{lo_hi[0]:.2f}–{lo_hi[1]:.2f}"
 
 
 def run(ctx: Any) -> dict[str, Any]:
@@ -203,72 +223,63 @@ def run(ctx: Any) -> dict[str, Any]:
     c.set_threads(ctx)
     dirs = simulate_families(ctx, families)
     heldout = {f: load_dataset(d, features=FEATURES) for f, d in dirs.items()}
-    rows, metrics = [], {}
+    rows, metrics, intervals = [], {}, []
     for k, name in enumerate(_runs(ctx)):
         ctx.progress((len(families) + k / 10) / (len(families) + 1), f"evaluate {name}")
         est = CableEffectEstimator.load(Path(ctx.inputs["train"]) / name)
-        y_in, p_in, v_in = _predict(est, _validation(est.run_dir, ctx.data_dir))
-        in_f, in_t = error_ratio(y_in, p_in)
+        ref = _predict(est, _validation(est.run_dir, ctx.data_dir))
+        r = Frames.concat(ref)
+        in_f, in_t = error_ratio(r.y, r.p)
         metrics[f"{name}_indist_force_ratio"], metrics[f"{name}_indist_torque_ratio"] = in_f, in_t
         for fam, ds in heldout.items():
-            eps = [ds.episode(i) for i in ds.episode_index]
-            y, p, v = _predict(est, eps)
-            rf, rt = error_ratio(y, p)
-            mf, mt, cov = matched_reference(y_in, p_in, v_in, v)
-            rows.append([name, fam, len(y), float(v.mean()), rf, mf, rf / mf, rt, mt, rt / mt, cov])
-            metrics.update(
-                {
-                    f"{name}_{fam}_force_ratio": rf,
-                    f"{name}_{fam}_torque_ratio": rt,
-                    f"{name}_{fam}_force_vs_indist": rf / mf,
-                    f"{name}_{fam}_torque_vs_indist": rt / mt,
-                }
-            )
-    columns = [
-        "run",
-        "held-out family",
-        "frames",
-        "mean speed (m/s)",
-        "force error ratio",
-        "in-dist. force (matched speed)",
-        "force ×",
-        "torque error ratio",
-        "in-dist. torque (matched speed)",
-        "torque ×",
-        "speed coverage",
-    ]
-    _figure(ctx, rows)
+            held = _predict(est, [ds.episode(i) for i in ds.episode_index])
+            row, m, ci = family_row(name, fam, held, ref, ctx.seed)
+            rows.append(row)
+            metrics.update(m)
+            intervals.append(ci)
+    _figure(ctx, rows, intervals)
     plot_coverage(ctx.data_dir, Path(ctx.out_dir) / "coverage.png")
     budget = {k: ctx.config.get(k) for k in ("families", "episodes", "seconds", "runs")}
-    notes = (
+    return c.result(
+        ctx, "Generalization to held-out motions", COLUMNS, rows, metrics, budget, _notes(ctx)
+    )
+
+
+def _notes(ctx: Any) -> str:
+    return (
         "Eq. 6 error ratios through CableEffectEstimator.predict(positions sequence); "
         "'×' = held-out / in-distribution at matched speed (validation episodes of the training "
         "set, per speed bin, weighted by the family's speed distribution; 'speed coverage' = "
-        f"share of the family's frames with a reference bin). Held-out seed {HELDOUT_SEED} + "
-        f"{ctx.seed}; {ctx.config['episodes']} x {ctx.config['seconds']:g} s per family. "
-        "coverage.png: the training set's coverage histograms."
-    )
-    return c.result(
-        ctx, "Generalization to held-out motions", columns, rows, metrics, budget, notes
+        "share of the family's frames with a reference bin). '90 % interval': "
+        f"{BOOTSTRAP_RESAMPLES} resamples of whole episodes, held-out and reference alike. "
+        "'(speed and |a| matched)': the reference binned by clamp speed and acceleration too, "
+        "a diagnostic of how much of a × is the family's harder turns. Held-out seed "
+        f"{HELDOUT_SEED} + {ctx.seed}; {ctx.config['episodes']} x {ctx.config['seconds']:g} s "
+        "per family. coverage.png: the training set's coverage histograms."
     )
 
 
-def _figure(ctx: Any, rows: list[list[Any]]) -> None:
+def _figure(ctx: Any, rows: list[list[Any]], intervals: list[np.ndarray]) -> None:
+    """Bars of the × figures per family and run, with their 90 % bootstrap intervals."""
     plt = c.pyplot()
     runs = list(dict.fromkeys(r[0] for r in rows))
     fams = list(dict.fromkeys(r[1] for r in rows))
+    at = {(r[0], r[1]): (r, ci) for r, ci in zip(rows, intervals, strict=True)}
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), sharey=True)
     width = 0.8 / max(len(runs), 1)
-    for ax, col, title in ((axes[0], 6, "force"), (axes[1], 9, "torque")):
+    col_of = {"force": COLUMNS.index("force ×"), "torque": COLUMNS.index("torque ×")}
+    for k, (ax, title) in enumerate(zip(axes, ("force", "torque"), strict=True)):
         for j, run_name in enumerate(runs):
-            vals = [
-                next((r[col] for r in rows if r[0] == run_name and r[1] == f), np.nan) for f in fams
-            ]
-            ax.bar(np.arange(len(fams)) + j * width, vals, width, label=run_name)
+            got = [at.get((run_name, f)) for f in fams]
+            vals = np.array([g[0][col_of[title]] if g else np.nan for g in got], float)
+            ci = np.array([g[1][k] if g else (np.nan, np.nan) for g in got], float)
+            err = np.clip(np.stack([vals - ci[:, 0], ci[:, 1] - vals]), 0, None)
+            x = np.arange(len(fams)) + j * width
+            ax.bar(x, vals, width, label=run_name, yerr=err, capsize=2, error_kw={"lw": 0.7})
         ax.axhline(1.0, color="k", lw=0.8)
         ax.axhline(1.3, color="r", ls="--", lw=0.8, label="1.3× target")
         ax.set_xticks(np.arange(len(fams)) + 0.4 - width / 2, fams, rotation=15)
-        ax.set_title(f"{title} error ratio / in-distribution at matched speed")
+        ax.set_title(f"{title}: held-out / in-distribution at matched speed (90 % interval)")
     axes[0].set_ylabel("× in-distribution")
     axes[1].legend(fontsize=8, ncol=2)
     save_figure(fig, Path(ctx.out_dir) / "generalization.png", 100)
