@@ -15,7 +15,7 @@ figure is ``cablefx.estimator.evaluate``'s, the deployed path's offline mode.
 
     python benchmarks/episode_length.py TRAIN_DATA OUT --test NAME=DATA [--test ...]
         [--feature-config FILE] [--epochs E] [--channels C] [--seed S] [--generalization]
-        [--mirror] [--yaw DEG]
+        [--mirror] [--yaw DEG] [--tool-axis]
 
 Per test set it prints RCEN's whole-set force / torque error ratios, the ratios over the
 frames whose ±0.5 s window speed is <= 0.25 m/s, and RCEN's mean force error below PLSR1's.
@@ -78,6 +78,7 @@ def _args() -> argparse.Namespace:
         "--yaw", type=float, default=0.0, metavar="DEG",
         help="RCEN's per-batch rotations about the vertical, up to +-DEG degrees",
     )  # fmt: skip
+    ap.add_argument("--tool-axis", action="store_true", help="train both with the tool axis")
     a = ap.parse_args()
     tests = [t.split("=", 1) for t in a.test]
     if any(len(t) != 2 or not Path(t[1]).is_dir() for t in tests):
@@ -98,6 +99,8 @@ def main() -> None:
     extra = {"mirror": True} if a.mirror else {}
     if a.yaw:
         extra["yaw_augment_deg"] = a.yaw
+    if a.tool_axis:
+        extra["tool_axis"] = True
     wall.update(lc.train_pair(root, sim, fc, a.epochs, a.channels, a.seed, a.threads, **extra))
     cq._report_pair(root, "plsr1", "rcen", 1)  # the data set's own validation split
     for name, data in a.test:

@@ -154,6 +154,34 @@ def test_table1_rows_train_with_the_yaw_augmentation(results):
     assert plain["rows"][0][3] != res["rows"][0][3]  # the augmentation changed the RF row's fit
 
 
+def test_table1_rows_take_the_tool_axis_and_reuse_a_run_trained_with_it(results, tmp_path):
+    """With ``tool_axis`` every row gets the clamp-axis point (one more point, here in a helix
+    cell that was padding), encoded as ``train(..., tool_axis=True)`` encodes it, and a run
+    trained without the axis is not reused."""
+    import numpy as np
+
+    from cablefx.estimator.features import build_run_xy
+    from cablefx.estimator.training import train
+    from cablefx.experiments import _common as c
+    from cablefx.experiments import table1
+
+    ctx = _table1_ctx(results, "t1_axis", tool_axis=True)
+    ds = c.load_split(ctx.data_dir, 0.0, 0)
+    nodes = c.node_indices(ctx)
+    Xv, yv, _ = c.encode(ds, "val", nodes, "efm", tool_axis=True)
+    plain, _, _ = c.encode(ds, "val", nodes, "efm")
+    assert Xv.shape == plain.shape and not np.array_equal(Xv, plain)
+    run = train(ctx.data_dir, tmp_path / "axis_run", model="rcen", representation="efm",
+                m=len(nodes), nodes=nodes, tool_axis=True,
+                threads=1, **c.sweep_params(ctx, "rcen"))  # fmt: skip
+    cfg = json.loads((run / "config.json").read_text())
+    X_run, y_run, _ = build_run_xy(cfg, ds.val)
+    assert np.array_equal(X_run, Xv) and np.array_equal(y_run, yv)
+    res = table1.run(ctx)
+    assert res["budget"]["tool_axis"] is True
+    assert "tool_axis" in res["budget"]["trainings"]["efm configured"]  # train/rcen has none
+
+
 def test_encode_with_the_clean_episodes_given_equals_its_own_reload(results):
     """Table 2 loads the clean data once for every level's augmentation: the same arrays."""
     import numpy as np

@@ -72,7 +72,23 @@ def test_every_keyword_reaches_train(tmp_path, monkeypatch):
     assert seen["channels"] == budget.run_params["rcen"]["channels"]  # the model's own
     assert seen["mirror"] is budget.headline_mirror is True  # the quick headline's mirror images
     assert seen["yaw_augment_deg"] == budget.headline_yaw_deg == 180.0  # and its rotations
+    assert seen["tool_axis"] is budget.tool_axis is True  # the robot's orientation as an input
     assert set(kwargs) < set(seen)
+    _call(_ctx(tmp_path, get_budget("paper")))
+    assert seen["tool_axis"] is False  # the paper preset keeps the paper's inputs
+
+
+def test_the_tool_axis_enters_the_training_stages_hashes_only_when_set():
+    from cablefx.experiments._stages import experiment_config, training_config
+
+    quick, paper = get_budget("quick"), get_budget("paper")
+    assert training_config(quick)["tool_axis"] is True
+    assert "tool_axis" not in training_config(paper)  # older budgets keep their stage hashes
+    assert experiment_config("train_noisy", quick)["tool_axis"] is True
+    assert experiment_config("table1", quick)["tool_axis"] is True
+    assert "tool_axis" not in experiment_config("table2", quick)  # the sweep keeps its inputs
+    with pytest.raises(ConfigError, match="tool_axis must be true or false"):
+        quick.replace(tool_axis="yes")
 
 
 def test_a_hyperparameter_that_clashes_with_the_budget_is_refused(tmp_path, monkeypatch):

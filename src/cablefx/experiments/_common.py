@@ -62,6 +62,7 @@ def encode(
     seed: int = 0,
     clean: list[dict[str, np.ndarray]] | None = None,
     mirror: bool = False,
+    tool_axis: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """X, y, info of one split, through the feature path ``train`` uses. ``of``/``rf`` given as
     ``"of_map"``/``"rf_map"`` become (N, 6, 1, m) maps: the same vector, points along one row,
@@ -73,10 +74,13 @@ def encode(
     episodes: ``clean`` gives them (``load_split(root, 0, seed).train``, loaded once by a
     caller that encodes many noise levels), else they are loaded here when ``ds`` is noisy.
     ``mirror`` (training split) appends the episodes' mirror images after that, as ``train``
-    does (``estimator.training.mirror_samples``).
+    does (``estimator.training.mirror_samples``). ``tool_axis`` adds the clamp-axis point as
+    ``train(..., tool_axis=True)`` does (its distance from the cable's length and the points'
+    arc positions, as there).
     """
     from cablefx.estimator.features import build_xy
     from cablefx.estimator.training import augment_noise_mm, augment_samples, mirror_samples
+    from cablefx.estimator.training_samples import run_arc
 
     flat = representation.endswith("_map")
     rep = representation[: -len("_map")] if flat else representation
@@ -84,9 +88,12 @@ def encode(
     idx = ds.train_index if split == "train" else ds.val_index
     meta_of = dict(zip(ds.episode_index, ds.episode_meta, strict=True))
 
+    axis = {"tool_axis": True, "arc": run_arc(ds, nodes)} if tool_axis else {}
+    length = float(ds.cable_length)
+
     def build(e: list, ix: Sequence[int] | None = None) -> Any:
         meta = None if ix is None else [meta_of[i] for i in ix]
-        return build_xy(e, nodes, rep, 1, 1.0 / ds.fps, meta)
+        return build_xy(e, nodes, rep, 1, 1.0 / ds.fps, meta, cable_length=length, **axis)
 
     X, y, info = build(eps, idx)
     if augment > 0 and split == "train":

@@ -75,6 +75,7 @@ def _train(
         threads=ctx.workers,
         progress=False,
         gripper_velocity=b.gripper_velocity,
+        tool_axis=b.tool_axis,
         mirror=b.headline_mirror and headline,
         yaw_augment_deg=b.headline_yaw_deg if headline else 0.0,
     )
@@ -356,6 +357,7 @@ def training_config(b: ReproduceBudget) -> dict[str, Any]:
         # only when set, so that the stages of a budget without it keep their input hashes
         **({"headline_mirror": True} if b.headline_mirror else {}),
         **({"headline_yaw_deg": b.headline_yaw_deg} if b.headline_yaw_deg else {}),
+        **({"tool_axis": True} if b.tool_axis else {}),
     }
 
 
@@ -368,7 +370,7 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
         "max_samples": b.sweep_max_samples,
         "model_params": b.sweep_params,
     }
-    table1 = dict(sweep)
+    table1 = dict(sweep, **({"tool_axis": True} if b.tool_axis else {}))
     if b.table1_headline_budget:
         # Its EFM-configured row is then the headline training itself: table1 reuses the
         # train stage's run when its recorded settings match (table1._same_run checks).
@@ -425,12 +427,13 @@ def experiment_config(name: str, b: ReproduceBudget) -> dict[str, Any]:
 
 
 def generalization_config(b: ReproduceBudget) -> dict[str, Any]:
-    """The generalization stage's config: every held-out family, 2 episodes of at most 10 s
-    each (its simulation stays within ~5 % of the quick reproduce), every trained run."""
+    """The generalization stage's config: every held-out family, ``b.heldout_episodes``
+    episodes of at most 10 s each, every trained run."""
     from cablefx.experiments.generalization import FAMILIES
 
     seconds = min(10.0, b.episode_duration)
-    return {"families": list(FAMILIES), "episodes": 2, "seconds": seconds, "runs": "all"}
+    episodes = b.heldout_episodes
+    return {"families": list(FAMILIES), "episodes": episodes, "seconds": seconds, "runs": "all"}
 
 
 def camera_trajectory() -> dict[str, Any]:

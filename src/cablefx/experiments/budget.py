@@ -135,6 +135,18 @@ class ReproduceBudget:
         angle in ± this many degrees, drawn afresh per mini-batch
         (``train(..., yaw_augment_deg=)``, ``cablefx.models.augment``): the same training
         steps. 0 = off.
+    tool_axis : bool
+        Give every feature-point run (every run of the train, train_noisy and control stages
+        but the rigid baseline, and every Table 1 row) the clamp's axis as one more input
+        point (``train(..., tool_axis=True)``, docs/estimator.md, "The tool axis"): the robot
+        knows its orientation from its encoders, and the axis sets the cable's bending
+        moment at the clamp. The quick preset turns it on, the paper preset keeps the paper's
+        inputs.
+    heldout_episodes : int
+        Episodes per held-out family of the generalization stage (of at most 10 s each). Its
+        × figures are ratios of error ratios, and two episodes moved them by several tenths
+        with the draw; eight give 90 % episode-bootstrap intervals of about ±0.15-0.3
+        (docs/experiments.md, "Generalization").
     """
 
     preset: str
@@ -162,6 +174,8 @@ class ReproduceBudget:
     cable: CableSpec | None = None
     headline_mirror: bool = False
     headline_yaw_deg: float = 0.0
+    tool_axis: bool = False
+    heldout_episodes: int = 8
 
     def __post_init__(self) -> None:
         if isinstance(self.cable, dict):  # from budget.json
@@ -178,12 +192,15 @@ class ReproduceBudget:
             "headline_runs",
             "model_max_epochs",
             "model_runs",
+            "heldout_episodes",
             "sweep_max_epochs",
             "sweep_runs",
         ):
             _pos_int(name, getattr(self, name))
         _pos_int("m", self.m, 2)
         _pos_int("sweep_max_samples", self.sweep_max_samples, 0)
+        if not isinstance(self.tool_axis, bool):
+            raise ConfigError(f"budget tool_axis must be true or false, got {self.tool_axis!r}")
         if not isinstance(self.headline_mirror, bool):
             raise ConfigError(
                 f"budget headline_mirror must be true or false, got {self.headline_mirror!r}"
@@ -300,7 +317,9 @@ class ReproduceBudget:
             ("noisy training σ (Table 3)", f"{self.noisy_mm:g} mm"),
             ("Table 2 σ levels", ", ".join(f"{s:g}" for s in self.table2_noise_mm) + " mm"),
             ("camera experiment", f"{self.camera_seconds:g} s per speed"),
+            ("held-out episodes per generalization family", str(self.heldout_episodes)),
             ("gripper (node 0) velocity of the trained runs", self.gripper_velocity),
+            ("tool axis as an input point", "yes" if self.tool_axis else "no"),
             ("seed", str(self.seed)),
         ]
         if self.cable is not None:
@@ -391,6 +410,10 @@ _PRESET_FIELDS: dict[str, tuple[Any, Any]] = {
     "headline_mirror": (True, False),
     "headline_yaw_deg": (180.0, 0.0),
     "headline_runs": (1, 5),
+    "heldout_episodes": (8, 24),
+    # The robot's own orientation as an input (measured: docs/trajectories.md, "The tool axis
+    # with the rotations"); the paper preset keeps the paper's inputs.
+    "tool_axis": (True, False),
     "model_max_epochs": (15, 500),
     "model_runs": (1, 5),
     "sweep_max_epochs": (8, 500),

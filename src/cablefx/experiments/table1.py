@@ -49,6 +49,7 @@ def _same_run(
     n_train: int,
     mirror: bool = False,
     yaw_deg: float = 0.0,
+    tool_axis: bool = False,
 ) -> Path | str:
     """The ``train`` stage's run that *is* this row's training, or why there is none.
 
@@ -87,6 +88,7 @@ def _same_run(
         "augment": augment,
         "mirror": mirror,
         "yaw_augment_deg": float(yaw_deg),
+        "tool_axis": bool(tool_axis),
         "seed": int(ctx.seed),
         "history": 1,
         "gripper_velocity": DEFAULT_GRIPPER_VELOCITY,
@@ -99,6 +101,7 @@ def _same_run(
     have = {k: cfg.get(k) for k in want}
     have["mirror"] = bool(cfg.get("mirror", False))  # runs made before it existed: False
     have["yaw_augment_deg"] = float(cfg.get("yaw_augment_deg", 0.0))
+    have["tool_axis"] = bool(cfg.get("tool_axis", False))
     have["n_train_samples+n_augmented_samples+n_mirrored_samples"] = sum(
         cfg.get(k) or 0 for k in ("n_train_samples", "n_augmented_samples", "n_mirrored_samples")
     )
@@ -117,7 +120,8 @@ def run(ctx: Any) -> dict[str, Any]:
         ``ctx.config``: ``model`` (default rcen), ``rows`` [[repr, "all"|"configured"], ...],
         ``max_epochs``, ``n_runs``, ``max_samples`` (training frames per row), ``model_params``,
         ``mirror`` (the training episodes' mirror images too, as ``train(..., mirror=True)``),
-        ``yaw_augment_deg`` (per-batch rotations about the vertical, as ``train``'s).
+        ``yaw_augment_deg`` (per-batch rotations about the vertical, as ``train``'s),
+        ``tool_axis`` (every row gets the clamp-axis point, as ``train(..., tool_axis=True)``).
 
     Returns
     -------
@@ -136,17 +140,18 @@ def run(ctx: Any) -> dict[str, Any]:
     augment = float(cfg.get("augment", 0.1))
     mirror = bool(cfg.get("mirror", False))
     yaw = float(cfg.get("yaw_augment_deg", 0.0))
+    axis = bool(cfg.get("tool_axis", False))
     rows, metrics, reused = [], {}, {}
     for k, (rep, points) in enumerate(cfg["rows"]):
         ctx.progress(k / len(cfg["rows"]), f"{rep} {points}")
         nodes = c.node_indices(ctx, points)
         Xtr, ytr, _ = c.encode(
-            ds, "train", nodes, _rep_for_map(rep), augment, ctx.seed, mirror=mirror
+            ds, "train", nodes, _rep_for_map(rep), augment, ctx.seed, mirror=mirror, tool_axis=axis
         )
-        Xv, yv, _ = c.encode(ds, "val", nodes, _rep_for_map(rep))
+        Xv, yv, _ = c.encode(ds, "val", nodes, _rep_for_map(rep), tool_axis=axis)
         train_xy = c.subsample(Xtr, ytr, n_max, ctx.seed)
         n = len(train_xy[1])
-        run = _same_run(ctx, ds, model, rep, nodes, params, augment, n, mirror, yaw)
+        run = _same_run(ctx, ds, model, rep, nodes, params, augment, n, mirror, yaw, axis)
         if isinstance(run, Path):
             fit = c.eval_run(run, train_xy, (Xv, yv))
             reused[f"{rep} {points}"] = f"train/{run.name}"
@@ -182,6 +187,7 @@ def run(ctx: Any) -> dict[str, Any]:
         "threads": threads,
         "augmentation": f"{augment:g} x train, as cablefx train"
         + (f"; turned about the vertical by up to ±{yaw:g}° per batch" if yaw else ""),
+        "tool_axis": axis,
         "trainings": reused,
         "wall_s": time.perf_counter() - t0,
     }
