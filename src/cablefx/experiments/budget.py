@@ -348,10 +348,10 @@ _QUICK_ESTIMATES = {
     # length (experiments._schedule.makespan), not their sum.
     "simulate": 120.0,
     "configure": 3.0,
-    "train": 498.0,
-    # train_noisy: what table3 took when it still trained the noisy half itself (508 s), less
-    # the table (below)
-    "train_noisy": 505.0,
+    # train, train_noisy: session 13's run with the tool axis (571 and 575 s at 18 headline
+    # epochs; before it 404 and 412 s beside it), plus the two epochs of the 20-epoch cap
+    "train": 600.0,
+    "train_noisy": 600.0,
     "table1": 400.0,
     "table2": 459.0,
     # table3 now only reads both halves and draws Fig. 6: its process start, mostly
@@ -363,7 +363,7 @@ _QUICK_ESTIMATES = {
     # control: the benchmark alone; its cable model is train_noisy's RCEN
     "control": 82.0,
     "camera": 73.0,
-    "generalization": 29.0,
+    "generalization": 63.0,  # 8 episodes per family since session 13 (2 before: 26 s)
     "report": 1.0,
 }
 
@@ -372,7 +372,7 @@ _QUICK_ESTIMATES = {
 #: (conv cost ∝ channels²). With a constant rate and patience 3 it stopped at ~25 epochs while
 #: the validation loss still fell (bs 512, lr 2e-3); a cosine decay of lr 2e-3 over the whole
 #: 30-epoch cap (headline_max_epochs) at batch 256 cut the held-out mean force error from
-#: 0.485 to 0.337 N (docs/models.md, "Headline training budget"; the cap is 18 epochs of twice
+#: 0.485 to 0.337 N (docs/models.md, "Headline training budget"; the cap is 20 epochs of twice
 #: the samples since the mirror images, headline_mirror). Patience 6 is a guard only:
 #: under the decaying rate the validation loss never went > 3 epochs without a new best.
 #: The paper preset keeps the models' defaults, plus the same schedule for the headline.
@@ -403,10 +403,11 @@ _PRESET_FIELDS: dict[str, tuple[Any, Any]] = {
     # The cosine schedule spans the cap, so the cap sets the length of the decay; the paper's
     # headline patience is 20 % of its cap. The quick headline trains on the mirror images too
     # (twice the samples per epoch, ~1.9x the epoch's wall time): 18 epochs beat 30 without
-    # them everywhere for ~1.1x the headline trainings, ~5 % of the reproduce; 20 epochs cost
-    # +10.5 % (docs/trajectories.md, "Mirror images as training data"). The paper preset keeps
-    # the paper's data.
-    "headline_max_epochs": (18, 200),
+    # them everywhere for ~1.1x the headline trainings (docs/trajectories.md, "Mirror images
+    # as training data"). With the tool axis, 20 epochs take RCEN below a PLSR1 given the same
+    # inputs by 68 % (18: 66.9 %, under the 67 % target) and the whole split to 6.4 %
+    # ("The tool axis with the rotations"). The paper preset keeps the paper's data.
+    "headline_max_epochs": (20, 200),
     "headline_mirror": (True, False),
     "headline_yaw_deg": (180.0, 0.0),
     "headline_runs": (1, 5),
