@@ -19,18 +19,25 @@ def _snippet() -> str:
     return api.split("```python\n", 1)[1].split("```", 1)[0]
 
 
-@pytest.mark.parametrize("gripper", ["twist", "difference"])
-def test_readme_python_api_snippet_runs(data_dir, tmp_path, gripper):
+@pytest.mark.parametrize(
+    "gripper, tool_axis", [("twist", False), ("difference", False), ("twist", True)]
+)
+def test_readme_python_api_snippet_runs(data_dir, tmp_path, gripper, tool_axis):
+    """Also for a tool-axis run, as the quick reproduce trains every run: the snippet passes
+    the clamp orientation, which that run needs and the others check and ignore."""
     code = _snippet()
-    assert RUN_IN_README in code and "twist=" in code
+    assert RUN_IN_README in code and "twist=" in code and "orientation=" in code
     # The snippet builds 10 feature points: a tiny PLSR run with m = 10 of the 11 nodes.
     run = train(data_dir, tmp_path / "run", model="plsr", representation="efm", m=10,
-                progress=False, n_components=4, gripper_velocity=gripper)  # fmt: skip
+                progress=False, n_components=4, gripper_velocity=gripper,
+                tool_axis=tool_axis)  # fmt: skip
     ns: dict = {}
     exec(compile(code.replace(RUN_IN_README, repr(str(run))), str(README), "exec"), ns)
-    est, w, manip = ns["est"], ns["w"], ns["manip"]
+    est, w, manip, rot = ns["est"], ns["w"], ns["manip"], ns["rot"]
     assert est.gripper_velocity == gripper and est.n_points == 10
+    assert est.tool_axis is tool_axis
     assert w.shape == (6,) and np.isfinite(w).all()
-    np.testing.assert_allclose(manip, ns["measured"] - est.predict(ns["points"]))
+    single = est.predict(ns["points"], orientation=rot)
+    np.testing.assert_allclose(manip, ns["measured"] - single)
     # At rest (qd = 0) the streamed first frame equals the single-frame estimate.
-    np.testing.assert_allclose(w, est.predict(ns["points"]), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(w, single, rtol=1e-5, atol=1e-6)

@@ -15,7 +15,9 @@ Each model of the ``train`` stage is loaded as a controller would,
 estimator differentiates the positions itself), and its error ratio (Eq. 6) on each family is
 set beside the in-distribution ratio at matched speed: the same model on the validation
 episodes of its training set, per clamp-speed bin, weighted by the family's own speed
-distribution. See docs/experiments.md, "Generalization".
+distribution (:mod:`cablefx.experiments.matched`), with a 90 % interval from resampling whole
+episodes and, as a diagnostic, the reference matched on the clamp's acceleration too. See
+docs/experiments.md, "Generalization".
 """
 
 from __future__ import annotations
