@@ -32,12 +32,13 @@ def test_one_row_per_claim_with_unit_and_verdict(stages):
 
 
 def test_verdict_is_computed_from_the_numbers(stages):
-    t1 = _row(evaluate(stages), "Table 1")
+    # Both orders of the same two losses, whatever the snapshot's own order is.
     swapped = copy.deepcopy(stages)
     m = swapped["table1"]["metrics"]
     m["efm_configured_val_loss"], m["fm_configured_val_loss"] = 0.07, 0.09
-    assert t1.verdict != _row(evaluate(swapped), "Table 1").verdict
     assert _row(evaluate(swapped), "Table 1").verdict == MET
+    m["efm_configured_val_loss"], m["fm_configured_val_loss"] = 0.09, 0.07
+    assert _row(evaluate(swapped), "Table 1").verdict == NOT_MET
     swapped["control"]["metrics"]["drsmc_error_mm"] = 0.02
     assert _row(evaluate(swapped), "Fig. 11: DRSMC").verdict == NOT_MET
 
