@@ -5,12 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cablefx.experiments.matched import (
-    Frames,
-    bootstrap_interval,
-    clamp_motion,
-    matched_reference,
-)
+from cablefx.data.coverage import clamp_motion
+from cablefx.experiments.matched import Frames, bootstrap_interval, matched_reference
 from cablefx.models.metrics import error_ratio
 
 

@@ -34,6 +34,29 @@ EDGES: dict[str, np.ndarray] = {
 }
 
 
+def clamp_motion(times: np.ndarray, twist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Clamp speed and acceleration magnitude per frame from its twist.
+
+    Parameters
+    ----------
+    times : ndarray, shape (N,)
+        Frame times, s.
+    twist : ndarray, shape (N, 6)
+        Clamp twist (linear m/s first, then angular rad/s), world frame.
+
+    Returns
+    -------
+    speed, accel : ndarray, shape (N,)
+        ‖v‖ (m/s) and ‖dv/dt‖ (m/s², second-order central differences, one-sided at the
+        ends; 0 for a single frame).
+    """
+    v = np.asarray(twist, dtype=float)[:, :3]
+    t = np.asarray(times, dtype=float)
+    if len(t) < 2:
+        return np.linalg.norm(v, axis=1), np.zeros(len(t))
+    return np.linalg.norm(v, axis=1), np.linalg.norm(np.gradient(v, t, axis=0), axis=1)
+
+
 def _quat_to_rot(q: np.ndarray) -> np.ndarray:
     """Rotation matrices (K, 3, 3) of unit quaternions (K, 4), MuJoCo order (w, x, y, z)."""
     w, x, y, z = (q[:, k] for k in range(4))
@@ -72,7 +95,7 @@ class CoverageStats:
         self._add("speed_m_s", np.linalg.norm(v, axis=1))
         t = np.asarray(arrays.get("time", ()), dtype=float)
         if len(t) == len(v) >= 2 and np.all(np.diff(t) > 0):
-            self._add("clamp_acc_m_s2", np.linalg.norm(np.gradient(v, t, axis=0), axis=1))
+            self._add("clamp_acc_m_s2", clamp_motion(t, arrays["clamp_twist"])[1])
         ang = np.degrees(tool_angles(_quat_to_rot(np.asarray(arrays["clamp_quat"], float))))
         for k, name in enumerate(("tilt_x_deg", "tilt_y_deg", "yaw_deg")):
             self._add(name, ang[:, k])

@@ -27,14 +27,10 @@ from typing import Any
 
 import numpy as np
 
+from cablefx.data.coverage import clamp_motion
 from cablefx.experiments import _common as c
 from cablefx.experiments._figures import save_figure
-from cablefx.experiments.matched import (
-    Frames,
-    bootstrap_interval,
-    clamp_motion,
-    matched_reference,
-)
+from cablefx.experiments.matched import Frames, bootstrap_interval, matched_reference
 
 HELDOUT_SEED = 1_000_003  # + the stage seed: disjoint from every training seed in use
 #: Held-out family -> TrajectoryConfig changes (on the training set's configuration).

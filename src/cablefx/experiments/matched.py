@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cablefx.config.errors import ConfigError
-from cablefx.models.metrics import DEFAULT_RATIO_FLOOR, error_ratio
+from cablefx.models.metrics import error_ratio, frame_error_ratios
 
 #: Clamp speed bins for the speed-matched in-distribution figure, m/s.
 SPEED_EDGES = (0.0, 0.1, 0.2, 0.3, 0.45, 0.65, 0.9, np.inf)
@@ -54,29 +54,6 @@ class Frames:
 
 
 _FIELDS = ("y", "p", "speed", "accel")
-
-
-def clamp_motion(times: np.ndarray, twist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Clamp speed and acceleration magnitude per frame from its twist.
-
-    Parameters
-    ----------
-    times : ndarray, shape (N,)
-        Frame times, s.
-    twist : ndarray, shape (N, 6)
-        Clamp twist (linear m/s first, then angular rad/s), world frame.
-
-    Returns
-    -------
-    speed, accel : ndarray, shape (N,)
-        ‖v‖ (m/s) and ‖dv/dt‖ (m/s², second-order central differences, one-sided at the
-        ends; 0 for a single frame).
-    """
-    v = np.asarray(twist, dtype=float)[:, :3]
-    t = np.asarray(times, dtype=float)
-    if len(t) < 2:
-        return np.linalg.norm(v, axis=1), np.zeros(len(t))
-    return np.linalg.norm(v, axis=1), np.linalg.norm(np.gradient(v, t, axis=0), axis=1)
 
 
 def frame_bins(speed: np.ndarray, accel: np.ndarray | None = None) -> np.ndarray:
@@ -133,14 +110,8 @@ def matched_reference(
 
 
 def _frame_terms(y: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Each frame's Eq. 6 terms (force, torque), shape (N, 2), floored as ``error_ratio``
-    floors them over this set: their mean is ``error_ratio(y, p)``."""
-    out = []
-    for sl in (slice(0, 3), slice(3, 6)):
-        real = np.linalg.norm(y[:, sl], axis=1)
-        den = np.maximum(real, max(DEFAULT_RATIO_FLOOR * float(real.mean()), 1e-12))
-        out.append(np.linalg.norm(y[:, sl] - p[:, sl], axis=1) / den)
-    return np.stack(out, axis=1)
+    """Each frame's Eq. 6 terms (force, torque), shape (N, 2), floored over this set."""
+    return np.stack(frame_error_ratios(y, p), axis=1)
 
 
 def _cuts(episodes: list[Frames]) -> np.ndarray:

@@ -117,6 +117,36 @@ def max_torque_error(y_true: Any, y_pred: Any) -> float:
     return float(torque_errors(y_true, y_pred).max())
 
 
+def frame_error_ratios(
+    y_true: Any, y_pred: Any, floor: float = DEFAULT_RATIO_FLOOR
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 6 per frame: ‖F_err(t)‖/‖F_real(t)‖ and ‖T_err(t)‖/‖T_real(t)‖, floored as
+    :func:`error_ratio` floors them over this set of frames (their means are its result).
+
+    Parameters
+    ----------
+    y_true, y_pred : array_like, shape (N, 6)
+        True and predicted wrench, N and N·m.
+    floor : float
+        Denominator floor as a fraction of the set's mean true norm (see ``error_ratio``).
+
+    Returns
+    -------
+    force, torque : ndarray, shape (N,)
+        Per-frame ratios, dimensionless.
+    """
+    if not floor >= 0:
+        raise DataError(f"floor must be >= 0, got {floor}")
+    t, p = _pair(y_true, y_pred)
+    out = []
+    for sl in (slice(0, 3), slice(3, 6)):
+        real = np.linalg.norm(t[:, sl], axis=1)
+        err = np.linalg.norm(t[:, sl] - p[:, sl], axis=1)
+        den = np.maximum(real, max(floor * float(real.mean()), 1e-12))
+        out.append(err / den)
+    return out[0], out[1]
+
+
 def error_ratio(
     y_true: Any, y_pred: Any, floor: float = DEFAULT_RATIO_FLOOR
 ) -> tuple[float, float]:
@@ -125,7 +155,8 @@ def error_ratio(
     Where the true wrench passes near zero (a torque changing sign, say) the ratio of one
     sample would explode and dominate the average, so each denominator is floored:
     ``max(‖F_real(t)‖, floor · mean_t ‖F_real‖)`` (the same for torque), and at 1e-12 in
-    absolute terms so that an all-zero signal gives a finite ratio.
+    absolute terms so that an all-zero signal gives a finite ratio
+    (:func:`frame_error_ratios` gives the per-frame terms).
 
     Parameters
     ----------
@@ -140,16 +171,8 @@ def error_ratio(
     (float, float)
         Force and torque error ratios, dimensionless (0.05 = 5 %).
     """
-    if not floor >= 0:
-        raise DataError(f"floor must be >= 0, got {floor}")
-    t, p = _pair(y_true, y_pred)
-    out = []
-    for sl in (slice(0, 3), slice(3, 6)):
-        real = np.linalg.norm(t[:, sl], axis=1)
-        err = np.linalg.norm(t[:, sl] - p[:, sl], axis=1)
-        den = np.maximum(real, max(floor * float(real.mean()), 1e-12))
-        out.append(float(np.mean(err / den)))
-    return out[0], out[1]
+    force, torque = frame_error_ratios(y_true, y_pred, floor)
+    return float(np.mean(force)), float(np.mean(torque))
 
 
 def accuracy(y_true: Any, y_pred: Any, floor: float = DEFAULT_RATIO_FLOOR) -> tuple[float, float]:
