@@ -66,6 +66,13 @@ def seq_run(data_dir, tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def stack_run(data_dir, tmp_path_factory):
+    """A history run on the stacked EFM (``efm_stack``, 2 frames), twist."""
+    return _train(data_dir, tmp_path_factory, "stack", **{**SEQ, "representation": "efm_stack",
+                                                         "history": 2})  # fmt: skip
+
+
+@pytest.fixture(scope="session")
 def kalman_run(data_dir, tmp_path_factory):
     """A run whose points go through the marker tracker (``point_filter="kalman"``)."""
     return _train(data_dir, tmp_path_factory, "kalman", point_filter="kalman", **RCEN)

@@ -27,7 +27,7 @@ def episode(data_dir):
 
 
 @pytest.mark.parametrize(
-    "run_name", ["twist_run", "rcen_run", "seq_run", "kalman_run", "kalman_seq_run"]
+    "run_name", ["twist_run", "rcen_run", "seq_run", "stack_run", "kalman_run", "kalman_seq_run"]
 )
 @pytest.mark.parametrize(("noise", "missing"), CASES)
 def test_step_reproduces_evaluate_per_frame(request, data_dir, run_name, noise, missing):

@@ -132,6 +132,21 @@ def test_efm_sequence_holds_each_frame_once_newest_at_centre(m, history):
     )
 
 
+@pytest.mark.parametrize("m", [6, 11, 51])
+@pytest.mark.parametrize("history", [1, 2, 4])
+def test_efm_stack_holds_every_frame_s_whole_efm_newest_first(m, history):
+    p, v = distinct_state(m, lead=(3, history), seed=history)
+    efm = F.extended_feature_map(p, v)  # (3, T, 6, tH, tW)
+    got = F.stacked_feature_map(p, v)
+    assert got.shape == (3, 6 * history, *efm.shape[-2:])
+    for k in range(history):  # channels 6k .. 6k + 5: the frame k steps back
+        np.testing.assert_array_equal(got[:, 6 * k : 6 * k + 6], efm[:, history - 1 - k])
+    if history == 1:
+        np.testing.assert_array_equal(got, efm[:, 0])  # one frame: the EFM itself
+    with pytest.raises(ConfigError, match="history axis"):
+        F.stacked_feature_map(p[0, 0], v[0, 0])
+
+
 def test_wrong_shapes_and_nan_are_rejected_with_a_message():
     p, v = distinct_state(10)
     with pytest.raises(DataError, match=r"\(\.\.\., m, 3\)"):
@@ -157,7 +172,8 @@ def test_wrong_shapes_and_nan_are_rejected_with_a_message():
 @pytest.mark.parametrize(
     ("name", "state"),
     [("of", (7, 3)), ("rf", (7, 3)), ("rf_seq", (7, 3)), ("fm", (10, 3)), ("efm", (10, 3)),
-     ("efm", (13, 3)), ("efm_seq", (3, 10, 3)), ("efm_seq", (5, 7, 3))],
+     ("efm", (13, 3)), ("efm_seq", (3, 10, 3)), ("efm_seq", (5, 7, 3)),
+     ("efm_stack", (2, 11, 3))],
 )  # fmt: skip
 def test_difference_gather_reproduces_each_representation_bit_for_bit(name, state):
     from cablefx.representation import get

@@ -35,6 +35,8 @@ def test_documented_shapes():
     assert get("efm").output_shape(10, tiles=5) == (6, 15, 15)
     assert get("efm_seq").output_shape(10, history=9) == (6, 9, 9)
     assert get("efm_seq").output_shape(10, history=4, stacking="channels") == (24, 3, 3)
+    assert get("efm_stack").output_shape(10, history=2) == (12, 9, 9)
+    assert get("efm_stack").output_shape(11, history=2) == (12, 9, 12)
     assert [map_shape(m)[1:] for m in (6, 7, 10, 13, 17, 21, 26)] == [
         (2, 3), (2, 3), (3, 3), (3, 4), (4, 4), (4, 5), (5, 5)
     ]  # fmt: skip
@@ -52,6 +54,16 @@ def test_efm_seq_shape_for_every_m(history):
             assert out.shape == (2, *rep.output_shape(m, history=history, stacking=stacking))
 
 
+@pytest.mark.parametrize("history", [1, 2, 5])
+def test_efm_stack_shape_for_every_m(history):
+    rep = get("efm_stack")
+    assert rep.needs_history and rep.vector_axis == 0
+    rng = np.random.default_rng(3)
+    for m in M_RANGE:
+        p, v = rng.normal(size=(2, 2, history, m, 3))
+        assert rep.transform(p, v).shape == (2, *rep.output_shape(m, history=history))
+
+
 def test_unknown_name_lists_the_valid_ones():
     with pytest.raises(ConfigError) as err:
         get("helix")
@@ -61,6 +73,8 @@ def test_unknown_name_lists_the_valid_ones():
     assert get("EFM") is get("efm")
     with pytest.raises(ConfigError, match="history"):
         get("efm_seq").output_shape(10)
+    with pytest.raises(ConfigError, match="efm_stack.*history"):
+        get("efm_stack").output_shape(10)
     with pytest.raises(ConfigError, match=">= 2"):
         get("fm").output_shape(1)
 

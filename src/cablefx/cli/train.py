@@ -19,13 +19,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", metavar="DIR", help="data set directory")
     parser.add_argument("--out", metavar="RUN", help="run directory to create")
     parser.add_argument("--model", default="rcen", help="rigid, plsr, mlp, cnn, bilstm, rcen")
-    parser.add_argument("--repr", default="efm", help="of, rf, rf_seq, fm, efm, efm_seq")
+    parser.add_argument("--repr", default="efm", help="of, rf, rf_seq, fm, efm, efm_seq, efm_stack")
     add_number(
         parser, "--m", R.FEATURE_POINTS, "feature points by Algorithm 1, or 'all'", default="10"
     )
     parser.add_argument("--nodes", metavar="LIST", help="explicit feature nodes, e.g. 0,5,10,50")
     parser.add_argument("--feature-config", metavar="FILE", help="use this configuration")
-    add_number(parser, "--history", R.HISTORY, "frames per efm_seq sample", default="1")
+    add_number(parser, "--history", R.HISTORY, "frames per efm_seq / efm_stack sample", default="1")
     add_corruption(parser)
     add_number(parser, "--augment", R.AUGMENT, "extra noisy samples per sample", default="0.1")
     add_number(parser, "--runs", R.RUNS, "restarts, best kept", "N", default="1")

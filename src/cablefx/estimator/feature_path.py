@@ -18,8 +18,8 @@ knows it from its encoders). The path
 4. with the tool axis (``tool_axis=True``), inserts the virtual point ``p₀ + d·x̂`` on the
    clamp axis after the gripper point (:mod:`cablefx.estimator.tool_axis`; the clamp
    orientation is then required with every frame),
-5. stacks the ``efm_seq`` history (offline: the first ``history − 1`` frames are dropped for
-   training, or padded with the first frame as a stream would), and
+5. stacks the history of ``efm_seq`` / ``efm_stack`` (offline: the first ``history − 1``
+   frames are dropped for training, or padded with the first frame as a stream would), and
 6. encodes with the run's representation.
 
 :meth:`FeaturePath.states` (whole episode) equals running :meth:`FeaturePath.stream` frame by
@@ -100,7 +100,7 @@ class FeaturePath:
     dt : float
         Frame period of the run, s (the nominal rate; differences use the actual times).
     history : int
-        Frames per ``efm_seq`` sample, 1 otherwise.
+        Frames per ``efm_seq`` / ``efm_stack`` sample, 1 otherwise.
     cable_length : float
         Length of the cable being measured, m (the plausibility bounds scale with it).
     gripper_velocity : {"difference", "twist", "legacy"}
@@ -352,7 +352,8 @@ class FeaturePath:
         return ta.insert(pf, vf, a, va)
 
     def windows(self, p: np.ndarray, v: np.ndarray, pad: bool) -> tuple[np.ndarray, np.ndarray]:
-        """(K, m, 3) states → (K', history, m, 3) histories (``efm_seq``), else unchanged.
+        """(K, m, 3) states → (K', history, m, 3) histories (``efm_seq``, ``efm_stack``), else
+        unchanged.
 
         ``pad``: K' = K, earlier history the first frame repeated (a stream's start); otherwise
         the first ``history − 1`` frames are dropped (training invents no cable at rest).

@@ -112,10 +112,10 @@ def encode(
     ----------
     representation : str
         A registry name (not ``rigid``).
-    positions, velocities : ndarray, shape (N, m, 3), or (N, history, m, 3) for ``efm_seq``
+    positions, velocities : ndarray, shape (N, m, 3), or (N, history, m, 3) with a history
         Feature-point positions (m) and velocities (m/s), no NaN.
     history : int
-        Frames per sample (``efm_seq`` only).
+        Frames per sample (``efm_seq`` / ``efm_stack`` only).
 
     Returns
     -------
@@ -225,10 +225,11 @@ def build_xy(
     node_indices : sequence of int
         The m feature nodes, increasing; 0 is the gripper.
     representation : str
-        ``of``, ``rf``, ``rf_seq``, ``fm``, ``efm``, ``efm_seq`` or ``rigid`` (X = clamp rotation).
+        ``of``, ``rf``, ``rf_seq``, ``fm``, ``efm``, ``efm_seq``, ``efm_stack`` or ``rigid``
+        (X = clamp rotation).
     history : int
-        Frames per ``efm_seq`` sample (consecutive frames, ``dt`` apart); must be 1 for the
-        others. The first ``history − 1`` frames of each episode are dropped.
+        Frames per ``efm_seq`` / ``efm_stack`` sample (consecutive frames, ``dt`` apart); must be
+        1 for the others. The first ``history − 1`` frames of each episode are dropped.
     dt : float
         Frame period, s; must agree with the episodes' ``time`` (1 % tolerance).
     episode_meta : sequence of dict, optional
@@ -295,7 +296,7 @@ def _checked_path(
 ) -> tuple[list[int], FeaturePath | None, int]:
     """``build_xy``'s arguments checked (ConfigError / DataError naming the problem): the
     feature nodes, the :class:`FeaturePath` (None for ``rigid``) and the number of leading
-    frames of an episode that only fill the history (``history − 1`` for ``efm_seq``)."""
+    frames of an episode that only fill the history (``history − 1`` with a history)."""
     if representation not in representation_names():
         get(representation)  # raises ConfigError listing the names
     if isinstance(history, bool) or not isinstance(history, (int, np.integer)) or history < 1:
@@ -303,7 +304,8 @@ def _checked_path(
     seq = representation != RIGID and get(representation).needs_history
     if history != 1 and not seq:
         raise ConfigError(
-            f"history={history} needs representation 'efm_seq', not {representation!r}"
+            f"history={history} needs a representation with a history ('efm_seq' or "
+            f"'efm_stack'), not {representation!r}"
         )
     if not dt > 0:
         raise ConfigError(f"dt must be > 0 s, got {dt!r}")

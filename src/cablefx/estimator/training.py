@@ -111,8 +111,8 @@ def train(
         a user's, see ``models.register_model``), or an unfitted instance of a registered class:
         its hyperparameters are used, ``**model_params`` override them.
     representation : str
-        ``of``, ``rf``, ``rf_seq``, ``fm``, ``efm``, ``efm_seq``; ``model="rigid"`` always uses
-        the clamp rotation (``"rigid"``), whatever is given.
+        ``of``, ``rf``, ``rf_seq``, ``fm``, ``efm``, ``efm_seq``, ``efm_stack``; ``model="rigid"``
+        always uses the clamp rotation (``"rigid"``), whatever is given.
     m : int or "all"
         Feature points to configure with Algorithm 1 on the training episodes; ``"all"`` uses
         every node. Ignored when ``feature_config`` or ``nodes`` is given.
@@ -141,7 +141,7 @@ def train(
     nodes : sequence of int, optional
         Explicit feature nodes.
     history : int
-        Frames per ``efm_seq`` sample.
+        Frames per ``efm_seq`` / ``efm_stack`` sample.
     val_fraction : float
         Share of episodes held out for validation / early stopping.
     gripper_velocity : {"difference", "twist"}

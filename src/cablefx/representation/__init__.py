@@ -15,6 +15,7 @@ from .features import (
     relative_features,
     relative_sequence,
     sequential_feature_map,
+    stacked_feature_map,
 )
 from .length_scaling import (
     bending_number,
@@ -51,6 +52,7 @@ __all__ = [
     "relative_features",
     "relative_sequence",
     "sequential_feature_map",
+    "stacked_feature_map",
     "time_scale",
     "vip_scores",
     "wrench_from_reference",

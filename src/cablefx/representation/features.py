@@ -261,6 +261,39 @@ def sequential_feature_map(
     return out.reshape(*batch, c, ht * h, wt * w)
 
 
+def stacked_feature_map(
+    positions: np.ndarray, velocities: np.ndarray, tiles: int = 3, pad_at: PadAt = "outer"
+) -> np.ndarray:
+    """EFM with a history: the EFM (variant (a)) of each of T frames, stacked as channels.
+
+    Unlike :func:`sequential_feature_map`, every frame keeps the whole ``tiles x tiles`` map,
+    so the current frame's rims still meet themselves (what makes the EFM beat the FM) and a
+    convolution sees the same cell of every frame at once: the first layer can difference
+    them, i.e. read each point's acceleration. Costs only the first convolution's input.
+
+    Parameters
+    ----------
+    positions, velocities : ndarray, shape (..., T, m, 3)
+        A history of T frames in time order (index -1 is the current frame), m and m/s.
+    tiles, pad_at
+        Passed to :func:`extended_feature_map`.
+
+    Returns
+    -------
+    ndarray, shape (..., 6 T, tiles H, tiles W)
+        Channels ``6k .. 6k + 5`` hold the EFM of the frame k steps back (0 = current).
+    """
+    p, v = as_state(positions, velocities, min_points=2)
+    if p.ndim < 3:
+        raise ConfigError(
+            "stacked_feature_map needs a history axis: positions shaped (..., T, m, 3), "
+            f"got {p.shape}"
+        )
+    efm = extended_feature_map(p, v, tiles, pad_at)[..., ::-1, :, :, :]  # (..., T, 6, H, W)
+    n_t, c, h, w = efm.shape[-4:]
+    return np.ascontiguousarray(efm.reshape(*efm.shape[:-4], n_t * c, h, w))
+
+
 def map_shape(m: int) -> tuple[int, int, int]:
     """Shape (6, H, W) of the FM of a cable with ``m`` feature points."""
     h, w, _, _ = helix_layout(check_int("m (feature points)", m, 2) - 1)

@@ -20,6 +20,7 @@ from .features import (
     relative_features,
     relative_sequence,
     sequential_feature_map,
+    stacked_feature_map,
 )
 
 
@@ -95,6 +96,15 @@ def _efm_seq_shape(
     return (6, ht * h, wt * w)
 
 
+def _efm_stack_shape(
+    m: int, history: int | None = None, tiles: int = 3, pad_at: str = "outer"
+) -> tuple[int, ...]:
+    if history is None:
+        raise ConfigError("output_shape of 'efm_stack' needs history=T (frames per sample)")
+    c, h, w = _efm_shape(m, tiles, pad_at)
+    return (c * check_int("history", history, 1), h, w)
+
+
 _REGISTRY: dict[str, Representation] = {
     r.name: r
     for r in (
@@ -118,6 +128,10 @@ _REGISTRY: dict[str, Representation] = {
         Representation(
             "efm_seq", "extended map of T sequential FMs, newest at the centre", True,
             sequential_feature_map, _efm_seq_shape, 0,
+        ),
+        Representation(
+            "efm_stack", "the EFMs of T sequential frames stacked as channels, newest first",
+            True, stacked_feature_map, _efm_stack_shape, 0,
         ),
     )
 }  # fmt: skip
