@@ -120,6 +120,44 @@ def test_step_with_missing_points_equals_batch(plsr_run, episode):
     np.testing.assert_allclose(streamed, batch, rtol=1e-9, atol=1e-9)
 
 
+def test_stacked_history_run_reads_the_previous_frame(stack_run, episode):
+    est = CableEffectEstimator.load(stack_run)
+    assert est.history == 2 and est.representation == "efm_stack"
+    p = episode["node_pos"][:, list(est.node_indices)]
+    tw = episode["clamp_twist"]
+    two = est.predict(p[:2], twist=tw[:2])[-1]
+    est.reset()
+    # The same current frame after a different previous one: another estimate.
+    moved = est.predict(np.stack([p[1] + 0.01, p[1]]), twist=tw[:2])[-1]
+    assert np.abs(two - moved).max() > 1e-6
+
+
+def test_history_run_warns_once_about_frames_off_its_rate(stack_run, plsr_run, episode):
+    import warnings
+
+    est = CableEffectEstimator.load(stack_run)
+    p = episode["node_pos"][:, list(est.node_indices)]
+    tw = episode["clamp_twist"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # at the training rate: silent
+        est.predict(p[:6], twist=tw[:6], times=np.arange(6) * est.dt)
+        for k in range(6):
+            est.step(k * est.dt, p[k], twist=tw[k])
+    est.reset()
+    fast = est.dt / 3  # a 60 Hz camera for a 20 Hz run
+    with pytest.warns(RuntimeWarning, match="frames .* apart.*stacks 2 frames") as rec:
+        for k in range(6):
+            est.step(k * fast, p[k], twist=tw[k])
+    assert len(rec) == 1  # once per stream, not per frame
+    with pytest.warns(RuntimeWarning, match="predict: frames"):
+        est.predict(p[:6], twist=tw[:6], times=np.arange(6) * fast)
+    plain = CableEffectEstimator.load(plsr_run)  # no history: any rate, no warning
+    pp = episode["node_pos"][:, list(plain.node_indices)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        plain.predict(pp[:6], times=np.arange(6) * fast)
+
+
 def test_history_model_uses_previous_frames(seq_run, episode):
     est = CableEffectEstimator.load(seq_run)
     assert est.history == 3 and est.representation == "efm_seq"

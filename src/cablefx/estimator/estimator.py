@@ -43,6 +43,7 @@ from cablefx.estimator.validation import (
     real_array,
     scatter_checked,
     screen,
+    warn_history_gaps,
 )
 from cablefx.representation import features_to_reference, get, wrench_from_reference
 
@@ -67,7 +68,7 @@ class CableEffectEstimator(_Streaming):
         m, the number of feature points ``predict`` and ``step`` expect.
     representation : str
     history : int
-        Frames per sample (> 1 only for ``efm_seq``).
+        Frames per sample (> 1 only for ``efm_seq`` and ``efm_stack``).
     dt : float
         Frame period the model was trained at, s.
     cable_length : float
@@ -389,6 +390,8 @@ class CableEffectEstimator(_Streaming):
                 raise EstimatorInputError(f"predict: {int(fast.sum())} frame(s): {TOO_FAST}")
             usable[np.flatnonzero(usable)[fast]] = False
             pf, vf = pf[~fast], vf[~fast]
+        if times is not None:
+            warn_history_gaps(self.history, self.dt, np.diff(t[usable]), "predict")
         pf, vf = self.path.windows(pf, vf, pad=True)
         w = self._wrench(pf, vf) if usable.any() else np.empty((0, 6))
         return self._checked(w, usable, "predict")

@@ -220,3 +220,48 @@ def missing_twist(path: FeaturePath, warned: bool) -> bool:
         )
         return True
     return warned
+
+
+#: Relative deviation of a frame gap from a history run's ``dt`` beyond which it warns.
+HISTORY_GAP_RTOL = 0.5
+
+
+def warn_history_gaps(history: int, dt: float, gaps: np.ndarray, where: str) -> bool:
+    """Warn when a history run (``efm_seq``, ``efm_stack``) gets frames spaced unlike ``dt``.
+
+    A history run stacks its last ``history`` *frames*; it learned them ``dt`` s apart (the
+    data's frame period), so frames from a camera at another rate, or with drops, give it a
+    history it never saw. Velocities are differenced over the actual times and need no such
+    care; the history's spacing cannot be rescaled. Warns (``RuntimeWarning``), never refuses.
+
+    Parameters
+    ----------
+    history : int
+        Frames per sample; 1 never warns.
+    dt : float
+        The run's frame period, s.
+    gaps : ndarray, shape (K,)
+        Time between consecutive frames, s.
+    where : str
+        Names the call in the message.
+
+    Returns
+    -------
+    bool
+        Whether it warned.
+    """
+    gaps = np.asarray(gaps, dtype=np.float64)
+    if history <= 1 or gaps.size == 0:
+        return False
+    dev = np.abs(gaps / dt - 1.0)
+    if not (dev > HISTORY_GAP_RTOL).any():
+        return False
+    worst = float(gaps[int(np.argmax(dev))])
+    warnings.warn(
+        f"{where}: frames {worst:.4g} s apart, but this run stacks {history} frames {dt:.4g} s "
+        f"apart (its data's frame period): the history it sees is not the one it learned; feed "
+        f"it frames at {1 / dt:.4g} Hz (docs/estimator.md, 'History runs and the frame rate')",
+        RuntimeWarning,
+        stacklevel=3,
+    )
+    return True
