@@ -132,30 +132,32 @@ def test_stacked_history_run_reads_the_previous_frame(stack_run, episode):
     assert np.abs(two - moved).max() > 1e-6
 
 
-def test_history_run_warns_once_about_frames_off_its_rate(stack_run, plsr_run, episode):
+def test_history_run_warns_once_when_frames_are_too_sparse(stack_run, plsr_run, episode):
     import warnings
 
     est = CableEffectEstimator.load(stack_run)
     p = episode["node_pos"][:, list(est.node_indices)]
     tw = episode["clamp_twist"]
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # at the training rate: silent
-        est.predict(p[:6], twist=tw[:6], times=np.arange(6) * est.dt)
+        warnings.simplefilter("error")  # the training rate and a faster camera: silent
+        for spacing in (est.dt, est.dt / 3):
+            est.predict(p[:9], twist=tw[:9], times=np.arange(9) * spacing)
+            est.reset()
+            for k in range(9):
+                est.step(k * spacing, p[k], twist=tw[k])
+            est.reset()
+    slow = 2 * est.dt  # a 10 Hz camera for a 20 Hz run: no frame near dt before
+    with pytest.warns(RuntimeWarning, match="stacks 2 frames .* nearest frame lies") as rec:
         for k in range(6):
-            est.step(k * est.dt, p[k], twist=tw[k])
-    est.reset()
-    fast = est.dt / 3  # a 60 Hz camera for a 20 Hz run
-    with pytest.warns(RuntimeWarning, match="frames .* apart.*stacks 2 frames") as rec:
-        for k in range(6):
-            est.step(k * fast, p[k], twist=tw[k])
+            est.step(k * slow, p[k], twist=tw[k])
     assert len(rec) == 1  # once per stream, not per frame
-    with pytest.warns(RuntimeWarning, match="predict: frames"):
-        est.predict(p[:6], twist=tw[:6], times=np.arange(6) * fast)
+    with pytest.warns(RuntimeWarning, match="predict: this run stacks"):
+        est.predict(p[:6], twist=tw[:6], times=np.arange(6) * slow)
     plain = CableEffectEstimator.load(plsr_run)  # no history: any rate, no warning
     pp = episode["node_pos"][:, list(plain.node_indices)]
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        plain.predict(pp[:6], times=np.arange(6) * fast)
+        plain.predict(pp[:6], times=np.arange(6) * slow)
 
 
 def test_history_model_uses_previous_frames(seq_run, episode):

@@ -22,6 +22,7 @@ from cablefx.estimator.feature_path import (
     FeaturePath,
 )
 from cablefx.estimator.features import RIGID
+from cablefx.estimator.history import lag_error, lag_indices
 from cablefx.estimator.inference import ModelRunner
 from cablefx.estimator.run_config import read_run, read_run_config
 from cablefx.estimator.streaming import _Streaming
@@ -43,7 +44,7 @@ from cablefx.estimator.validation import (
     real_array,
     scatter_checked,
     screen,
-    warn_history_gaps,
+    warn_unmatched_history,
 )
 from cablefx.representation import features_to_reference, get, wrench_from_reference
 
@@ -390,9 +391,11 @@ class CableEffectEstimator(_Streaming):
                 raise EstimatorInputError(f"predict: {int(fast.sum())} frame(s): {TOO_FAST}")
             usable[np.flatnonzero(usable)[fast]] = False
             pf, vf = pf[~fast], vf[~fast]
-        if times is not None:
-            warn_history_gaps(self.history, self.dt, np.diff(t[usable]), "predict")
-        pf, vf = self.path.windows(pf, vf, pad=True)
+        tk = t[usable]
+        if self.history > 1:
+            err = lag_error(tk, lag_indices(tk, self.dt, self.history), self.dt)
+            warn_unmatched_history(self.history, self.dt, float(err.max(initial=0.0)), "predict")
+        pf, vf = self.path.windows(pf, vf, pad=True, times=tk)
         w = self._wrench(pf, vf) if usable.any() else np.empty((0, 6))
         return self._checked(w, usable, "predict")
 

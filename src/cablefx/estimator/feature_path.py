@@ -37,6 +37,7 @@ import numpy as np
 
 from cablefx.config.errors import ConfigError, DataError
 from cablefx.estimator import tool_axis as ta
+from cablefx.estimator.history import complete_rows, lag_error, lag_indices
 from cablefx.perception.tracking import MarkerTracker, TrackerConfig
 from cablefx.representation import MissingPointFiller, get
 
@@ -351,22 +352,26 @@ class FeaturePath:
                 va[1:] = np.diff(a, axis=0) / np.diff(t)[:, None]
         return ta.insert(pf, vf, a, va)
 
-    def windows(self, p: np.ndarray, v: np.ndarray, pad: bool) -> tuple[np.ndarray, np.ndarray]:
+    def windows(
+        self, p: np.ndarray, v: np.ndarray, pad: bool, times: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(K, m, 3) states → (K', history, m, 3) histories (``efm_seq``, ``efm_stack``), else
         unchanged.
 
-        ``pad``: K' = K, earlier history the first frame repeated (a stream's start); otherwise
-        the first ``history − 1`` frames are dropped (training invents no cable at rest).
+        Lag j of a frame is the frame nearest to ``dt·j`` s before it
+        (:func:`~cablefx.estimator.history.lag_indices`; ``times`` s, default ``dt`` apart):
+        at the training rate the last ``history`` frames. ``pad``: K' = K, a history before the
+        first frame is the first frame repeated (a stream's start); otherwise those frames are
+        dropped (training invents no cable at rest).
         """
         h = self.history
         if h == 1:
             return p, v
-        if pad:
-            idx = np.clip(np.arange(len(p))[:, None] - (h - 1) + np.arange(h), 0, None)
-            return p[idx], v[idx]
-        pw = np.lib.stride_tricks.sliding_window_view(p, h, axis=0)
-        vw = np.lib.stride_tricks.sliding_window_view(v, h, axis=0)
-        return np.moveaxis(pw, -1, 1), np.moveaxis(vw, -1, 1)
+        t = np.arange(len(p)) * self.dt if times is None else np.asarray(times, np.float64)
+        idx = lag_indices(t, self.dt, h)
+        if not pad:
+            idx = idx[complete_rows(t, self.dt, h)]
+        return p[idx], v[idx]
 
     def encode(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Filled states → model input, float32; non-finite (float32 overflow) is refused."""
@@ -409,7 +414,12 @@ class FeatureStream:
         self.path = path
         self.filler = MissingPointFiller(path.m, path.dt, tau=path.tau, arc=path.arc)
         self.tracker = path.tracker()
-        self.hist: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
+        #: The frames a later history may still take: (positions, velocities, time) each.
+        self.hist: tuple[tuple[np.ndarray, np.ndarray, float], ...] = ()
+        #: The stream's first frame time, and how far the last history was from its lags (in
+        #: dt; see :func:`~cablefx.estimator.history.lag_error`).
+        self.start: float | None = None
+        self.lag_error = 0.0
         self.frame_time: float | None = None
         self._before: Any = None
         self._tracker_before: Any = None
@@ -462,9 +472,15 @@ class FeatureStream:
         if h == 1:
             self._pending = (((pf, vf),), t, axis_now)
             return pf[None], vf[None]
-        hist = (*self.hist, (pf, vf))[-h:]
-        self._pending = (hist, t, axis_now)
-        frames = [hist[0]] * (h - len(hist)) + list(hist)
+        hist = (*self.hist, (pf, vf, t))
+        times = np.array([f[2] for f in hist])
+        row = lag_indices(times, self.path.dt, h)[-1]
+        start = t if self.start is None else self.start
+        self.lag_error = float(lag_error(times, row[None], self.path.dt, start)[0])
+        # Frames older than the oldest one taken now are never taken again (the lags' times
+        # only move on), so the stream keeps just the rest.
+        self._pending = (hist[row[0] :], t, axis_now)
+        frames = [hist[i] for i in row]
         return (
             np.stack([f[0] for f in frames])[None],
             np.stack([f[1] for f in frames])[None],
@@ -473,6 +489,8 @@ class FeatureStream:
     def commit(self) -> None:
         """Keep the state of the last :meth:`push`."""
         self.hist, self.frame_time, axis_now = self._pending
+        if self.start is None:
+            self.start = self.frame_time
         if axis_now is not None:
             self.axis_last = axis_now
         self._pending = self._before = None

@@ -22,6 +22,7 @@ from cablefx.estimator.feature_path import (
     LEGACY_GRIPPER_VELOCITY,
     FeaturePath,
 )
+from cablefx.estimator.history import complete_rows
 from cablefx.estimator.tool_axis import axis_of_quat
 from cablefx.representation import get
 
@@ -168,16 +169,15 @@ def _episode_axis(path: FeaturePath, ep: dict, keep: np.ndarray) -> np.ndarray |
     return axis_of_quat(np.where(np.isfinite(quat), quat, [1.0, 0.0, 0.0, 0.0]))
 
 
-def _episode_inputs(
-    path: FeaturePath, ep: dict, nodes: list[int], first: int
-) -> tuple[np.ndarray, np.ndarray]:
+def _episode_inputs(path: FeaturePath, ep: dict, nodes: list[int]) -> tuple[np.ndarray, np.ndarray]:
     """One episode's model inputs (K, …) and the frame index (K,) each belongs to.
 
     The points are differenced over their capture times: ``frame_time`` when the episode has
     one (camera measurements: the frame's own timestamp, 1/30 or 2/30 s apart at 20 Hz
     records), else ``time``. A record whose frame is not new gets the input of the last new
     frame, as ``step(..., frame_time=)`` reuses its estimate; frames the estimator would refuse
-    are skipped, as a refused ``step`` is; the first ``first`` new frames only fill history.
+    are skipped, as a refused ``step`` is; new frames whose history would reach before the
+    first one (the first ``history − 1`` at the data's rate) only fill history.
     """
     p = np.asarray(ep["node_pos"][:, nodes], dtype=np.float64)
     keep = path.usable(~np.isnan(p).any(axis=-1))
@@ -186,9 +186,11 @@ def _episode_inputs(
     fresh = keep & _fresh(ft)
     axis = _episode_axis(path, ep, keep)
     pf, vf = path.states(p, ft, twist, keep=fresh, axis=axis)
-    pf, vf = path.windows(pf, vf, pad=False)
+    pf, vf = path.windows(pf, vf, pad=False, times=ft[fresh])
     x = path.encode(pf, vf)
-    sources = np.flatnonzero(fresh)[first:]
+    sources = np.flatnonzero(fresh)
+    if path.history > 1:  # the frames whose history lies within the episode (windows' rows)
+        sources = sources[complete_rows(ft[fresh], path.dt, path.history)]
     if fresh[keep].all():
         return x, sources
     rows = np.flatnonzero(keep)
@@ -360,7 +362,7 @@ def _episode_samples(
     if path is None:
         x, rows = quat_to_matrix(ep["clamp_quat"]), np.arange(n_t)
     else:
-        x, rows = _episode_inputs(path, ep, nodes, first)
+        x, rows = _episode_inputs(path, ep, nodes)
     if len(x) == 0:
         return None
     meta_speed = None if meta is None else meta.get("mean_speed")

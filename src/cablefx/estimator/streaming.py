@@ -23,7 +23,7 @@ from cablefx.estimator.validation import (
     fast_frame_ok,
     fast_twist,
     time_value,
-    warn_history_gaps,
+    warn_unmatched_history,
 )
 
 
@@ -119,7 +119,6 @@ class _Streaming:
                 self._record(usable)
                 return np.full(6, np.nan)
         stream = self._stream
-        previous = stream.frame_time
         hp, hv = stream.push(p, ft, complete, tw, ax)
         try:
             w = self._estimate(hp, hv, t)
@@ -130,9 +129,10 @@ class _Streaming:
             stream.rollback()
             return np.full(6, np.nan)
         stream.commit()
-        if self.history > 1 and previous is not None and not self._gaps_warned:
-            gap = np.array([ft - previous])
-            self._gaps_warned = warn_history_gaps(self.history, self.dt, gap, f"step at t={t} s")
+        if not self._gaps_warned:
+            self._gaps_warned = warn_unmatched_history(
+                self.history, self.dt, stream.lag_error, f"step at t={t} s"
+            )
         self._t_last = t
         self._cached = w[0]
         self.last_valid = True

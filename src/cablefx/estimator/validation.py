@@ -22,6 +22,7 @@ from cablefx.estimator.feature_path import (
     TWIST_LIMITS,
     FeaturePath,
 )
+from cablefx.estimator.history import HISTORY_GAP_RTOL
 from cablefx.representation import interpolation_weights
 
 
@@ -222,17 +223,14 @@ def missing_twist(path: FeaturePath, warned: bool) -> bool:
     return warned
 
 
-#: Relative deviation of a frame gap from a history run's ``dt`` beyond which it warns.
-HISTORY_GAP_RTOL = 0.5
+def warn_unmatched_history(history: int, dt: float, error: float, where: str) -> bool:
+    """Warn when a history run's frames cannot give it the history it learned.
 
-
-def warn_history_gaps(history: int, dt: float, gaps: np.ndarray, where: str) -> bool:
-    """Warn when a history run (``efm_seq``, ``efm_stack``) gets frames spaced unlike ``dt``.
-
-    A history run stacks its last ``history`` *frames*; it learned them ``dt`` s apart (the
-    data's frame period), so frames from a camera at another rate, or with drops, give it a
-    history it never saw. Velocities are differenced over the actual times and need no such
-    care; the history's spacing cannot be rescaled. Warns (``RuntimeWarning``), never refuses.
+    A history run (``efm_seq``, ``efm_stack``) stacks the frames nearest to ``dt``, 2 ``dt``,
+    … before each frame (:mod:`cablefx.estimator.history`), so any camera at the run's rate or
+    faster serves it. Frames too sparse for that (a slower camera, a long drop) leave a lag
+    more than ``HISTORY_GAP_RTOL`` ``dt`` from any frame. Warns (``RuntimeWarning``), never
+    refuses.
 
     Parameters
     ----------
@@ -240,8 +238,9 @@ def warn_history_gaps(history: int, dt: float, gaps: np.ndarray, where: str) -> 
         Frames per sample; 1 never warns.
     dt : float
         The run's frame period, s.
-    gaps : ndarray, shape (K,)
-        Time between consecutive frames, s.
+    error : float
+        The largest distance of a chosen frame from its lag's time, in ``dt``
+        (:func:`~cablefx.estimator.history.lag_error`).
     where : str
         Names the call in the message.
 
@@ -250,17 +249,13 @@ def warn_history_gaps(history: int, dt: float, gaps: np.ndarray, where: str) -> 
     bool
         Whether it warned.
     """
-    gaps = np.asarray(gaps, dtype=np.float64)
-    if history <= 1 or gaps.size == 0:
+    if history <= 1 or not error > HISTORY_GAP_RTOL:
         return False
-    dev = np.abs(gaps / dt - 1.0)
-    if not (dev > HISTORY_GAP_RTOL).any():
-        return False
-    worst = float(gaps[int(np.argmax(dev))])
     warnings.warn(
-        f"{where}: frames {worst:.4g} s apart, but this run stacks {history} frames {dt:.4g} s "
-        f"apart (its data's frame period): the history it sees is not the one it learned; feed "
-        f"it frames at {1 / dt:.4g} Hz (docs/estimator.md, 'History runs and the frame rate')",
+        f"{where}: this run stacks {history} frames {dt:.4g} s apart (its data's frame period), "
+        f"but the nearest frame lies {error * dt:.4g} s off: the history it sees is not the one "
+        f"it learned (a camera slower than {1 / dt:.4g} Hz, or a dropped frame; docs/estimator.md, "
+        "'History runs and the frame rate')",
         RuntimeWarning,
         stacklevel=3,
     )
