@@ -56,3 +56,26 @@ def test_stream_and_offline_windows_take_the_same_frames_at_60_hz(seq_run):
         want = [max(k - 3 * j, 0) for j in range(path.history - 1, -1, -1)]
         np.testing.assert_array_equal(hp[0], p[want])  # positions dt, 2 dt ... before
     assert len(stream.hist) <= 3 * (path.history - 1) + 1  # the stream keeps only what it needs
+
+
+def test_the_stream_s_plain_float_rule_equals_lag_indices_on_its_trimmed_buffer():
+    """``last_row`` on the frames a stream keeps = ``lag_indices`` over the whole episode."""
+    from cablefx.estimator.history import last_row
+
+    rng = np.random.default_rng(1)
+    dt = 0.05
+    for _ in range(400):
+        n, h = int(rng.integers(1, 30)), int(rng.integers(2, 5))
+        gaps = rng.choice([dt / 3, dt / 2, dt, 2 * dt, 0.7 * dt, 1.3 * dt], size=n)
+        t = np.cumsum(gaps * (1 + 0.05 * rng.normal(size=n)) + 1e-6)
+        if rng.random() < 0.3:  # exact ties
+            t = np.unique(np.round(t / (dt / 2)) * (dt / 2))
+        full = lag_indices(t, dt, h)
+        errs = lag_error(t, full, dt)
+        buf, off = [], 0
+        for k in range(len(t)):
+            buf.append(float(t[k]))
+            row, err = last_row(buf, dt, h, float(t[0]))
+            assert [r + off for r in row] == list(full[k])
+            assert err == pytest.approx(errs[k], abs=1e-12)
+            off, buf = off + row[0], buf[row[0] :]

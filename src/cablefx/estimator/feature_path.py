@@ -37,7 +37,7 @@ import numpy as np
 
 from cablefx.config.errors import ConfigError, DataError
 from cablefx.estimator import tool_axis as ta
-from cablefx.estimator.history import complete_rows, lag_error, lag_indices
+from cablefx.estimator.history import complete_rows, lag_indices, last_row
 from cablefx.perception.tracking import MarkerTracker, TrackerConfig
 from cablefx.representation import MissingPointFiller, get
 
@@ -473,10 +473,8 @@ class FeatureStream:
             self._pending = (((pf, vf),), t, axis_now)
             return pf[None], vf[None]
         hist = (*self.hist, (pf, vf, t))
-        times = np.array([f[2] for f in hist])
-        row = lag_indices(times, self.path.dt, h)[-1]
         start = t if self.start is None else self.start
-        self.lag_error = float(lag_error(times, row[None], self.path.dt, start)[0])
+        row, self.lag_error = last_row([f[2] for f in hist], self.path.dt, h, start)
         # Frames older than the oldest one taken now are never taken again (the lags' times
         # only move on), so the stream keeps just the rest.
         self._pending = (hist[row[0] :], t, axis_now)

@@ -96,3 +96,45 @@ def complete_rows(times: np.ndarray, dt: float, history: int) -> np.ndarray:
     if len(t) == 0:
         return np.zeros(0, dtype=bool)
     return t - (history - 1) * dt >= t[0] - HISTORY_GAP_RTOL * dt
+
+
+def last_row(times: list[float], dt: float, history: int, start: float) -> tuple[list[int], float]:
+    """:func:`lag_indices`' last row and its :func:`lag_error`, in plain floats.
+
+    The stream calls this once per new frame on its few buffered frame times; NumPy's
+    per-call overhead would be most of the cost there. Same rule, same ties.
+
+    Parameters
+    ----------
+    times : list of float
+        The buffered frame times, s, increasing; the last is the new frame.
+    dt : float
+    history : int
+    start : float
+        The stream's first frame time, s.
+
+    Returns
+    -------
+    row : list of int
+        Indices into ``times`` for lags ``history − 1, …, 0``.
+    error : float
+        The row's largest distance from its lags' times, in ``dt`` (0 while padding).
+    """
+    k = len(times) - 1
+    tk = times[k]
+    row = [k] * history
+    err = 0.0
+    i = max(k - 1, 0)
+    for j in range(1, history):
+        target = tk - j * dt
+        # Walk back to the newest frame at or before the target (or frame 0), then compare
+        # it with the next newer one, which lies after the target.
+        while i > 0 and times[i] >= target and times[i - 1] >= target:
+            i -= 1
+        lo = i - 1 if times[i] >= target and i > 0 else i
+        hi = min(lo + 1, max(k - 1, 0))
+        pick = hi if abs(times[hi] - target) <= abs(times[lo] - target) else lo
+        row[history - 1 - j] = pick
+        if target >= start - HISTORY_GAP_RTOL * dt:
+            err = max(err, abs(times[pick] - target) / dt)
+    return row, err
