@@ -18,8 +18,9 @@ knows it from its encoders). The path
 4. with the tool axis (``tool_axis=True``), inserts the virtual point ``p₀ + d·x̂`` on the
    clamp axis after the gripper point (:mod:`cablefx.estimator.tool_axis`; the clamp
    orientation is then required with every frame),
-5. stacks the history of ``efm_seq`` / ``efm_stack`` (offline: the first ``history − 1``
-   frames are dropped for training, or padded with the first frame as a stream would), and
+5. stacks the history of ``efm_seq`` / ``efm_stack``: the frames nearest ``dt``, 2 ``dt``, …
+   before (:mod:`cablefx.estimator.history`; offline, frames without a whole history are
+   dropped for training, or padded with the first frame as a stream would), and
 6. encodes with the run's representation.
 
 :meth:`FeaturePath.states` (whole episode) equals running :meth:`FeaturePath.stream` frame by
@@ -470,14 +471,14 @@ class FeatureStream:
                                                self.axis_last)  # fmt: skip
         h = self.path.history
         if h == 1:
-            self._pending = (((pf, vf),), t, axis_now)
+            self._pending = ((), t, axis_now, 0.0)
             return pf[None], vf[None]
         hist = (*self.hist, (pf, vf, t))
         start = t if self.start is None else self.start
-        row, self.lag_error = last_row([f[2] for f in hist], self.path.dt, h, start)
+        row, err = last_row([f[2] for f in hist], self.path.dt, h, start)
         # Frames older than the oldest one taken now are never taken again (the lags' times
         # only move on), so the stream keeps just the rest.
-        self._pending = (hist[row[0] :], t, axis_now)
+        self._pending = (hist[row[0] :], t, axis_now, err)
         frames = [hist[i] for i in row]
         return (
             np.stack([f[0] for f in frames])[None],
@@ -486,7 +487,7 @@ class FeatureStream:
 
     def commit(self) -> None:
         """Keep the state of the last :meth:`push`."""
-        self.hist, self.frame_time, axis_now = self._pending
+        self.hist, self.frame_time, axis_now, self.lag_error = self._pending
         if self.start is None:
             self.start = self.frame_time
         if axis_now is not None:
