@@ -17,6 +17,7 @@ import numpy as np
 
 from cablefx.config.errors import DataError
 from cablefx.estimator.feature_path import SPEED_LIMIT
+from cablefx.estimator.history import HISTORY_GAP_RTOL
 from cablefx.estimator.validation import (
     TOO_FAST,
     EstimatorInputError,
@@ -129,7 +130,7 @@ class _Streaming:
             stream.rollback()
             return np.full(6, np.nan)
         stream.commit()
-        if not self._gaps_warned:
+        if stream.lag_error > HISTORY_GAP_RTOL and not self._gaps_warned:  # history runs only
             self._gaps_warned = warn_unmatched_history(
                 self.history, self.dt, stream.lag_error, f"step at t={t} s"
             )
