@@ -230,8 +230,10 @@ def build_xy(
         ``of``, ``rf``, ``rf_seq``, ``fm``, ``efm``, ``efm_seq``, ``efm_stack`` or ``rigid``
         (X = clamp rotation).
     history : int
-        Frames per ``efm_seq`` / ``efm_stack`` sample (consecutive frames, ``dt`` apart); must be
-        1 for the others. The first ``history − 1`` frames of each episode are dropped.
+        Frames per ``efm_seq`` / ``efm_stack`` sample (the frames nearest ``dt``, 2 ``dt``, …
+        before, :mod:`cablefx.estimator.history`); must be 1 for the others. Frames whose
+        history would reach before the episode's first frame are dropped (the first
+        ``history − 1`` at the data's rate).
     dt : float
         Frame period, s; must agree with the episodes' ``time`` (1 % tolerance).
     episode_meta : sequence of dict, optional

@@ -6,9 +6,10 @@ would give it another history if it took the last ``history`` frames as they com
 of frame k is the frame nearest in time to ``t_k − j·dt`` among the frames before k (ties:
 the newer one); before the stream's first frame, the first frame itself (the padding of a
 stream's start). At the training rate this is exactly the last ``history`` frames, so every
-run keeps its training and its figures. The offline path and the stream both select with
-:func:`lag_indices`, so they agree by construction (docs/estimator.md, "History runs and the
-frame rate").
+run keeps its training and its figures. The offline path selects with :func:`lag_indices`,
+the stream with :func:`last_row` (the same rule in plain floats, property-tested equal on the
+stream's trimmed buffer), so they agree (docs/estimator.md, "History runs and the frame
+rate").
 
 Plain NumPy.
 """
